@@ -1,0 +1,33 @@
+# lsre: on-vehicle semantic-risk monitor. Top-level build; see README.md and
+# ../shared/DESIGN.md section 2 for what each folder holds.
+cmake_minimum_required(VERSION 3.25)
+project(lsre VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(LsreCompilerFlags)
+include(LsreOptionalDependencies)
+
+find_package(Threads REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark QUIET)
+find_package(Boost QUIET)
+find_package(CLI11 QUIET)
+if(NOT CLI11_FOUND)
+  message(FATAL_ERROR "CLI11 not found: run tools/install-dependencies.sh (Debian package libcli11-dev)")
+endif()
+
+enable_testing()
+
+add_subdirectory(rt)
+add_subdirectory(tools)
+add_subdirectory(tests)
+
+lsre_print_summary()

@@ -1,0 +1,44 @@
+# The two commands of README.md, and a few conveniences. Every target first
+# runs the dependency installer, which does nothing when all is present.
+BUILD_DIR ?= build
+TSAN_BUILD_DIR ?= build-tsan
+JOBS ?= $(shell nproc)
+CMAKE_FLAGS ?=
+
+.PHONY: all deps configure build test test-tsan run bench format clean
+
+all: build
+
+deps:
+	@bash tools/install-dependencies.sh
+
+configure: deps
+	cmake -S . -B $(BUILD_DIR) -G Ninja $(CMAKE_FLAGS)
+
+build: configure
+	cmake --build $(BUILD_DIR) -j $(JOBS)
+
+# Everything: the full build and all tests, then the rt tests again under
+# ThreadSanitizer (the hand-over structures must be race-free, not just pass).
+test: build
+	ctest --test-dir $(BUILD_DIR) --output-on-failure -j $(JOBS)
+	$(MAKE) --no-print-directory test-tsan
+
+test-tsan: deps
+	cmake -S . -B $(TSAN_BUILD_DIR) -G Ninja -DLSRE_SANITIZE=thread -DLSRE_WITH_TORCH=OFF -DLSRE_WITH_CUDA=OFF
+	cmake --build $(TSAN_BUILD_DIR) -j $(JOBS) --target rt_tests
+	ctest --test-dir $(TSAN_BUILD_DIR) --output-on-failure -j $(JOBS) -L rt
+
+# The main job. Until lsred exists this is the closest thing that runs: the
+# daemon's deadline loop on this machine, with a synthetic load.
+run: build
+	$(BUILD_DIR)/tools/lsre bench scheduler --period-ms 100 --seconds 10 --work-ms 2
+
+bench: build
+	cmake --build $(BUILD_DIR) --target bench
+
+format:
+	git ls-files '*.cpp' '*.hpp' | xargs clang-format -i
+
+clean:
+	rm -rf $(BUILD_DIR) $(TSAN_BUILD_DIR)

@@ -1,0 +1,25 @@
+# Warnings and sanitizers for the project's own targets. Project targets link
+# lsre::project_flags; third-party headers stay outside -Werror because they are
+# included as SYSTEM by their imported targets.
+
+set(LSRE_SANITIZE "" CACHE STRING "Build with a sanitizer: address, thread, undefined or empty")
+set_property(CACHE LSRE_SANITIZE PROPERTY STRINGS "" address thread undefined)
+if(NOT LSRE_SANITIZE MATCHES "^(|address|thread|undefined)$")
+  message(FATAL_ERROR "LSRE_SANITIZE=${LSRE_SANITIZE}: expected address, thread, undefined or empty")
+endif()
+
+add_library(lsre_project_flags INTERFACE)
+add_library(lsre::project_flags ALIAS lsre_project_flags)
+target_compile_options(lsre_project_flags INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Werror)
+
+if(LSRE_SANITIZE)
+  set(sanitizer_flags -fsanitize=${LSRE_SANITIZE} -fno-omit-frame-pointer)
+  if(LSRE_SANITIZE STREQUAL "undefined")
+    list(APPEND sanitizer_flags -fno-sanitize-recover=undefined)
+  endif()
+  # Applied to every target, not only the project's, so that instrumented and
+  # uninstrumented code never share an object (TSan reports false races then).
+  add_compile_options(${sanitizer_flags})
+  add_link_options(${sanitizer_flags})
+endif()

@@ -1,0 +1,98 @@
+// PeriodicTask: overruns and deadline misses are counted exactly for the
+// ticks that cause them, releases stay on the absolute grid, and a bad
+// configuration is refused.
+#include "lsre/rt/periodic_task.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <set>
+#include <stdexcept>
+#include <vector>
+
+namespace lsre::rt {
+namespace {
+
+constexpr std::int64_t kMillisecond = kNanosecondsPerMillisecond;
+
+/// Busy-waits (rather than sleeps) so the body's duration does not depend on
+/// the scheduler waking it up on time.
+void spin_for(std::int64_t duration_ns) noexcept {
+  const std::int64_t until = monotonic_now_ns() + duration_ns;
+  while (monotonic_now_ns() < until) {
+  }
+}
+
+TEST(PeriodicTask, CountsExactlyTheTicksThatExceedTheirBudget) {
+  PeriodicTask task({.period_ns = 50 * kMillisecond, .budget_ns = 10 * kMillisecond});
+  const std::set<std::uint64_t> slow_ticks = {3, 7, 11};
+  task.run([&](const Tick& tick) noexcept {
+    if (slow_ticks.count(tick.index) != 0) spin_for(25 * kMillisecond);
+    if (tick.index == 14) task.request_stop();
+  });
+  const PeriodicTaskCounters counters = task.counters();
+  EXPECT_EQ(counters.ticks, 15U);
+  EXPECT_EQ(counters.overruns, slow_ticks.size());
+  EXPECT_EQ(counters.deadline_misses, 0U) << "25 ms fits in the 50 ms period";
+  EXPECT_EQ(task.compute_time().count(), 15U);
+  EXPECT_GE(task.compute_time().max_ns(), 25 * kMillisecond);
+}
+
+TEST(PeriodicTask, ATickPastTheNextReleaseIsADeadlineMissAndSkipsReleases) {
+  PeriodicTask task({.period_ns = 50 * kMillisecond, .budget_ns = 20 * kMillisecond});
+  std::vector<Tick> ticks;
+  ticks.reserve(8);
+  task.run([&](const Tick& tick) noexcept {
+    ticks.push_back(tick);
+    if (tick.index == 2) spin_for(120 * kMillisecond);  // ends between releases +2 and +3
+    if (tick.index == 5) task.request_stop();
+  });
+  const PeriodicTaskCounters counters = task.counters();
+  EXPECT_EQ(counters.deadline_misses, 1U);
+  EXPECT_EQ(counters.overruns, 1U);
+  EXPECT_EQ(counters.skipped_releases, 1U) << "release +1 after the slow tick passed wholly";
+  ASSERT_EQ(ticks.size(), 6U);
+  EXPECT_EQ(ticks[3].release_ns - ticks[2].release_ns, 2 * 50 * kMillisecond) << "the grid is kept";
+  EXPECT_GE(ticks[3].start_ns, ticks[2].start_ns + 120 * kMillisecond) << "the late tick runs at once, not in a burst";
+  EXPECT_EQ(ticks[4].release_ns - ticks[3].release_ns, 50 * kMillisecond);
+}
+
+TEST(PeriodicTask, ReleasesStayOnTheAbsoluteGridOverAHundredTicks) {
+  constexpr std::int64_t kPeriod = 10 * kMillisecond;
+  PeriodicTask task({.period_ns = kPeriod, .budget_ns = kPeriod});
+  std::vector<Tick> ticks;
+  ticks.reserve(101);
+  task.run([&](const Tick& tick) noexcept {
+    ticks.push_back(tick);
+    spin_for(kMillisecond);  // a body that takes time must not push the schedule
+    if (tick.index == 100) task.request_stop();
+  });
+  ASSERT_EQ(ticks.size(), 101U);
+  for (std::size_t i = 1; i < ticks.size(); ++i) {
+    EXPECT_EQ(ticks[i].release_ns - ticks[i - 1].release_ns, kPeriod) << "tick " << i;
+    EXPECT_GE(ticks[i].start_ns, ticks[i].release_ns);
+  }
+  const std::int64_t drift = ticks[100].start_ns - (ticks[0].start_ns + 100 * kPeriod);
+  EXPECT_LT(std::llabs(drift), kPeriod) << "drift over 100 ticks: " << drift << " ns";
+  EXPECT_EQ(task.start_jitter().count(), 101U);
+}
+
+TEST(PeriodicTask, TickCarriesItsBudgetEndAndDeadline) {
+  PeriodicTask task({.period_ns = 20 * kMillisecond, .budget_ns = 5 * kMillisecond});
+  Tick seen;
+  task.run([&](const Tick& tick) noexcept {
+    seen = tick;
+    task.request_stop();
+  });
+  EXPECT_EQ(seen.budget_end_ns - seen.release_ns, 5 * kMillisecond);
+  EXPECT_EQ(seen.deadline_ns - seen.release_ns, 20 * kMillisecond);
+}
+
+TEST(PeriodicTask, RefusesABadConfiguration) {
+  EXPECT_THROW(PeriodicTask({.period_ns = 0, .budget_ns = 1}), std::invalid_argument);
+  EXPECT_THROW(PeriodicTask({.period_ns = 10, .budget_ns = 11}), std::invalid_argument);
+  EXPECT_THROW(PeriodicTask({.period_ns = 10, .budget_ns = 0}), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace lsre::rt

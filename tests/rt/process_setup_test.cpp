@@ -1,0 +1,113 @@
+// rt::setup: each step either works or says which right is missing; affinity
+// really moves the thread; the heap reserve stays in the process.
+#include "lsre/rt/process_setup.hpp"
+
+#include <gtest/gtest.h>
+#include <malloc.h>
+#include <sched.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <thread>
+
+namespace lsre::rt::setup {
+namespace {
+
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr bool kSanitizerShadowMemory = true;
+#else
+constexpr bool kSanitizerShadowMemory = false;
+#endif
+
+TEST(ProcessSetup, LockMemoryWorksOrNamesTheMissingRight) {
+  if (kSanitizerShadowMemory) {
+    GTEST_SKIP() << "ASan/TSan map terabytes of shadow memory that mlockall would try to lock";
+  }
+  // In a child process, so the rest of the test binary stays unlocked.
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    const SetupStep step = lock_memory();
+    const bool explained = step.ok || step.detail.find("CAP_IPC_LOCK") != std::string::npos;
+    _exit(explained ? (step.ok ? 0 : 1) : 2);
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_NE(WEXITSTATUS(status), 2) << "mlockall failed without naming CAP_IPC_LOCK";
+}
+
+TEST(ProcessSetup, FifoPriorityWorksOrNamesTheMissingRight) {
+  std::thread([] {
+    const SetupStep step = set_fifo_priority(10);
+    if (step.ok) {
+      int policy = 0;
+      sched_param parameters{};
+      ASSERT_EQ(pthread_getschedparam(pthread_self(), &policy, &parameters), 0);
+      EXPECT_EQ(policy, SCHED_FIFO);
+      EXPECT_EQ(parameters.sched_priority, 10);
+    } else {
+      EXPECT_NE(step.detail.find("CAP_SYS_NICE"), std::string::npos) << step.detail;
+    }
+  }).join();
+}
+
+TEST(ProcessSetup, FifoPriorityOutOfRangeIsRefused) {
+  const SetupStep step = set_fifo_priority(100);
+  EXPECT_FALSE(step.ok);
+  EXPECT_NE(step.detail.find("out of range"), std::string::npos) << step.detail;
+}
+
+TEST(ProcessSetup, AffinityMovesTheThreadAndRejectsMissingCpus) {
+  std::thread([] {
+    const int cpus[] = {0};
+    const SetupStep step = set_cpu_affinity(cpus);
+    ASSERT_TRUE(step.ok) << step.detail;
+    for (int i = 0; i < 100; ++i) EXPECT_EQ(sched_getcpu(), 0);
+    const int missing[] = {4095};
+    const SetupStep refused = set_cpu_affinity(missing);
+    EXPECT_FALSE(refused.ok);
+    EXPECT_NE(refused.detail.find("CPU 4095 does not exist"), std::string::npos) << refused.detail;
+  }).join();
+}
+
+TEST(ProcessSetup, HeapReserveStaysInTheProcess) {
+  // In a child: the heap settings are process-wide.
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    constexpr std::size_t kReserve = 32 * 1024 * 1024;
+    const bool kept = keep_heap().ok;
+    const bool reserved = reserve_heap(kReserve).ok;
+    const struct mallinfo2 info = mallinfo2();
+    // Without keep_heap() the 32 MiB would be mmapped and unmapped on free,
+    // or trimmed back: either way the arena would not hold it free.
+    _exit(kept && reserved && info.fordblks >= kReserve ? 0 : 1);
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+}
+
+TEST(ProcessSetup, PrefaultStackRefusesMoreThanTheStackLimit) {
+  EXPECT_TRUE(prefault_stack(256 * 1024).ok);
+  const SetupStep step = prefault_stack(std::size_t{1} << 40);
+  EXPECT_FALSE(step.ok);
+  EXPECT_NE(step.detail.find("stack limit"), std::string::npos) << step.detail;
+}
+
+TEST(ProcessSetup, PrepareProcessRunsEveryRequestedStep) {
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    const auto steps = prepare_process({.lock_memory = false, .stack_prefault_bytes = 4096, .heap_reserve_bytes = 4096});
+    _exit(steps.size() == 3 && steps[0].name == "keep heap" && steps[2].name == "reserve heap" ? 0 : 1);
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+}
+
+}  // namespace
+}  // namespace lsre::rt::setup

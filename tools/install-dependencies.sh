@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package that lsre needs to build, test and run
+# (DESIGN.md section 3). Idempotent: when everything is present it changes
+# nothing and sends no request to the archive. Runs as root or through sudo.
+set -euo pipefail
+
+packages=(
+  # toolchain and build
+  build-essential cmake ninja-build pkg-config git
+  # tests and benchmarks
+  libgtest-dev libgmock-dev libbenchmark-dev libboost-dev
+  # libraries of the product
+  libeigen3-dev libopencv-dev
+  cyclonedds-dev cyclonedds-tools
+  libsystemd-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
+  libcurl4-openssl-dev
+  # SocketCAN user-space tools (candump logs, cansend) for tests
+  can-utils
+  # training: libtorch, and an optimised BLAS so that its matrix products do
+  # not fall back to the reference BLAS (about 30 times slower)
+  libtorch-dev libopenblas0-pthread
+)
+
+missing=()
+for package in "${packages[@]}"; do
+  status=$(dpkg-query -W -f='${Status}' "$package" 2>/dev/null || true)
+  [[ "$status" == "install ok installed" ]] || missing+=("$package")
+done
+
+if [[ ${#missing[@]} -eq 0 ]]; then
+  echo "install-dependencies: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+if [[ $(id -u) -eq 0 ]]; then
+  as_root=()
+elif command -v sudo >/dev/null 2>&1; then
+  as_root=(sudo)
+else
+  echo "install-dependencies: missing packages (${missing[*]}) and neither root nor sudo" >&2
+  exit 1
+fi
+
+echo "install-dependencies: installing ${#missing[@]} packages: ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+log=$(mktemp -t lsre-apt.XXXXXX.log)
+# apt's per-package chatter goes to a log; it is shown only when a step fails.
+if ! { "${as_root[@]}" apt-get update -qq &&
+       "${as_root[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"; } >"$log" 2>&1; then
+  tail -n 40 "$log" >&2
+  echo "install-dependencies: apt-get failed; full log in $log" >&2
+  exit 1
+fi
+rm -f "$log"
+echo "install-dependencies: done"

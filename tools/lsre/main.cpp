@@ -1,0 +1,18 @@
+// The `lsre` command: parses the command line and hands over to a subcommand.
+// Each subcommand lives in its own file and registers itself here.
+#include <CLI/CLI.hpp>
+
+#include "bench_scheduler.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"lsre: semantic-risk monitor tools (simulation, labelling, training, evaluation, benchmarks)"};
+  app.require_subcommand(1);
+  int exit_code = 0;
+
+  CLI::App* bench = app.add_subcommand("bench", "Measure lsre's real-time and model performance");
+  bench->require_subcommand(1);
+  lsre::tools::add_bench_scheduler_command(*bench, exit_code);
+
+  CLI11_PARSE(app, argc, argv);
+  return exit_code;
+}
