@@ -18,6 +18,12 @@ if(LSRE_SANITIZE)
   if(LSRE_SANITIZE STREQUAL "undefined")
     list(APPEND sanitizer_flags -fno-sanitize-recover=undefined)
   endif()
+  if(LSRE_SANITIZE STREQUAL "thread")
+    # GCC warns that TSan does not model std::atomic_thread_fence. The fences
+    # are still emitted; rt/ keeps every shared access atomic (seqlock payloads
+    # included), so TSan sees all the synchronisation it needs without them.
+    list(APPEND sanitizer_flags -Wno-tsan)
+  endif()
   # Applied to every target, not only the project's, so that instrumented and
   # uninstrumented code never share an object (TSan reports false races then).
   add_compile_options(${sanitizer_flags})

@@ -72,6 +72,7 @@ TEST(ProcessSetup, AffinityMovesTheThreadAndRejectsMissingCpus) {
 }
 
 TEST(ProcessSetup, HeapReserveStaysInTheProcess) {
+  if (kSanitizerShadowMemory) GTEST_SKIP() << "ASan/TSan replace glibc's malloc, which mallopt configures";
   // In a child: the heap settings are process-wide.
   const pid_t child = fork();
   ASSERT_GE(child, 0);

@@ -8,7 +8,9 @@
 
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 #define LSRE_SANITIZER_OWNS_MALLOC 1
-#include <sanitizer/allocator_interface.h>
+// Exported by GCC's libasan and libtsan (GCC ships no header declaring it).
+extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*, std::size_t),
+                                                         void (*free_hook)(const volatile void*));
 #endif
 
 namespace {
