@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <memory>
 #include <thread>
+#include <type_traits>
 
 #include "lsre/rt/latency_histogram.hpp"
 #include "lsre/rt/monotonic_clock.hpp"
@@ -23,19 +24,50 @@ namespace {
 
 using namespace lsre::rt;
 
-constexpr std::size_t kCapacity = 1024;
+constexpr std::size_t kCapacity = 256;  // 16 KiB of 64-byte reports: fits in L1 on both cores
 
+/// The size of a risk report the daemon hands to its publisher thread.
+struct Report64 {
+  std::uint64_t words[8];
+};
+
+template <typename T>
+T make_item(std::uint64_t sequence) noexcept {
+  if constexpr (std::is_same_v<T, std::uint64_t>) {
+    return sequence;
+  } else {
+    T item;
+    for (std::uint64_t i = 0; i < 8; ++i) item.words[i] = sequence + i;
+    return item;
+  }
+}
+
+template <typename T>
+std::uint64_t checksum(const T& item) noexcept {
+  if constexpr (std::is_same_v<T, std::uint64_t>) {
+    return item;
+  } else {
+    std::uint64_t sum = 0;
+    for (std::uint64_t i = 0; i < 8; ++i) sum += item.words[i] * (i + 1);
+    return sum;
+  }
+}
+
+template <typename T>
 struct LsreRing {
-  SpscRing<std::uint64_t, kCapacity> ring;
-  bool push(std::uint64_t value) noexcept { return ring.try_push(value); }
-  bool pop(std::uint64_t& value) noexcept { return ring.try_pop(value); }
+  using Item = T;
+  SpscRing<T, kCapacity> ring;
+  bool push(const T& value) noexcept { return ring.try_push(value); }
+  bool pop(T& value) noexcept { return ring.try_pop(value); }
 };
 
 #ifdef LSRE_BENCH_WITH_BOOST
+template <typename T>
 struct BoostRing {
-  boost::lockfree::spsc_queue<std::uint64_t, boost::lockfree::capacity<kCapacity>> queue;
-  bool push(std::uint64_t value) noexcept { return queue.push(value); }
-  bool pop(std::uint64_t& value) noexcept { return queue.pop(value); }
+  using Item = T;
+  boost::lockfree::spsc_queue<T, boost::lockfree::capacity<kCapacity>> queue;
+  bool push(const T& value) noexcept { return queue.push(value); }
+  bool pop(T& value) noexcept { return queue.pop(value); }
 };
 #endif
 
@@ -50,6 +82,7 @@ void pin_to(int cpu) {
 
 template <typename Queue>
 void spsc_throughput(benchmark::State& state) {
+  using Item = typename Queue::Item;
   constexpr std::uint64_t kItems = 1 << 20;
   pin_to(0);
   for (auto _ : state) {
@@ -57,15 +90,16 @@ void spsc_throughput(benchmark::State& state) {
     std::thread producer([&] {
       pin_to(1);
       for (std::uint64_t i = 0; i < kItems; ++i) {
-        while (!queue->push(i)) {
+        const Item item = make_item<Item>(i);
+        while (!queue->push(item)) {
         }
       }
     });
-    std::uint64_t value = 0;
+    Item value{};
     std::uint64_t sum = 0;
     for (std::uint64_t received = 0; received < kItems;) {
       if (queue->pop(value)) {
-        sum += value;
+        sum += checksum(value);
         ++received;
       }
     }
@@ -128,11 +162,17 @@ void periodic_task_jitter(benchmark::State& state) {
   }
 }
 
-BENCHMARK(spsc_throughput<LsreRing>)->Name("SpscRing/throughput")->UseRealTime()->MinTime(1.0);
-BENCHMARK(spsc_round_trip<LsreRing>)->Name("SpscRing/round_trip")->UseRealTime()->Iterations(200000);
+// Throughput in 8-byte items is bimodal on most machines: when the consumer
+// polls faster than the producer fills, both sides trade one cache line per
+// item ("lock-step") and the queue's own cost disappears behind the
+// interconnect; repetitions show which regime each run fell into.
+BENCHMARK(spsc_throughput<LsreRing<std::uint64_t>>)->Name("SpscRing/throughput/8B")->UseRealTime()->MinTime(0.5)->Repetitions(3);
+BENCHMARK(spsc_throughput<LsreRing<Report64>>)->Name("SpscRing/throughput/64B")->UseRealTime()->MinTime(0.5)->Repetitions(3);
+BENCHMARK(spsc_round_trip<LsreRing<std::uint64_t>>)->Name("SpscRing/round_trip")->UseRealTime()->Iterations(200000);
 #ifdef LSRE_BENCH_WITH_BOOST
-BENCHMARK(spsc_throughput<BoostRing>)->Name("boost_spsc_queue/throughput")->UseRealTime()->MinTime(1.0);
-BENCHMARK(spsc_round_trip<BoostRing>)->Name("boost_spsc_queue/round_trip")->UseRealTime()->Iterations(200000);
+BENCHMARK(spsc_throughput<BoostRing<std::uint64_t>>)->Name("boost_spsc_queue/throughput/8B")->UseRealTime()->MinTime(0.5)->Repetitions(3);
+BENCHMARK(spsc_throughput<BoostRing<Report64>>)->Name("boost_spsc_queue/throughput/64B")->UseRealTime()->MinTime(0.5)->Repetitions(3);
+BENCHMARK(spsc_round_trip<BoostRing<std::uint64_t>>)->Name("boost_spsc_queue/round_trip")->UseRealTime()->Iterations(200000);
 #endif
 // {frequency in Hz, ticks}: 10 s at 10 Hz, 5 s at 1 kHz.
 BENCHMARK(periodic_task_jitter)->Name("PeriodicTask/wakeup_jitter")->Args({10, 100})->Args({1000, 5000})

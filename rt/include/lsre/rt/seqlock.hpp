@@ -17,6 +17,7 @@
 #include <optional>
 
 #include "lsre/rt/cache_line.hpp"
+#include "lsre/rt/cpu_relax.hpp"
 #include "lsre/rt/relaxed_atomic_copy.hpp"
 
 namespace lsre::rt {
@@ -55,6 +56,7 @@ class Seqlock {
   [[nodiscard]] T load() const noexcept {
     for (;;) {
       if (auto value = try_load()) return *value;
+      cpu_relax();
     }
   }
 
