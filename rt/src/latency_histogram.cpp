@@ -21,7 +21,8 @@ std::int64_t LatencyHistogram::quantile_ns(double quantile) const noexcept {
   }
   if (total == 0) return 0;
   const double clamped = std::clamp(quantile, 0.0, 1.0);
-  const auto rank = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::ceil(clamped * static_cast<double>(total))));
+  const auto rank =
+      std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::ceil(clamped * static_cast<double>(total))));
   std::uint64_t cumulative = 0;
   std::size_t bucket = 0;
   for (; bucket < kBucketCount; ++bucket) {

@@ -8,7 +8,8 @@ namespace lsre::rt {
 
 PeriodicTask::PeriodicTask(const PeriodicTaskConfig& config) : config_(config) {
   if (config.period_ns <= 0) {
-    throw std::invalid_argument("PeriodicTask: period must be positive, got " + std::to_string(config.period_ns) + " ns");
+    throw std::invalid_argument("PeriodicTask: period must be positive, got " + std::to_string(config.period_ns) +
+                                " ns");
   }
   if (config.budget_ns <= 0 || config.budget_ns > config.period_ns) {
     throw std::invalid_argument("PeriodicTask: budget must be in (0, period] = (0, " +

@@ -46,16 +46,16 @@ std::string memlock_hint() {
   rlimit limit{};
   getrlimit(RLIMIT_MEMLOCK, &limit);
   const std::string soft = limit.rlim_cur == RLIM_INFINITY ? "unlimited" : std::to_string(limit.rlim_cur) + " bytes";
-  return "needs CAP_IPC_LOCK (" + std::string(has_capability(kCapIpcLock) ? "present" : "absent") + ", " +
-         who_am_i() + ") or a larger RLIMIT_MEMLOCK (now " + soft + "; LimitMEMLOCK=infinity in the unit)";
+  return "needs CAP_IPC_LOCK (" + std::string(has_capability(kCapIpcLock) ? "present" : "absent") + ", " + who_am_i() +
+         ") or a larger RLIMIT_MEMLOCK (now " + soft + "; LimitMEMLOCK=infinity in the unit)";
 }
 
 std::string rtprio_hint(int priority) {
   rlimit limit{};
   getrlimit(RLIMIT_RTPRIO, &limit);
-  return "needs CAP_SYS_NICE (" + std::string(has_capability(kCapSysNice) ? "present" : "absent") + ", " +
-         who_am_i() + ") or RLIMIT_RTPRIO >= " + std::to_string(priority) + " (now " +
-         std::to_string(limit.rlim_cur) + "; LimitRTPRIO= in the unit); in a container the runtime may forbid it";
+  return "needs CAP_SYS_NICE (" + std::string(has_capability(kCapSysNice) ? "present" : "absent") + ", " + who_am_i() +
+         ") or RLIMIT_RTPRIO >= " + std::to_string(priority) + " (now " + std::to_string(limit.rlim_cur) +
+         "; LimitRTPRIO= in the unit); in a container the runtime may forbid it";
 }
 
 }  // namespace
@@ -133,8 +133,8 @@ SetupStep set_cpu_affinity(std::span<const int> cpus) {
   CPU_ZERO(&set);
   for (int cpu : cpus) {
     if (cpu < 0 || cpu >= CPU_SETSIZE || cpu >= online) {
-      return failed(name, "CPU " + std::to_string(cpu) + " does not exist (this machine has " +
-                              std::to_string(online) + ": 0.." + std::to_string(online - 1) + ")");
+      return failed(name, "CPU " + std::to_string(cpu) + " does not exist (this machine has " + std::to_string(online) +
+                              ": 0.." + std::to_string(online - 1) + ")");
     }
     CPU_SET(cpu, &set);
   }

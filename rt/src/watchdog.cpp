@@ -16,10 +16,11 @@ Watchdog::~Watchdog() { stop(); }
 Heartbeat& Watchdog::register_task(std::string_view name, std::int64_t timeout_ns) {
   if (thread_.joinable()) throw std::logic_error("Watchdog: register '" + std::string(name) + "' before start()");
   if (task_count_ == kMaxTasks) {
-    throw std::logic_error("Watchdog: cannot register '" + std::string(name) + "': all " +
-                           std::to_string(kMaxTasks) + " task slots are taken");
+    throw std::logic_error("Watchdog: cannot register '" + std::string(name) + "': all " + std::to_string(kMaxTasks) +
+                           " task slots are taken");
   }
-  if (timeout_ns <= 0) throw std::invalid_argument("Watchdog: task '" + std::string(name) + "' needs a positive timeout");
+  if (timeout_ns <= 0)
+    throw std::invalid_argument("Watchdog: task '" + std::string(name) + "' needs a positive timeout");
   SupervisedTask& task = tasks_[task_count_++];
   task.name = name;
   task.timeout_ns = timeout_ns;

@@ -149,8 +149,8 @@ void periodic_task_jitter(benchmark::State& state) {
   const std::int64_t frequency_hz = state.range(0);
   const std::int64_t ticks = state.range(1);
   for (auto _ : state) {
-    PeriodicTask task({.period_ns = kNanosecondsPerSecond / frequency_hz,
-                       .budget_ns = kNanosecondsPerSecond / frequency_hz});
+    PeriodicTask task(
+        {.period_ns = kNanosecondsPerSecond / frequency_hz, .budget_ns = kNanosecondsPerSecond / frequency_hz});
     task.run([&](const Tick& tick) noexcept {
       if (static_cast<std::int64_t>(tick.index) + 1 == ticks) task.request_stop();
     });
@@ -166,17 +166,41 @@ void periodic_task_jitter(benchmark::State& state) {
 // polls faster than the producer fills, both sides trade one cache line per
 // item ("lock-step") and the queue's own cost disappears behind the
 // interconnect; repetitions show which regime each run fell into.
-BENCHMARK(spsc_throughput<LsreRing<std::uint64_t>>)->Name("SpscRing/throughput/8B")->UseRealTime()->MinTime(0.5)->Repetitions(3);
-BENCHMARK(spsc_throughput<LsreRing<Report64>>)->Name("SpscRing/throughput/64B")->UseRealTime()->MinTime(0.5)->Repetitions(3);
+BENCHMARK(spsc_throughput<LsreRing<std::uint64_t>>)
+    ->Name("SpscRing/throughput/8B")
+    ->UseRealTime()
+    ->MinTime(0.5)
+    ->Repetitions(3);
+BENCHMARK(spsc_throughput<LsreRing<Report64>>)
+    ->Name("SpscRing/throughput/64B")
+    ->UseRealTime()
+    ->MinTime(0.5)
+    ->Repetitions(3);
 BENCHMARK(spsc_round_trip<LsreRing<std::uint64_t>>)->Name("SpscRing/round_trip")->UseRealTime()->Iterations(200000);
 #ifdef LSRE_BENCH_WITH_BOOST
-BENCHMARK(spsc_throughput<BoostRing<std::uint64_t>>)->Name("boost_spsc_queue/throughput/8B")->UseRealTime()->MinTime(0.5)->Repetitions(3);
-BENCHMARK(spsc_throughput<BoostRing<Report64>>)->Name("boost_spsc_queue/throughput/64B")->UseRealTime()->MinTime(0.5)->Repetitions(3);
-BENCHMARK(spsc_round_trip<BoostRing<std::uint64_t>>)->Name("boost_spsc_queue/round_trip")->UseRealTime()->Iterations(200000);
+BENCHMARK(spsc_throughput<BoostRing<std::uint64_t>>)
+    ->Name("boost_spsc_queue/throughput/8B")
+    ->UseRealTime()
+    ->MinTime(0.5)
+    ->Repetitions(3);
+BENCHMARK(spsc_throughput<BoostRing<Report64>>)
+    ->Name("boost_spsc_queue/throughput/64B")
+    ->UseRealTime()
+    ->MinTime(0.5)
+    ->Repetitions(3);
+BENCHMARK(spsc_round_trip<BoostRing<std::uint64_t>>)
+    ->Name("boost_spsc_queue/round_trip")
+    ->UseRealTime()
+    ->Iterations(200000);
 #endif
 // {frequency in Hz, ticks}: 10 s at 10 Hz, 5 s at 1 kHz.
-BENCHMARK(periodic_task_jitter)->Name("PeriodicTask/wakeup_jitter")->Args({10, 100})->Args({1000, 5000})
-    ->Iterations(1)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(periodic_task_jitter)
+    ->Name("PeriodicTask/wakeup_jitter")
+    ->Args({10, 100})
+    ->Args({1000, 5000})
+    ->Iterations(1)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

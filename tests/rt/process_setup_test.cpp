@@ -102,7 +102,8 @@ TEST(ProcessSetup, PrepareProcessRunsEveryRequestedStep) {
   const pid_t child = fork();
   ASSERT_GE(child, 0);
   if (child == 0) {
-    const auto steps = prepare_process({.lock_memory = false, .stack_prefault_bytes = 4096, .heap_reserve_bytes = 4096});
+    const auto steps =
+        prepare_process({.lock_memory = false, .stack_prefault_bytes = 4096, .heap_reserve_bytes = 4096});
     _exit(steps.size() == 3 && steps[0].name == "keep heap" && steps[2].name == "reserve heap" ? 0 : 1);
   }
   int status = 0;

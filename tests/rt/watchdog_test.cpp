@@ -119,7 +119,8 @@ TEST(Watchdog, SupervisorThreadCatchesATaskThatStopsBeating) {
 TEST(Watchdog, RefusesLateOrInvalidRegistration) {
   Watchdog watchdog({}, {}, {});
   EXPECT_THROW(watchdog.register_task("zero", 0), std::invalid_argument);
-  for (std::size_t i = 0; i < Watchdog::kMaxTasks; ++i) watchdog.register_task("task" + std::to_string(i), kMillisecond);
+  for (std::size_t i = 0; i < Watchdog::kMaxTasks; ++i)
+    watchdog.register_task("task" + std::to_string(i), kMillisecond);
   EXPECT_THROW(watchdog.register_task("one too many", kMillisecond), std::logic_error);
 
   Watchdog started({}, {}, {});

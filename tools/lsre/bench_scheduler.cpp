@@ -63,7 +63,8 @@ void spin_until(std::int64_t until_ns) noexcept {
 int run(const SchedulerBenchOptions& options) {
   const double budget_ms = options.budget_ms > 0 ? options.budget_ms : options.period_ms;
   const rt::PeriodicTaskConfig task_config{milliseconds_to_ns(options.period_ms), milliseconds_to_ns(budget_ms)};
-  const auto total_ticks = static_cast<std::uint64_t>(std::max(1.0, std::floor(options.seconds * 1000.0 / options.period_ms)));
+  const auto total_ticks =
+      static_cast<std::uint64_t>(std::max(1.0, std::floor(options.seconds * 1000.0 / options.period_ms)));
   const std::int64_t work_ns = milliseconds_to_ns(options.work_ms);
   auto task = std::make_unique<rt::PeriodicTask>(task_config);
 
@@ -74,18 +75,20 @@ int run(const SchedulerBenchOptions& options) {
   bool setup_ok = print_steps(rt::setup::prepare_process({.lock_memory = options.lock_memory}));
 
   std::atomic<int> stalls{0};
-  rt::Watchdog watchdog(
-      {.check_period_ns = task_config.period_ns / 4},
-      [&stalls](std::string_view, rt::WatchdogEvent event) {
-        if (event == rt::WatchdogEvent::stalled) stalls.fetch_add(1);
-      },
-      {});
+  rt::Watchdog watchdog({.check_period_ns = task_config.period_ns / 4},
+                        [&stalls](std::string_view, rt::WatchdogEvent event) {
+                          if (event == rt::WatchdogEvent::stalled) stalls.fetch_add(1);
+                        },
+                        {});
   rt::Heartbeat& heartbeat = watchdog.register_task("tick", 3 * task_config.period_ns);
 
   // Threads are started before this thread turns real-time, so they do not
   // inherit its SCHED_FIFO priority or its CPU.
+  std::atomic<bool> started{false};
   std::atomic<bool> finished{false};
   std::thread reporter([&] {
+    while (!started.load() && !finished.load()) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    if (!started.load()) return;
     ProgressLine progress("scheduler", static_cast<double>(total_ticks), "ticks");
     while (!finished.load()) {
       const auto counters = task->counters();
@@ -113,6 +116,7 @@ int run(const SchedulerBenchOptions& options) {
     return kExitSetupFailed;
   }
 
+  started.store(true);
   task->run([&](const rt::Tick& tick) noexcept {
     spin_until(tick.start_ns + work_ns);
     heartbeat.beat();
@@ -138,10 +142,14 @@ int run(const SchedulerBenchOptions& options) {
 void add_bench_scheduler_command(CLI::App& bench, int& exit_code) {
   auto options = std::make_shared<SchedulerBenchOptions>();
   CLI::App* command = bench.add_subcommand("scheduler", "How well this machine holds the daemon's periodic deadline");
-  command->add_option("--period-ms", options->period_ms, "Tick period")->check(CLI::PositiveNumber)->capture_default_str();
+  command->add_option("--period-ms", options->period_ms, "Tick period")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   command->add_option("--budget-ms", options->budget_ms, "Compute budget per tick (default: the period)")
       ->check(CLI::NonNegativeNumber);
-  command->add_option("--seconds", options->seconds, "How long to run")->check(CLI::PositiveNumber)->capture_default_str();
+  command->add_option("--seconds", options->seconds, "How long to run")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   command->add_option("--work-ms", options->work_ms, "Synthetic compute per tick (busy loop)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();

@@ -32,9 +32,9 @@ void ProgressLine::draw(double done, const std::string& detail, bool final) {
   const double elapsed = std::chrono::duration<double>(now - started_).count();
   const double eta = fraction > 0 ? elapsed * (1.0 - fraction) / fraction : 0.0;
 
-  std::fprintf(stream_, "%s%s [%.*s%*s] %.1f/%.1f %s  ETA %.0f s  %s%s", interactive_ ? "\r\033[K" : "",
-               label_.c_str(), filled, "========================", kBarWidth - filled, "", done, total_,
-               unit_.c_str(), eta, detail.c_str(), interactive_ && !final ? "" : "\n");
+  std::fprintf(stream_, "%s%s [%.*s%*s] %.1f/%.1f %s  ETA %.0f s  %s%s", interactive_ ? "\r\033[K" : "", label_.c_str(),
+               filled, "========================", kBarWidth - filled, "", done, total_, unit_.c_str(), eta,
+               detail.c_str(), interactive_ && !final ? "" : "\n");
   std::fflush(stream_);
 }
 

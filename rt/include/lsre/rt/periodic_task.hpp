@@ -30,11 +30,11 @@ struct PeriodicTaskConfig {
 
 /// What the body learns about the tick it runs in.
 struct Tick {
-  std::uint64_t index = 0;        ///< 0 for the first tick
-  std::int64_t release_ns = 0;    ///< grid time this tick was released at
-  std::int64_t start_ns = 0;      ///< when the body was called
-  std::int64_t budget_end_ns = 0; ///< release + budget: an anytime body stops by here
-  std::int64_t deadline_ns = 0;   ///< release + period: the next release
+  std::uint64_t index = 0;         ///< 0 for the first tick
+  std::int64_t release_ns = 0;     ///< grid time this tick was released at
+  std::int64_t start_ns = 0;       ///< when the body was called
+  std::int64_t budget_end_ns = 0;  ///< release + budget: an anytime body stops by here
+  std::int64_t deadline_ns = 0;    ///< release + period: the next release
 };
 
 /// Totals since run() began; each field read once, relaxed.

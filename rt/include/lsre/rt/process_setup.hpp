@@ -16,7 +16,7 @@
 namespace lsre::rt::setup {
 
 struct SetupStep {
-  std::string name;    ///< for example "lock memory"
+  std::string name;  ///< for example "lock memory"
   bool ok = false;
   std::string detail;  ///< what was done, or what failed and what would fix it
 };

@@ -62,9 +62,7 @@ class Seqlock {
 
   /// Number of completed stores (the sequence halved): lets a reader tell a
   /// new value from one it has already seen.
-  [[nodiscard]] std::uint64_t version() const noexcept {
-    return sequence_.load(std::memory_order_acquire) / 2;
-  }
+  [[nodiscard]] std::uint64_t version() const noexcept { return sequence_.load(std::memory_order_acquire) / 2; }
 
  private:
   alignas(kCacheLineSize) std::atomic<std::uint64_t> sequence_{0};

@@ -31,7 +31,6 @@ class Heartbeat {
   [[nodiscard]] std::int64_t last_beat_ns() const noexcept { return last_beat_ns_.load(std::memory_order_relaxed); }
 
  private:
-  friend class Watchdog;
   alignas(kCacheLineSize) std::atomic<std::int64_t> last_beat_ns_{0};
 };
 
@@ -64,7 +63,8 @@ class Watchdog {
   void stop() noexcept;
 
   /// One supervision pass at time `now_ns`: what the thread does every check
-  /// period. Public so a test can drive the watchdog without the thread.
+  /// period. Public so a test can drive the watchdog by hand, without
+  /// start(); never call it while the thread runs.
   void check(std::int64_t now_ns);
 
   /// Whether any task was stalled at the last check. Any thread.
