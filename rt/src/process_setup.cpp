@@ -6,6 +6,7 @@
 #include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
+#include <sys/prctl.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -123,6 +124,15 @@ SetupStep set_fifo_priority(int priority) {
   return failed(name, detail);
 }
 
+SetupStep set_timer_slack(std::int64_t slack_ns) {
+  const std::string name = "timer slack " + std::to_string(slack_ns) + " ns";
+  if (slack_ns <= 0) return failed(name, "the slack must be at least 1 ns");
+  if (prctl(PR_SET_TIMERSLACK, static_cast<unsigned long>(slack_ns), 0, 0, 0) != 0) {
+    return failed(name, std::string("prctl(PR_SET_TIMERSLACK) failed: ") + std::strerror(errno));
+  }
+  return succeeded(name, "set for this thread");
+}
+
 SetupStep set_cpu_affinity(std::span<const int> cpus) {
   std::string list;
   for (int cpu : cpus) list += (list.empty() ? "" : ",") + std::to_string(cpu);
@@ -157,6 +167,7 @@ std::vector<SetupStep> prepare_process(const ProcessSetupConfig& config) {
 std::vector<SetupStep> configure_current_thread(const ThreadSetupConfig& config) {
   std::vector<SetupStep> steps;
   if (config.fifo_priority != 0) steps.push_back(set_fifo_priority(config.fifo_priority));
+  if (config.timer_slack_ns != 0) steps.push_back(set_timer_slack(config.timer_slack_ns));
   if (!config.cpus.empty()) steps.push_back(set_cpu_affinity(config.cpus));
   return steps;
 }

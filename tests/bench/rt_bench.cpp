@@ -148,18 +148,24 @@ void spsc_round_trip(benchmark::State& state) {
 void periodic_task_jitter(benchmark::State& state) {
   const std::int64_t frequency_hz = state.range(0);
   const std::int64_t ticks = state.range(1);
-  for (auto _ : state) {
-    PeriodicTask task(
-        {.period_ns = kNanosecondsPerSecond / frequency_hz, .budget_ns = kNanosecondsPerSecond / frequency_hz});
-    task.run([&](const Tick& tick) noexcept {
-      if (static_cast<std::int64_t>(tick.index) + 1 == ticks) task.request_stop();
-    });
-    const LatencySummary jitter = task.start_jitter().summary();
-    state.counters["median_us"] = static_cast<double>(jitter.median_ns) / 1e3;
-    state.counters["p99_us"] = static_cast<double>(jitter.p99_ns) / 1e3;
-    state.counters["max_us"] = static_cast<double>(jitter.max_ns) / 1e3;
-    state.counters["misses"] = static_cast<double>(task.counters().deadline_misses);
-  }
+  const std::int64_t timer_slack_ns = state.range(2);
+  // In a thread of its own, so the timer slack does not stick to the
+  // benchmark's main thread.
+  std::thread([&] {
+    if (timer_slack_ns > 0) (void)setup::set_timer_slack(timer_slack_ns);
+    for (auto _ : state) {
+      PeriodicTask task(
+          {.period_ns = kNanosecondsPerSecond / frequency_hz, .budget_ns = kNanosecondsPerSecond / frequency_hz});
+      task.run([&](const Tick& tick) noexcept {
+        if (static_cast<std::int64_t>(tick.index) + 1 == ticks) task.request_stop();
+      });
+      const LatencySummary jitter = task.start_jitter().summary();
+      state.counters["median_us"] = static_cast<double>(jitter.median_ns) / 1e3;
+      state.counters["p99_us"] = static_cast<double>(jitter.p99_ns) / 1e3;
+      state.counters["max_us"] = static_cast<double>(jitter.max_ns) / 1e3;
+      state.counters["misses"] = static_cast<double>(task.counters().deadline_misses);
+    }
+  }).join();
 }
 
 // Throughput in 8-byte items is bimodal on most machines: when the consumer
@@ -193,11 +199,16 @@ BENCHMARK(spsc_round_trip<BoostRing<std::uint64_t>>)
     ->UseRealTime()
     ->Iterations(200000);
 #endif
-// {frequency in Hz, ticks}: 10 s at 10 Hz, 5 s at 1 kHz.
+// {frequency in Hz, ticks, timer slack in ns (0: the kernel's default, 50 us)}:
+// 10 s at 10 Hz, 5 s at 1 kHz, each with the default slack and with the 1 ns
+// that rt::setup gives the tick thread.
 BENCHMARK(periodic_task_jitter)
     ->Name("PeriodicTask/wakeup_jitter")
-    ->Args({10, 100})
-    ->Args({1000, 5000})
+    ->ArgNames({"hz", "ticks", "slack_ns"})
+    ->Args({10, 100, 0})
+    ->Args({10, 100, 1})
+    ->Args({1000, 5000, 0})
+    ->Args({1000, 5000, 1})
     ->Iterations(1)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <malloc.h>
 #include <sched.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -69,6 +70,15 @@ TEST(ProcessSetup, AffinityMovesTheThreadAndRejectsMissingCpus) {
     EXPECT_FALSE(refused.ok);
     EXPECT_NE(refused.detail.find("CPU 4095 does not exist"), std::string::npos) << refused.detail;
   }).join();
+}
+
+TEST(ProcessSetup, TimerSlackIsSetForThisThreadOnly) {
+  std::thread([] {
+    ASSERT_TRUE(set_timer_slack(1).ok);
+    EXPECT_EQ(prctl(PR_GET_TIMERSLACK, 0, 0, 0, 0), 1);
+    EXPECT_FALSE(set_timer_slack(0).ok);
+  }).join();
+  EXPECT_NE(prctl(PR_GET_TIMERSLACK, 0, 0, 0, 0), 1) << "another thread's slack must be untouched";
 }
 
 TEST(ProcessSetup, HeapReserveStaysInTheProcess) {

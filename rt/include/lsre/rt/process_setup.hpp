@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <span>
 #include <string>
 #include <vector>
@@ -40,6 +41,11 @@ SetupStep reserve_heap(std::size_t bytes);
 /// SCHED_FIFO at `priority` (1..99) for the calling thread.
 SetupStep set_fifo_priority(int priority);
 
+/// Sets the calling thread's timer slack, the time the kernel may delay its
+/// timed wake-ups to batch them (50 us by default for normal threads; 0 is
+/// taken as "use the default", so 1 ns is the least).
+SetupStep set_timer_slack(std::int64_t slack_ns);
+
 /// Pins the calling thread to `cpus` (CPU numbers).
 SetupStep set_cpu_affinity(std::span<const int> cpus);
 
@@ -54,8 +60,9 @@ struct ProcessSetupConfig {
 std::vector<SetupStep> prepare_process(const ProcessSetupConfig& config);
 
 struct ThreadSetupConfig {
-  int fifo_priority = 0;  ///< 0: leave the scheduling policy alone
-  std::vector<int> cpus;  ///< empty: leave the affinity alone
+  int fifo_priority = 0;            ///< 0: leave the scheduling policy alone
+  std::vector<int> cpus;            ///< empty: leave the affinity alone
+  std::int64_t timer_slack_ns = 1;  ///< 0: leave the timer slack alone
 };
 
 /// The per-thread steps for the calling thread.
