@@ -27,6 +27,7 @@ struct SchedulerBenchOptions {
   double work_ms = 1.0;
   int priority = 0;
   int cpu = -1;
+  std::int64_t timer_slack_ns = 1;
   bool lock_memory = false;
   bool require_realtime = false;
   bool fail_on_miss = false;
@@ -104,8 +105,9 @@ int run(const SchedulerBenchOptions& options) {
 
   rt::setup::ThreadSetupConfig thread_config;
   thread_config.fifo_priority = options.priority;
+  thread_config.timer_slack_ns = options.timer_slack_ns;
   if (options.cpu >= 0) thread_config.cpus = {options.cpu};
-  std::printf("tick thread set-up:%s\n", options.priority == 0 && options.cpu < 0 ? " (none asked)" : "");
+  std::printf("tick thread set-up:\n");
   setup_ok = print_steps(rt::setup::configure_current_thread(thread_config)) && setup_ok;
   std::fflush(stdout);
 
@@ -156,6 +158,9 @@ void add_bench_scheduler_command(CLI::App& bench, int& exit_code) {
   command->add_option("--priority", options->priority, "SCHED_FIFO priority of the tick thread (0: none)")
       ->check(CLI::Range(0, 99));
   command->add_option("--cpu", options->cpu, "Pin the tick thread to this CPU (-1: no pinning)")->capture_default_str();
+  command->add_option("--timer-slack-ns", options->timer_slack_ns, "Timer slack of the tick thread (0: kernel default)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   command->add_flag("--lock-memory", options->lock_memory, "mlockall before running, as lsred does");
   command->add_flag("--require-realtime", options->require_realtime, "Exit 2 when any set-up step fails");
   command->add_flag("--fail-on-miss", options->fail_on_miss, "Exit 1 when any deadline is missed");
