@@ -124,9 +124,9 @@ int run(const SchedulerBenchOptions& options) {
     heartbeat.beat();
     if (tick.index + 1 == total_ticks) task->request_stop();
   });
+  watchdog.stop();  // first: the task has stopped beating on purpose
   finished.store(true);
   reporter.join();
-  watchdog.stop();
 
   const rt::PeriodicTaskCounters counters = task->counters();
   std::printf("\n  %-14s %10s %10s %10s %10s   (microseconds)\n", "", "median", "p99", "p99.9", "max");
