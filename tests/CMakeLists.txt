@@ -22,3 +22,16 @@ target_link_libraries(rt_tests PRIVATE lsre::rt lsre_allocation_counter GTest::g
 gtest_discover_tests(rt_tests PROPERTIES LABELS rt DISCOVERY_TIMEOUT 60)
 
 add_subdirectory(bench)
+
+# The `lsre` command, run as a user would run it.
+add_test(NAME lsre.bench_scheduler.runs_every_tick
+  COMMAND lsre bench scheduler --period-ms 10 --seconds 0.3 --work-ms 0)
+set_tests_properties(lsre.bench_scheduler.runs_every_tick PROPERTIES
+  LABELS tools PASS_REGULAR_EXPRESSION "ticks 30, overruns 0")
+add_test(NAME lsre.bench_scheduler.exits_1_on_a_missed_deadline
+  COMMAND sh -c "$<TARGET_FILE:lsre> bench scheduler --period-ms 10 --seconds 0.2 --work-ms 15 --fail-on-miss; test $? -eq 1")
+set_tests_properties(lsre.bench_scheduler.exits_1_on_a_missed_deadline PROPERTIES LABELS tools)
+add_test(NAME lsre.bench_scheduler.refuses_a_budget_above_the_period
+  COMMAND lsre bench scheduler --period-ms 10 --budget-ms 20)
+set_tests_properties(lsre.bench_scheduler.refuses_a_budget_above_the_period PROPERTIES
+  LABELS tools PASS_REGULAR_EXPRESSION "--budget-ms: must not exceed --period-ms")
