@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -72,26 +73,35 @@ SetupStep lock_memory() {
 SetupStep keep_heap() {
   const bool trim_off = mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max()) == 1;
   const bool mmap_off = mallopt(M_MMAP_MAX, 0) == 1;
-  if (trim_off && mmap_off) return succeeded("keep heap", "M_TRIM_THRESHOLD=max, M_MMAP_MAX=0");
+  // One arena for all threads: otherwise a thread's first malloc opens a new,
+  // unfaulted arena and the pre-faulted reserve of the main arena is no help.
+  const bool one_arena = mallopt(M_ARENA_MAX, 1) == 1;
+  if (trim_off && mmap_off && one_arena) {
+    return succeeded("keep heap", "M_TRIM_THRESHOLD=max, M_MMAP_MAX=0, M_ARENA_MAX=1");
+  }
   return failed("keep heap", std::string("mallopt refused") + (trim_off ? "" : " M_TRIM_THRESHOLD") +
-                                 (mmap_off ? "" : " M_MMAP_MAX"));
+                                 (mmap_off ? "" : " M_MMAP_MAX") + (one_arena ? "" : " M_ARENA_MAX"));
 }
 
 // Not inlined, so the compiler cannot drop the touched array as unused.
 __attribute__((noinline)) SetupStep prefault_stack(std::size_t bytes) {
-  // The calling thread's own stack size: RLIMIT_STACK for the main thread,
-  // the pthread attribute for the others.
+  // What is left of the calling thread's stack below this frame (stacks grow
+  // down): the pthread attribute gives the stack's lowest address.
   pthread_attr_t attributes;
+  void* stack_lowest = nullptr;
   std::size_t stack_size = 0;
-  void* stack_base = nullptr;
   if (pthread_getattr_np(pthread_self(), &attributes) == 0) {
-    pthread_attr_getstack(&attributes, &stack_base, &stack_size);
+    pthread_attr_getstack(&attributes, &stack_lowest, &stack_size);
     pthread_attr_destroy(&attributes);
   }
-  constexpr std::size_t kHeadroom = 64 * 1024;  // for the frames already on the stack
-  if (stack_size < kHeadroom || bytes > stack_size - kHeadroom) {
-    return failed("pre-fault stack", std::to_string(bytes) + " bytes requested, this thread's stack limit is " +
-                                         std::to_string(stack_size) + " bytes (ulimit -s for the main thread)");
+  const auto frame = reinterpret_cast<std::uintptr_t>(__builtin_frame_address(0));
+  const auto lowest = reinterpret_cast<std::uintptr_t>(stack_lowest);
+  const std::size_t remaining = frame > lowest ? frame - lowest : 0;
+  constexpr std::size_t kHeadroom = 64 * 1024;  // for the calls made below this frame later
+  if (remaining < kHeadroom || bytes > remaining - kHeadroom) {
+    return failed("pre-fault stack", std::to_string(bytes) + " bytes requested, " + std::to_string(remaining) +
+                                         " bytes of stack are left below this frame (64 KiB kept as headroom; "
+                                         "ulimit -s sets the main thread's stack)");
   }
   volatile unsigned char* stack = static_cast<volatile unsigned char*>(alloca(bytes));
   const long page = sysconf(_SC_PAGESIZE);

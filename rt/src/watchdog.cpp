@@ -37,7 +37,9 @@ void Watchdog::start() {
 
 void Watchdog::stop() noexcept {
   stop_requested_.store(true, std::memory_order_relaxed);
-  if (thread_.joinable()) thread_.join();
+  // From a callback (the watchdog thread itself) joining would deadlock: the
+  // flag alone ends the loop once the callback returns; the destructor joins.
+  if (thread_.joinable() && thread_.get_id() != std::this_thread::get_id()) thread_.join();
 }
 
 void Watchdog::check(std::int64_t now_ns) {

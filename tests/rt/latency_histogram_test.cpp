@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <memory>
 #include <random>
 #include <thread>
@@ -45,6 +46,7 @@ TEST(LatencyHistogram, QuantilesOfAKnownDistribution) {
   EXPECT_TRUE(within_bucket(summary.p99_ns, 9'900'000)) << summary.p99_ns;
   EXPECT_TRUE(within_bucket(summary.p999_ns, 9'990'000)) << summary.p999_ns;
   EXPECT_EQ(histogram.quantile_ns(1.0), 10'000'000) << "capped at the largest sample";
+  EXPECT_EQ(histogram.quantile_ns(std::nan("")), histogram.quantile_ns(0.0));
 }
 
 TEST(LatencyHistogram, NegativeDurationsCountAsZero) {
@@ -69,6 +71,7 @@ TEST(LatencyHistogram, ReaderDuringRecordingSeesMonotonicCountsAndFinalTotal) {
     if (summary.count < previous) ++went_back;
     previous = summary.count;
     if (summary.count > 0 && (summary.median_ns < 0 || summary.max_ns > 4999)) ++went_back;
+    if (summary.median_ns > summary.p99_ns || summary.p99_ns > summary.p999_ns) ++went_back;
   }
   writer.join();
   EXPECT_EQ(went_back, 0U);

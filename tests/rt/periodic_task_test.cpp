@@ -5,9 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <cstdlib>
 #include <set>
 #include <stdexcept>
+#include <thread>
 #include <vector>
 
 namespace lsre::rt {
@@ -86,6 +89,28 @@ TEST(PeriodicTask, TickCarriesItsBudgetEndAndDeadline) {
   });
   EXPECT_EQ(seen.budget_end_ns - seen.release_ns, 5 * kMillisecond);
   EXPECT_EQ(seen.deadline_ns - seen.release_ns, 20 * kMillisecond);
+}
+
+TEST(PeriodicTask, AStopDuringTheSleepRunsNoFurtherTick) {
+  PeriodicTask task({.period_ns = 200 * kMillisecond, .budget_ns = 200 * kMillisecond});
+  std::atomic<int> bodies{0};
+  std::thread stopper;
+  task.run([&](const Tick& tick) noexcept {
+    bodies.fetch_add(1);
+    if (tick.index == 0) {
+      stopper = std::thread([&task] {
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));  // while run() sleeps
+        task.request_stop();
+      });
+    }
+  });
+  stopper.join();
+  EXPECT_EQ(bodies.load(), 1);
+  EXPECT_EQ(task.counters().ticks, 1U);
+
+  // The task can run again after it returned.
+  task.run([&](const Tick&) noexcept { task.request_stop(); });
+  EXPECT_EQ(task.counters().ticks, 2U);
 }
 
 TEST(PeriodicTask, RefusesABadConfiguration) {

@@ -4,12 +4,18 @@
 
 #include <gtest/gtest.h>
 #include <malloc.h>
+#include <pthread.h>
 #include <sched.h>
 #include <sys/prctl.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <thread>
+#include <vector>
 
 namespace lsre::rt::setup {
 namespace {
@@ -101,11 +107,87 @@ TEST(ProcessSetup, HeapReserveStaysInTheProcess) {
   EXPECT_EQ(WEXITSTATUS(status), 0);
 }
 
+/// The measurement of the test below, in a process with no thread and no
+/// malloc arena but the main one yet (as at the daemon's start): returns the
+/// page faults a second thread takes for 1 MiB of mallocs after the reserve.
+long faults_of_a_new_thread_after_reserving() {
+  if (!keep_heap().ok || !reserve_heap(16 * 1024 * 1024).ok) return -1;
+  long faults = -1;
+  std::thread([&faults] {
+    std::vector<void*> blocks(64);  // before measuring: its own pages fault
+    rusage before{};
+    getrusage(RUSAGE_THREAD, &before);
+    for (void*& block : blocks) {
+      block = std::malloc(16 * 1024);
+      std::memset(block, 1, 16 * 1024);
+    }
+    rusage after{};
+    getrusage(RUSAGE_THREAD, &after);
+    for (void* block : blocks) std::free(block);
+    faults = after.ru_minflt - before.ru_minflt;
+  }).join();
+  return faults;
+}
+
+TEST(ProcessSetup, HeapReserveServesOtherThreadsWithoutPageFaults) {
+  if (kSanitizerShadowMemory) GTEST_SKIP() << "ASan/TSan replace glibc's malloc, which mallopt configures";
+  if (std::getenv("LSRE_FRESH_PROCESS") != nullptr) {
+    const long faults = faults_of_a_new_thread_after_reserving();
+    std::printf("page faults in the new thread: %ld\n", faults);
+    // Without one arena a new thread gets a fresh, unfaulted arena: about one
+    // fault per 4 KiB page, 256 here.
+    std::exit(faults >= 0 && faults < 8 ? 0 : 1);
+  }
+  // Earlier tests of this binary made threads and with them arenas, so the
+  // check runs in a fresh copy of the binary.
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    setenv("LSRE_FRESH_PROCESS", "1", 1);
+    execl("/proc/self/exe", "rt_tests", "--gtest_filter=ProcessSetup.HeapReserveServesOtherThreadsWithoutPageFaults",
+          static_cast<char*>(nullptr));
+    _exit(2);
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+}
+
 TEST(ProcessSetup, PrefaultStackRefusesMoreThanTheStackLimit) {
   EXPECT_TRUE(prefault_stack(256 * 1024).ok);
   const SetupStep step = prefault_stack(std::size_t{1} << 40);
   EXPECT_FALSE(step.ok);
-  EXPECT_NE(step.detail.find("stack limit"), std::string::npos) << step.detail;
+  EXPECT_NE(step.detail.find("left below this frame"), std::string::npos) << step.detail;
+}
+
+/// Uses 128 KiB of stack, then asks for `bytes` more below it.
+__attribute__((noinline)) bool prefault_from_deep_frame(std::size_t bytes) {
+  volatile unsigned char deep[128 * 1024];
+  deep[0] = 1;
+  deep[sizeof(deep) - 1] = 1;
+  return prefault_stack(bytes).ok && deep[0] == 1;
+}
+
+TEST(ProcessSetup, PrefaultStackCountsOnlyTheStackLeftBelowTheCaller) {
+  // A 256 KiB thread, 128 KiB deep: 100 KiB fits in the whole stack but not
+  // below the frame with headroom; it must be refused, not overflow.
+  pthread_attr_t attributes;
+  pthread_attr_init(&attributes);
+  pthread_attr_setstacksize(&attributes, 256 * 1024);
+  pthread_t thread;
+  static bool result = true;
+  ASSERT_EQ(pthread_create(
+                &thread, &attributes,
+                [](void*) -> void* {
+                  result = prefault_from_deep_frame(100 * 1024);
+                  return nullptr;
+                },
+                nullptr),
+            0);
+  pthread_join(thread, nullptr);
+  pthread_attr_destroy(&attributes);
+  EXPECT_FALSE(result);
 }
 
 TEST(ProcessSetup, PrepareProcessRunsEveryRequestedStep) {

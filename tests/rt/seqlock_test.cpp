@@ -44,8 +44,19 @@ TEST(Seqlock, ReadersNeverSeeTornOrOlderValues) {
   std::uint64_t torn = 0;
   std::uint64_t went_back = 0;
   std::uint64_t previous = 0;
+  std::uint64_t bounded_reads_given_up = 0;
   while (!writer_done.load(std::memory_order_acquire)) {
-    const test::CheckedValue value = seqlock.load();
+    // Every other read uses the bounded form a real-time reader uses.
+    test::CheckedValue value;
+    if (reads % 2 == 0) {
+      value = seqlock.load();
+    } else if (auto attempt = seqlock.try_load(4)) {
+      value = *attempt;
+    } else {
+      ++bounded_reads_given_up;
+      ++reads;
+      continue;
+    }
     if (!test::is_consistent(value)) ++torn;
     if (value.sequence < previous) ++went_back;
     previous = value.sequence;
@@ -55,6 +66,7 @@ TEST(Seqlock, ReadersNeverSeeTornOrOlderValues) {
   const test::CheckedValue final_value = seqlock.load();
 
   EXPECT_GT(reads, 100U);
+  RecordProperty("bounded_reads_given_up", static_cast<int>(bounded_reads_given_up));
   EXPECT_EQ(torn, 0U);
   EXPECT_EQ(went_back, 0U);
   EXPECT_EQ(final_value.sequence, last_written);

@@ -52,6 +52,16 @@ TEST(SpscRing, MovesMoveOnlyElements) {
   EXPECT_EQ(*out, 7);
 }
 
+TEST(SpscRing, AFailedPushLeavesTheValueWithTheCaller) {
+  SpscRing<std::unique_ptr<int>, 2> ring;
+  ASSERT_TRUE(ring.try_push(std::make_unique<int>(1)));
+  ASSERT_TRUE(ring.try_push(std::make_unique<int>(2)));
+  auto third = std::make_unique<int>(3);
+  EXPECT_FALSE(ring.try_push(std::move(third)));
+  ASSERT_NE(third, nullptr) << "a refused push must not consume the value";
+  EXPECT_EQ(*third, 3);
+}
+
 TEST(SpscRing, TwoThreadsLoseDuplicateAndReorderNothing) {
   auto ring = std::make_unique<SpscRing<test::CheckedValue, 64>>();
   std::atomic<bool> producer_done{false};

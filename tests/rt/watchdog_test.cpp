@@ -116,6 +116,23 @@ TEST(Watchdog, SupervisorThreadCatchesATaskThatStopsBeating) {
   watchdog.stop();
 }
 
+TEST(Watchdog, StopCalledFromItsOwnCallbackEndsTheThread) {
+  Watchdog* self = nullptr;
+  std::atomic<int> keep_alives{0};
+  Watchdog watchdog({.check_period_ns = kMillisecond}, {}, [&] {
+    if (keep_alives.fetch_add(1) == 2) self->stop();
+  });
+  self = &watchdog;
+  watchdog.start();
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+  while (keep_alives.load() < 3 && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  EXPECT_EQ(keep_alives.load(), 3) << "the supervisor must end after the callback that stopped it";
+  watchdog.stop();  // joins; must not hang or terminate
+}
+
 TEST(Watchdog, RefusesLateOrInvalidRegistration) {
   Watchdog watchdog({}, {}, {});
   EXPECT_THROW(watchdog.register_task("zero", 0), std::invalid_argument);

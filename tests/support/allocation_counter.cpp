@@ -59,6 +59,8 @@ void* __libc_malloc(std::size_t size);
 void* __libc_calloc(std::size_t count, std::size_t size);
 void* __libc_realloc(void* pointer, std::size_t size);
 void* __libc_memalign(std::size_t alignment, std::size_t size);
+void* __libc_valloc(std::size_t size);
+void* __libc_pvalloc(std::size_t size);
 
 void* malloc(std::size_t size) {
   count_allocation();
@@ -81,8 +83,22 @@ void* memalign(std::size_t alignment, std::size_t size) {
 }
 
 void* aligned_alloc(std::size_t alignment, std::size_t size) {
+  if (alignment == 0 || (alignment & (alignment - 1)) != 0) {
+    errno = EINVAL;
+    return nullptr;
+  }
   count_allocation();
   return __libc_memalign(alignment, size);
+}
+
+void* valloc(std::size_t size) {
+  count_allocation();
+  return __libc_valloc(size);
+}
+
+void* pvalloc(std::size_t size) {
+  count_allocation();
+  return __libc_pvalloc(size);
 }
 
 int posix_memalign(void** result, std::size_t alignment, std::size_t size) {

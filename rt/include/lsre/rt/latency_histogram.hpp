@@ -6,10 +6,12 @@
 // power of two, so a reported quantile is at most 1/16 (6.25 %) above the true
 // value, over the whole int64 range, in 976 counters (7.6 KiB, no heap).
 //
-// Memory ordering: every counter is a relaxed atomic. A reader running during
-// recording sees each counter at some recent value; its quantiles describe a
-// set of samples that existed at some instant, give or take the samples
-// recorded while it was summing. No reader can stall the writer.
+// Memory ordering: a sample updates max and sum (relaxed), then its bucket
+// count (release); a reader acquires the counts, then reads max and sum, so
+// every sample it counts is covered by the max it reports. A summary is
+// computed from one pass over the counts: its quantiles and count agree with
+// each other, give or take samples recorded during that pass. No reader can
+// stall a writer.
 #pragma once
 
 #include <array>
@@ -32,31 +34,39 @@ struct LatencySummary {
 
 class LatencyHistogram {
  public:
+  static constexpr int kSubBucketBits = 4;
+  static constexpr std::size_t kSubBuckets = std::size_t{1} << kSubBucketBits;
+  static constexpr std::size_t kBucketCount = kSubBuckets + (64 - kSubBucketBits) * kSubBuckets;
+
   LatencyHistogram() noexcept = default;
   LatencyHistogram(const LatencyHistogram&) = delete;
   LatencyHistogram& operator=(const LatencyHistogram&) = delete;
 
-  /// Records one duration; a negative one counts as 0. Wait-free, any thread.
+  /// Records one duration; a negative one counts as 0. Lock-free, any thread.
   void record(std::int64_t duration_ns) noexcept {
     const std::uint64_t value = duration_ns < 0 ? 0 : static_cast<std::uint64_t>(duration_ns);
-    counts_[bucket_of(value)].fetch_add(1, std::memory_order_relaxed);
-    sum_ns_.fetch_add(value, std::memory_order_relaxed);
     std::uint64_t seen_max = max_ns_.load(std::memory_order_relaxed);
     while (value > seen_max && !max_ns_.compare_exchange_weak(seen_max, value, std::memory_order_relaxed)) {
     }
+    sum_ns_.fetch_add(value, std::memory_order_relaxed);
+    // Release: a reader that acquires this count also sees the max and sum
+    // that include the sample, so a quantile is never capped below it.
+    counts_[bucket_of(value)].fetch_add(1, std::memory_order_release);
   }
 
   /// Samples recorded so far.
   [[nodiscard]] std::uint64_t count() const noexcept;
 
   /// The smallest bucket upper bound at or below which at least a fraction
-  /// `quantile` (0..1) of samples lie, capped at the largest sample; 0 when empty.
+  /// `quantile` (0..1; NaN counts as 0) of samples lie, capped at the largest
+  /// sample; 0 when empty.
   [[nodiscard]] std::int64_t quantile_ns(double quantile) const noexcept;
 
   [[nodiscard]] std::int64_t max_ns() const noexcept {
     return static_cast<std::int64_t>(max_ns_.load(std::memory_order_relaxed));
   }
 
+  /// Count, mean, median, p99, p99.9 and max from one pass over the counts.
   [[nodiscard]] LatencySummary summary() const noexcept;
 
   /// Bucket index of a value, and the largest value of a bucket: public so
@@ -75,11 +85,14 @@ class LatencyHistogram {
     return ((sub_bucket + 1) << shift) - 1;
   }
 
-  static constexpr int kSubBucketBits = 4;
-  static constexpr std::size_t kSubBuckets = std::size_t{1} << kSubBucketBits;
-  static constexpr std::size_t kBucketCount = kSubBuckets + (64 - kSubBucketBits) * kSubBuckets;
-
  private:
+  using Snapshot = std::array<std::uint64_t, kBucketCount>;
+
+  /// Copies every count (acquire) into `counts` and returns their total.
+  std::uint64_t take_snapshot(Snapshot& counts) const noexcept;
+  /// The quantile of a snapshot; the max is read after the snapshot was taken.
+  std::int64_t quantile_of(const Snapshot& counts, std::uint64_t total, double quantile) const noexcept;
+
   std::array<std::atomic<std::uint64_t>, kBucketCount> counts_{};
   std::atomic<std::uint64_t> sum_ns_{0};
   std::atomic<std::uint64_t> max_ns_{0};

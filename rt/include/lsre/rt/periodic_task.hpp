@@ -60,15 +60,20 @@ class PeriodicTask {
   void run(Body&& body) noexcept {
     static_assert(noexcept(body(std::declval<const Tick&>())), "the tick body must be noexcept");
     std::int64_t release = monotonic_now_ns() + config_.period_ns;
-    for (std::uint64_t index = 0; !stop_requested_.load(std::memory_order_relaxed); ++index) {
+    for (std::uint64_t index = 0;; ++index) {
       sleep_until_ns(release);
+      // Checked after the sleep: a stop asked for while sleeping runs no tick.
+      if (stop_requested_.load(std::memory_order_relaxed)) break;
       const Tick tick = make_tick(index, release, monotonic_now_ns());
       body(tick);
       release = finish_tick(tick, monotonic_now_ns());
     }
+    stop_requested_.store(false, std::memory_order_relaxed);  // run() may be called again
   }
 
-  /// Makes run() return after the tick in progress. Any thread, any time.
+  /// Makes run() return after the tick in progress, or at its next wake-up
+  /// without running a tick. Any thread; a stop asked for before run() makes
+  /// it return at its first wake-up.
   void request_stop() noexcept { stop_requested_.store(true, std::memory_order_relaxed); }
 
   [[nodiscard]] PeriodicTaskCounters counters() const noexcept;

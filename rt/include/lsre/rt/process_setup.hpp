@@ -25,9 +25,10 @@ struct SetupStep {
 /// mlockall(MCL_CURRENT | MCL_FUTURE): no page of the process is ever swapped out.
 SetupStep lock_memory();
 
-/// mallopt: never return heap memory to the kernel (M_TRIM_THRESHOLD) and never
-/// serve allocations by mmap (M_MMAP_MAX = 0), so memory freed after start-up
-/// is reused without page faults.
+/// mallopt: never return heap memory to the kernel (M_TRIM_THRESHOLD), never
+/// serve allocations by mmap (M_MMAP_MAX = 0), and serve every thread from the
+/// main arena (M_ARENA_MAX = 1), so memory freed after start-up is reused
+/// without page faults, on any thread.
 SetupStep keep_heap();
 
 /// Touches `bytes` of the calling thread's stack, so later calls that deep do

@@ -39,23 +39,23 @@ class Seqlock {
     sequence_.store(sequence + 2, std::memory_order_release);
   }
 
-  /// One attempt at a consistent copy; empty when a write was in progress.
-  [[nodiscard]] std::optional<T> try_load() const noexcept {
-    const std::uint64_t before = sequence_.load(std::memory_order_acquire);
-    if (before & 1U) return std::nullopt;
-    const T value = payload_.load();
-    std::atomic_thread_fence(std::memory_order_acquire);
-    const std::uint64_t after = sequence_.load(std::memory_order_relaxed);
-    if (before != after) return std::nullopt;
-    return value;
+  /// Up to `attempts` tries at a consistent copy; empty when a write was in
+  /// progress each time. The form for a real-time reader: it never waits on
+  /// the writer, which may be preempted mid-write by that very reader.
+  [[nodiscard]] std::optional<T> try_load(unsigned attempts = 1) const noexcept {
+    for (unsigned attempt = 0; attempt < attempts; ++attempt) {
+      if (auto value = try_load_once()) return value;
+      cpu_relax();
+    }
+    return std::nullopt;
   }
 
-  /// A consistent copy, retrying while the writer is mid-write. The writer
-  /// holds the odd sequence only for the few stores of one copy, so the wait
-  /// is bounded by that, not by anything the writer's thread might block on.
+  /// A consistent copy, retrying while the writer is mid-write. Only for a
+  /// reader that cannot starve the writer: a SCHED_FIFO reader on the writer's
+  /// CPU could spin forever while the preempted writer holds an odd sequence.
   [[nodiscard]] T load() const noexcept {
     for (;;) {
-      if (auto value = try_load()) return *value;
+      if (auto value = try_load_once()) return *value;
       cpu_relax();
     }
   }
@@ -65,6 +65,16 @@ class Seqlock {
   [[nodiscard]] std::uint64_t version() const noexcept { return sequence_.load(std::memory_order_acquire) / 2; }
 
  private:
+  [[nodiscard]] std::optional<T> try_load_once() const noexcept {
+    const std::uint64_t before = sequence_.load(std::memory_order_acquire);
+    if (before & 1U) return std::nullopt;
+    const T value = payload_.load();
+    std::atomic_thread_fence(std::memory_order_acquire);
+    const std::uint64_t after = sequence_.load(std::memory_order_relaxed);
+    if (before != after) return std::nullopt;
+    return value;
+  }
+
   alignas(kCacheLineSize) std::atomic<std::uint64_t> sequence_{0};
   RelaxedAtomicCopy<T> payload_;
 };

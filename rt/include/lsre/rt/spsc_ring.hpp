@@ -19,6 +19,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <type_traits>
+#include <utility>
 
 #include "lsre/rt/cache_line.hpp"
 
@@ -35,17 +36,12 @@ class SpscRing {
   SpscRing(const SpscRing&) = delete;
   SpscRing& operator=(const SpscRing&) = delete;
 
-  /// Producer: appends `value`; false (and nothing changed) when full.
-  bool try_push(T value) noexcept {
-    const std::uint64_t write = write_index_.load(std::memory_order_relaxed);
-    if (write - cached_read_index_ == N) {
-      cached_read_index_ = read_index_.load(std::memory_order_acquire);
-      if (write - cached_read_index_ == N) return false;
-    }
-    slots_[write & kMask] = std::move(value);
-    write_index_.store(write + 1, std::memory_order_release);
-    return true;
-  }
+  /// Producer: appends a copy of `value`; false when full.
+  bool try_push(const T& value) noexcept(std::is_nothrow_copy_assignable_v<T>) { return push(value); }
+
+  /// Producer: appends `value`, moving from it only when there is room: on
+  /// false the caller still holds it and may retry.
+  bool try_push(T&& value) noexcept { return push(std::move(value)); }
 
   /// Consumer: moves the oldest element into `out`; false when empty.
   bool try_pop(T& out) noexcept {
@@ -62,8 +58,10 @@ class SpscRing {
   /// Elements in the ring at some instant during the call; exact only when
   /// called by one side while the other is idle.
   [[nodiscard]] std::size_t size_approx() const noexcept {
-    const std::uint64_t read = read_index_.load(std::memory_order_acquire);
+    // The write index first: the read index loaded after it can only be
+    // newer, so the difference never exceeds N (it may go below 0: clamped).
     const std::uint64_t write = write_index_.load(std::memory_order_acquire);
+    const std::uint64_t read = read_index_.load(std::memory_order_acquire);
     return write >= read ? static_cast<std::size_t>(write - read) : 0;
   }
 
@@ -71,6 +69,18 @@ class SpscRing {
 
  private:
   static constexpr std::uint64_t kMask = N - 1;
+
+  template <typename U>
+  bool push(U&& value) {
+    const std::uint64_t write = write_index_.load(std::memory_order_relaxed);
+    if (write - cached_read_index_ == N) {
+      cached_read_index_ = read_index_.load(std::memory_order_acquire);
+      if (write - cached_read_index_ == N) return false;
+    }
+    slots_[write & kMask] = std::forward<U>(value);
+    write_index_.store(write + 1, std::memory_order_release);
+    return true;
+  }
 
   alignas(kCacheLineSize) std::atomic<std::uint64_t> write_index_{0};
   alignas(kCacheLineSize) std::uint64_t cached_read_index_ = 0;  // producer's private copy

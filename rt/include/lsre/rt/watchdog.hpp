@@ -60,6 +60,7 @@ class Watchdog {
   /// Starts the supervisor thread; every task's timeout counts from now.
   void start();
   /// Stops and joins the supervisor thread (also done by the destructor).
+  /// Called from a callback, it only asks the thread to end.
   void stop() noexcept;
 
   /// One supervision pass at time `now_ns`: what the thread does every check
