@@ -5,6 +5,12 @@
 #include <utility>
 
 namespace lsre::rt {
+namespace {
+// The watchdog whose supervisor runs on this thread, if any: lets stop() know
+// it was called from a callback without touching thread_, which start() may
+// still be assigning when the supervisor first runs.
+thread_local const Watchdog* supervising_here = nullptr;
+}  // namespace
 
 Watchdog::Watchdog(const WatchdogConfig& config, FaultCallback on_fault, KeepAliveHook keep_alive)
     : config_(config), on_fault_(std::move(on_fault)), keep_alive_(std::move(keep_alive)) {
@@ -39,7 +45,8 @@ void Watchdog::stop() noexcept {
   stop_requested_.store(true, std::memory_order_relaxed);
   // From a callback (the watchdog thread itself) joining would deadlock: the
   // flag alone ends the loop once the callback returns; the destructor joins.
-  if (thread_.joinable() && thread_.get_id() != std::this_thread::get_id()) thread_.join();
+  if (supervising_here == this) return;
+  if (thread_.joinable()) thread_.join();
 }
 
 void Watchdog::check(std::int64_t now_ns) {
@@ -60,6 +67,7 @@ void Watchdog::check(std::int64_t now_ns) {
 // A callback that throws here ends the process (noexcept): a broken watchdog
 // must not keep feeding systemd's keep-alive.
 void Watchdog::supervise() noexcept {
+  supervising_here = this;
   std::int64_t next_check = monotonic_now_ns() + config_.check_period_ns;
   while (!stop_requested_.load(std::memory_order_relaxed)) {
     sleep_until_ns(next_check);

@@ -161,26 +161,26 @@ TEST(ProcessSetup, PrefaultStackRefusesMoreThanTheStackLimit) {
   EXPECT_NE(step.detail.find("left below this frame"), std::string::npos) << step.detail;
 }
 
-/// Uses 128 KiB of stack, then asks for `bytes` more below it.
+/// Uses 512 KiB of stack, then asks for `bytes` more below it.
 __attribute__((noinline)) bool prefault_from_deep_frame(std::size_t bytes) {
-  volatile unsigned char deep[128 * 1024];
+  volatile unsigned char deep[512 * 1024];
   deep[0] = 1;
   deep[sizeof(deep) - 1] = 1;
   return prefault_stack(bytes).ok && deep[0] == 1;
 }
 
 TEST(ProcessSetup, PrefaultStackCountsOnlyTheStackLeftBelowTheCaller) {
-  // A 256 KiB thread, 128 KiB deep: 100 KiB fits in the whole stack but not
-  // below the frame with headroom; it must be refused, not overflow.
+  // An 8 MiB thread, 512 KiB deep: 7.75 MiB fits in the whole stack less the
+  // headroom, but not below the frame; it must be refused, not overflow.
   pthread_attr_t attributes;
   pthread_attr_init(&attributes);
-  pthread_attr_setstacksize(&attributes, 256 * 1024);
+  pthread_attr_setstacksize(&attributes, 8 * 1024 * 1024);
   pthread_t thread;
   static bool result = true;
   ASSERT_EQ(pthread_create(
                 &thread, &attributes,
                 [](void*) -> void* {
-                  result = prefault_from_deep_frame(100 * 1024);
+                  result = prefault_from_deep_frame(7936 * 1024);
                   return nullptr;
                 },
                 nullptr),
