@@ -1,0 +1,190 @@
+// ModelMetadata's JSON form (see model_metadata.hpp). Every key is required,
+// so a file written by another version fails loudly instead of loading with
+// guessed values.
+#include "lsre/models/model_metadata.hpp"
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+namespace lsre::models {
+namespace {
+
+using nlohmann::json;
+
+constexpr int kFormatVersion = 1;
+
+[[noreturn]] void fail(const std::string& key, const std::string& problem) {
+  throw ModelFileError("metadata: " + key + " " + problem);
+}
+
+const json& member(const json& object, const std::string& parent, const std::string& key) {
+  const std::string path = parent.empty() ? key : parent + "." + key;
+  if (!object.is_object()) fail(parent, "must be an object");
+  const auto found = object.find(key);
+  if (found == object.end()) fail(path, "is missing");
+  return *found;
+}
+
+template <typename T>
+T value_of(const json& object, const std::string& parent, const std::string& key) {
+  const json& node = member(object, parent, key);
+  const std::string path = parent.empty() ? key : parent + "." + key;
+  if constexpr (std::is_same_v<T, std::string>) {
+    if (!node.is_string()) fail(path, "must be a string");
+  } else if constexpr (std::is_same_v<T, int>) {
+    if (!node.is_number_integer()) fail(path, "must be an integer");
+  } else {
+    if (!node.is_number()) fail(path, "must be a number");
+    if (!std::isfinite(node.get<double>())) fail(path, "must be finite");
+  }
+  return node.get<T>();
+}
+
+template <typename T>
+std::vector<T> list_of(const json& object, const std::string& parent, const std::string& key, std::size_t size) {
+  const json& node = member(object, parent, key);
+  const std::string path = parent + "." + key;
+  if (!node.is_array()) fail(path, "must be a list");
+  if (size != 0 && node.size() != size) {
+    fail(path, "must have " + std::to_string(size) + " entries, has " + std::to_string(node.size()));
+  }
+  std::vector<T> values;
+  for (const json& entry : node) {
+    if constexpr (std::is_same_v<T, std::string>) {
+      if (!entry.is_string()) fail(path, "must hold strings");
+    } else if constexpr (std::is_same_v<T, int>) {
+      if (!entry.is_number_integer()) fail(path, "must hold integers");
+    } else {
+      if (!entry.is_number() || !std::isfinite(entry.get<double>())) fail(path, "must hold finite numbers");
+    }
+    values.push_back(entry.get<T>());
+  }
+  return values;
+}
+
+ModelArchitecture architecture_from(const json& node) {
+  const std::string at = "architecture";
+  ModelArchitecture a;
+  a.views = list_of<std::string>(node, at, "views", 0);
+  a.image_size = value_of<int>(node, at, "image_size");
+  a.channels = list_of<int>(node, at, "channels", 0);
+  a.kernel = value_of<int>(node, at, "kernel");
+  a.stride = value_of<int>(node, at, "stride");
+  a.ego_dim = value_of<int>(node, at, "ego_dim");
+  a.action_dim = value_of<int>(node, at, "action_dim");
+  a.embed = value_of<int>(node, at, "embed");
+  a.deter = value_of<int>(node, at, "deter");
+  a.stoch = value_of<int>(node, at, "stoch");
+  a.hidden = value_of<int>(node, at, "hidden");
+  a.classifier_hidden = list_of<int>(node, at, "classifier_hidden", 0);
+  if (const std::string problem = a.problem(); !problem.empty()) fail(at, "is not a valid model: " + problem);
+  return a;
+}
+
+void check_std(const std::vector<float>& values, const std::string& key) {
+  for (float value : values) {
+    if (!(value > 0.0F)) fail("normalisation." + key, "must be positive, got " + std::to_string(value));
+  }
+}
+
+}  // namespace
+
+ModelMetadata ModelMetadata::with_identity_normalisation(const ModelArchitecture& architecture) {
+  ModelMetadata metadata;
+  metadata.architecture = architecture;
+  const auto ego = static_cast<std::size_t>(architecture.ego_dim);
+  const auto action = static_cast<std::size_t>(architecture.action_dim);
+  metadata.normalisation = {std::vector<float>(ego, 0.0F), std::vector<float>(ego, 1.0F),
+                            std::vector<float>(action, 0.0F), std::vector<float>(action, 1.0F)};
+  return metadata;
+}
+
+std::string metadata_to_json(const ModelMetadata& m) {
+  const ModelArchitecture& a = m.architecture;
+  const json document = {{"format", "lsre-model"},
+                         {"version", kFormatVersion},
+                         {"name", m.name},
+                         {"architecture",
+                          {{"views", a.views},
+                           {"image_size", a.image_size},
+                           {"channels", a.channels},
+                           {"kernel", a.kernel},
+                           {"stride", a.stride},
+                           {"ego_dim", a.ego_dim},
+                           {"action_dim", a.action_dim},
+                           {"embed", a.embed},
+                           {"deter", a.deter},
+                           {"stoch", a.stoch},
+                           {"hidden", a.hidden},
+                           {"classifier_hidden", a.classifier_hidden}}},
+                         {"normalisation",
+                          {{"ego_mean", m.normalisation.ego_mean},
+                           {"ego_std", m.normalisation.ego_std},
+                           {"action_mean", m.normalisation.action_mean},
+                           {"action_std", m.normalisation.action_std}}},
+                         {"rollout", {{"horizon", m.horizon}, {"gamma", m.gamma}}},
+                         {"classifier", {{"margin", m.margin}}},
+                         {"hysteresis",
+                          {{"signal", m.signal == HysteresisSignal::value ? "value" : "margin"},
+                           {"theta_low", m.theta_low},
+                           {"theta_high", m.theta_high}}},
+                         {"provenance", {{"data_hash", m.data_hash}, {"source_revision", m.source_revision}}}};
+  return document.dump();
+}
+
+ModelMetadata metadata_from_json(const std::string& text) {
+  json document;
+  try {
+    document = json::parse(text);
+  } catch (const json::parse_error& error) {
+    throw ModelFileError(std::string("metadata: not valid JSON: ") + error.what());
+  }
+  if (!document.is_object()) fail("(top level)", "must be an object");
+  if (value_of<std::string>(document, "", "format") != "lsre-model") fail("format", "must be \"lsre-model\"");
+  if (const int version = value_of<int>(document, "", "version"); version != kFormatVersion) {
+    fail("version", "is " + std::to_string(version) + "; this build reads version " + std::to_string(kFormatVersion));
+  }
+  ModelMetadata m;
+  m.name = value_of<std::string>(document, "", "name");
+  m.architecture = architecture_from(member(document, "", "architecture"));
+  const auto ego = static_cast<std::size_t>(m.architecture.ego_dim);
+  const auto action = static_cast<std::size_t>(m.architecture.action_dim);
+  const json& normalisation = member(document, "", "normalisation");
+  m.normalisation.ego_mean = list_of<float>(normalisation, "normalisation", "ego_mean", ego);
+  m.normalisation.ego_std = list_of<float>(normalisation, "normalisation", "ego_std", ego);
+  m.normalisation.action_mean = list_of<float>(normalisation, "normalisation", "action_mean", action);
+  m.normalisation.action_std = list_of<float>(normalisation, "normalisation", "action_std", action);
+  check_std(m.normalisation.ego_std, "ego_std");
+  check_std(m.normalisation.action_std, "action_std");
+
+  const json& rollout = member(document, "", "rollout");
+  m.horizon = value_of<int>(rollout, "rollout", "horizon");
+  if (m.horizon < 0 || m.horizon > 1000)
+    fail("rollout.horizon", "must be in 0..1000, got " + std::to_string(m.horizon));
+  m.gamma = value_of<float>(rollout, "rollout", "gamma");
+  if (!(m.gamma > 0.0F && m.gamma <= 1.0F)) fail("rollout.gamma", "must be in (0, 1], got " + std::to_string(m.gamma));
+  m.margin = value_of<float>(member(document, "", "classifier"), "classifier", "margin");
+  if (!(m.margin > 0.0F)) fail("classifier.margin", "must be positive, got " + std::to_string(m.margin));
+
+  const json& hysteresis = member(document, "", "hysteresis");
+  const std::string signal = value_of<std::string>(hysteresis, "hysteresis", "signal");
+  if (signal == "value") {
+    m.signal = HysteresisSignal::value;
+  } else if (signal == "margin") {
+    m.signal = HysteresisSignal::margin;
+  } else {
+    fail("hysteresis.signal", "must be \"value\" or \"margin\", got \"" + signal + "\"");
+  }
+  m.theta_low = value_of<float>(hysteresis, "hysteresis", "theta_low");
+  m.theta_high = value_of<float>(hysteresis, "hysteresis", "theta_high");
+  if (!(m.theta_low < m.theta_high)) {
+    fail("hysteresis",
+         "needs theta_low < theta_high, got " + std::to_string(m.theta_low) + " and " + std::to_string(m.theta_high));
+  }
+  const json& provenance = member(document, "", "provenance");
+  m.data_hash = value_of<std::string>(provenance, "provenance", "data_hash");
+  m.source_revision = value_of<std::string>(provenance, "provenance", "source_revision");
+  return m;
+}
+
+}  // namespace lsre::models

@@ -1,0 +1,265 @@
+// The model file: a saved model loads back identical, and every kind of
+// broken file is refused with a message naming the tensor or key at fault.
+#include "lsre/models/model_file.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "lsre/models/safetensors.hpp"
+
+namespace lsre::models {
+namespace {
+
+class ModelFileTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    directory_ =
+        std::filesystem::temp_directory_path() / ("lsre_model_file_test_" + std::to_string(::getpid()) + "_" +
+                                                  ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::create_directories(directory_);
+  }
+  void TearDown() override { std::filesystem::remove_all(directory_); }
+
+  [[nodiscard]] std::string path(const std::string& name) const { return (directory_ / name).string(); }
+
+  static Model small_model() {
+    ModelArchitecture architecture;
+    architecture.channels = {4, 8};
+    architecture.image_size = 16;
+    architecture.embed = 16;
+    architecture.deter = 8;
+    architecture.stoch = 4;
+    architecture.hidden = 8;
+    architecture.classifier_hidden = {6};
+    return random_model(ModelMetadata::with_identity_normalisation(architecture), 7);
+  }
+
+  /// Serialises `model` with its tensors edited by `edit` and its metadata JSON by `edit_metadata`.
+  template <typename EditTensors, typename EditMetadata>
+  std::vector<std::byte> bytes_of(const Model& model, EditTensors edit, EditMetadata edit_metadata) {
+    std::vector<Float32Tensor> tensors;
+    for (const TensorSpec& spec : inference_tensors(model.metadata.architecture)) {
+      tensors.push_back({spec.name, spec.shape, model.tensor(spec.name).values});
+    }
+    edit(tensors);
+    nlohmann::json metadata = nlohmann::json::parse(metadata_to_json(model.metadata));
+    edit_metadata(metadata);
+    return serialise_safetensors({{"lsre", metadata.dump()}}, tensors);
+  }
+
+  std::string refusal(std::span<const std::byte> bytes) {
+    try {
+      model_from_safetensors(parse_safetensors(bytes, "model.safetensors"), "model.safetensors");
+    } catch (const ModelFileError& error) {
+      return error.what();
+    }
+    return "(accepted)";
+  }
+
+  std::filesystem::path directory_;
+};
+
+auto no_change = [](auto&) {};
+
+TEST_F(ModelFileTest, SavedModelLoadsBackIdentical) {
+  Model model = small_model();
+  model.metadata.name = "round-trip";
+  model.metadata.gamma = 0.9F;
+  model.metadata.theta_low = -0.25F;
+  model.metadata.signal = HysteresisSignal::margin;
+  model.metadata.data_hash = "abc123";
+  save_model(path("model.safetensors"), model);
+  const Model loaded = load_model(path("model.safetensors"));
+  EXPECT_EQ(metadata_to_json(loaded.metadata), metadata_to_json(model.metadata));
+  ASSERT_EQ(loaded.tensors.size(), model.tensors.size());
+  for (const auto& [name, tensor] : model.tensors) {
+    EXPECT_EQ(loaded.tensor(name).shape, tensor.shape) << name;
+    EXPECT_EQ(loaded.tensor(name).values, tensor.values) << name;
+  }
+}
+
+TEST_F(ModelFileTest, TheDefaultArchitectureHasTheDesignSizes) {
+  const ModelArchitecture architecture;
+  EXPECT_EQ(architecture.conv_output_side(3), 2);  // 64 -> 31 -> 14 -> 6 -> 2
+  EXPECT_EQ(architecture.encoder_features(), 4 * 128 * 2 * 2 + 4);
+  EXPECT_EQ(architecture.feature_size(), 288);
+  const Model model = random_model(ModelMetadata::with_identity_normalisation(architecture), 1);
+  EXPECT_EQ(model.tensor("classifier.layer1.weight").shape, (std::vector<std::int64_t>{128, 288}));
+  EXPECT_EQ(model.tensor("rssm.gru.weight").shape, (std::vector<std::int64_t>{768, 384}));
+}
+
+TEST_F(ModelFileTest, RefusesATruncatedFile) {
+  std::vector<std::byte> bytes = bytes_of(small_model(), no_change, no_change);
+  bytes.resize(bytes.size() - 10);
+  EXPECT_NE(refusal(bytes).find("truncated"), std::string::npos) << refusal(bytes);
+  bytes.resize(5);
+  EXPECT_NE(refusal(bytes).find("too short"), std::string::npos) << refusal(bytes);
+}
+
+TEST_F(ModelFileTest, RefusesAHeaderLengthBeyondTheFile) {
+  std::vector<std::byte> bytes = bytes_of(small_model(), no_change, no_change);
+  const std::uint64_t huge = bytes.size();
+  std::memcpy(bytes.data(), &huge, sizeof(huge));
+  EXPECT_NE(refusal(bytes).find("does not fit the file"), std::string::npos) << refusal(bytes);
+}
+
+TEST_F(ModelFileTest, RefusesAHeaderThatIsNotJson) {
+  std::vector<std::byte> bytes = bytes_of(small_model(), no_change, no_change);
+  bytes[8] = std::byte{'#'};
+  EXPECT_NE(refusal(bytes).find("header is not valid JSON"), std::string::npos) << refusal(bytes);
+}
+
+TEST_F(ModelFileTest, RefusesAMissingTensorNamingIt) {
+  const auto bytes = bytes_of(
+      small_model(),
+      [](std::vector<Float32Tensor>& tensors) {
+        std::erase_if(tensors, [](const Float32Tensor& t) { return t.name == "rssm.gru_norm.bias"; });
+      },
+      no_change);
+  EXPECT_NE(refusal(bytes).find("tensor 'rssm.gru_norm.bias' is missing"), std::string::npos) << refusal(bytes);
+}
+
+TEST_F(ModelFileTest, RefusesAWrongShapeNamingBothShapes) {
+  const Model model = small_model();
+  const std::vector<float> values(6 * 9, 0.5F);
+  const auto bytes = bytes_of(
+      model,
+      [&values](std::vector<Float32Tensor>& tensors) {
+        for (Float32Tensor& tensor : tensors) {
+          if (tensor.name == "classifier.layer1.weight") tensor = {tensor.name, {6, 9}, values};
+        }
+      },
+      no_change);
+  const std::string message = refusal(bytes);
+  EXPECT_NE(message.find("tensor 'classifier.layer1.weight' has shape [6, 9]"), std::string::npos) << message;
+  EXPECT_NE(message.find("needs [6, 12]"), std::string::npos) << message;
+}
+
+TEST_F(ModelFileTest, RefusesMetadataThatContradictsTheTensors) {
+  const auto bytes = bytes_of(small_model(), no_change, [](nlohmann::json& m) { m["architecture"]["deter"] = 16; });
+  const std::string message = refusal(bytes);
+  EXPECT_NE(message.find("has shape"), std::string::npos) << message;
+  EXPECT_NE(message.find("the architecture in the metadata needs"), std::string::npos) << message;
+}
+
+TEST_F(ModelFileTest, RefusesATensorTheArchitectureDoesNotHave) {
+  const std::vector<float> values(3, 1.0F);
+  const auto bytes = bytes_of(
+      small_model(),
+      [&values](std::vector<Float32Tensor>& tensors) {
+        tensors.push_back({"decoder.extra", {3}, values});
+      },
+      no_change);
+  EXPECT_NE(refusal(bytes).find("tensor 'decoder.extra' is not part of the architecture"), std::string::npos)
+      << refusal(bytes);
+}
+
+TEST_F(ModelFileTest, RefusesNonFiniteWeights) {
+  std::vector<float> values = small_model().tensor("encoder.embed.bias").values;
+  values[3] = std::nanf("");
+  const auto bytes = bytes_of(
+      small_model(),
+      [&values](std::vector<Float32Tensor>& tensors) {
+        for (Float32Tensor& tensor : tensors) {
+          if (tensor.name == "encoder.embed.bias") tensor.values = values;
+        }
+      },
+      no_change);
+  EXPECT_NE(refusal(bytes).find("tensor 'encoder.embed.bias' holds NaN at element 3"), std::string::npos)
+      << refusal(bytes);
+}
+
+TEST_F(ModelFileTest, RefusesAnotherDtypeAndBrokenOffsets) {
+  // Hand-made headers: the writer only makes valid F32 files.
+  auto file_with = [](const std::string& header, std::size_t data_bytes) {
+    std::vector<std::byte> bytes(8 + header.size() + data_bytes);
+    const std::uint64_t length = header.size();
+    std::memcpy(bytes.data(), &length, 8);
+    std::memcpy(bytes.data() + 8, header.data(), header.size());
+    return bytes;
+  };
+  auto parse_error = [](const std::vector<std::byte>& bytes) -> std::string {
+    try {
+      parse_safetensors(bytes, "x.safetensors");
+    } catch (const ModelFileError& error) {
+      return error.what();
+    }
+    return "(accepted)";
+  };
+  EXPECT_EQ(parse_error(file_with(R"({"a":{"dtype":"F16","shape":[2],"data_offsets":[0,4]}})", 4)), "(accepted)")
+      << "F16 is valid safetensors; only the model loader refuses it";
+  EXPECT_NE(parse_error(file_with(R"({"a":{"dtype":"Q4","shape":[2],"data_offsets":[0,8]}})", 8)).find("unknown dtype"),
+            std::string::npos);
+  EXPECT_NE(parse_error(file_with(R"({"a":{"dtype":"F32","shape":[2],"data_offsets":[0,12]}})", 12))
+                .find("shape and dtype need 8"),
+            std::string::npos);
+  EXPECT_NE(parse_error(file_with(R"({"a":{"dtype":"F32","shape":[2],"data_offsets":[0,8]},)"
+                                  R"("b":{"dtype":"F32","shape":[1],"data_offsets":[4,8]}})",
+                                  8))
+                .find("overlaps"),
+            std::string::npos);
+  EXPECT_NE(parse_error(file_with(R"({"a":{"dtype":"F32","shape":[-2],"data_offsets":[0,8]}})", 8)).find("negative"),
+            std::string::npos);
+  EXPECT_NE(parse_error(file_with(R"({"__metadata__":{"k":3}})", 0)).find("__metadata__.k must be a string"),
+            std::string::npos);
+
+  // A valid F16 file is refused by the model loader, naming the dtype.
+  const Model model = small_model();
+  auto bytes = bytes_of(model, no_change, no_change);
+  std::uint64_t length = 0;
+  std::memcpy(&length, bytes.data(), 8);
+  std::string header(reinterpret_cast<const char*>(bytes.data() + 8), length);
+  nlohmann::json json = nlohmann::json::parse(header);
+  json["encoder.conv1.bias"]["dtype"] = "I32";  // same element size, so the offsets still tile
+  const std::string edited = json.dump();
+  std::vector<std::byte> data(bytes.begin() + 8 + static_cast<std::ptrdiff_t>(length), bytes.end());
+  auto relabelled = file_with(edited, data.size());
+  std::memcpy(relabelled.data() + 8 + edited.size(), data.data(), data.size());
+  EXPECT_NE(refusal(relabelled).find("tensor 'encoder.conv1.bias' has dtype I32; lsre models are F32"),
+            std::string::npos)
+      << refusal(relabelled);
+}
+
+TEST_F(ModelFileTest, RefusesBadMetadataNamingTheKey) {
+  const Model model = small_model();
+  auto message_for = [&](auto edit) { return refusal(bytes_of(model, no_change, edit)); };
+  EXPECT_NE(message_for([](nlohmann::json& m) { m["rollout"]["gamma"] = 1.5; }).find("rollout.gamma must be in (0, 1]"),
+            std::string::npos);
+  EXPECT_NE(message_for([](nlohmann::json& m) { m["hysteresis"]["theta_low"] = 0.5; }).find("theta_low < theta_high"),
+            std::string::npos);
+  EXPECT_NE(message_for([](nlohmann::json& m) { m["rollout"].erase("horizon"); }).find("rollout.horizon is missing"),
+            std::string::npos);
+  EXPECT_NE(message_for([](nlohmann::json& m) { m["hysteresis"]["signal"] = "vibes"; }).find("hysteresis.signal"),
+            std::string::npos);
+  EXPECT_NE(message_for([](nlohmann::json& m) {
+              m["normalisation"]["ego_std"] = {1, 0, 1, 1};
+            }).find("normalisation.ego_std must be positive"),
+            std::string::npos);
+  EXPECT_NE(message_for([](nlohmann::json& m) {
+              m["normalisation"]["ego_mean"] = {1, 2};
+            }).find("normalisation.ego_mean must have 4 entries"),
+            std::string::npos);
+  EXPECT_NE(message_for([](nlohmann::json& m) {
+              m["architecture"]["image_size"] = 8;
+            }).find("architecture is not a valid model"),
+            std::string::npos);
+  EXPECT_NE(message_for([](nlohmann::json& m) { m["version"] = 2; }).find("this build reads version 1"),
+            std::string::npos);
+  const auto no_metadata = serialise_safetensors({}, {});
+  EXPECT_NE(refusal(no_metadata).find("not an lsre model file"), std::string::npos);
+}
+
+TEST_F(ModelFileTest, SavingNeverLeavesAHalfWrittenFile) {
+  save_model(path("model.safetensors"), small_model());
+  EXPECT_TRUE(std::filesystem::exists(path("model.safetensors")));
+  EXPECT_FALSE(std::filesystem::exists(path("model.safetensors.partial")));
+  EXPECT_THROW(load_model(path("absent.safetensors")), ModelFileError);
+}
+
+}  // namespace
+}  // namespace lsre::models
