@@ -8,6 +8,15 @@ if(NOT LSRE_SANITIZE MATCHES "^(|address|thread|undefined)$")
   message(FATAL_ERROR "LSRE_SANITIZE=${LSRE_SANITIZE}: expected address, thread, undefined or empty")
 endif()
 
+# The engines are compiled for the machine that builds them (the build and CI
+# machines run what they build); a vehicle build names its target CPU, for
+# example -DLSRE_ARCH=armv8.2-a. Applied to every target so that all code
+# sharing Eigen's inline functions is compiled alike.
+set(LSRE_ARCH "native" CACHE STRING "Target CPU for -march (empty: the compiler's default)")
+if(LSRE_ARCH)
+  add_compile_options(-march=${LSRE_ARCH})
+endif()
+
 add_library(lsre_project_flags INTERFACE)
 add_library(lsre::project_flags ALIAS lsre_project_flags)
 target_compile_options(lsre_project_flags INTERFACE

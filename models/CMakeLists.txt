@@ -5,11 +5,23 @@ find_package(nlohmann_json 3 REQUIRED)
 
 add_library(lsre_models
   src/architecture.cpp
+  src/cpu_engine.cpp
   src/model_file.cpp
   src/model_metadata.cpp
   src/safetensors.cpp)
 add_library(lsre::models ALIAS lsre_models)
 target_include_directories(lsre_models PUBLIC include)
+# Eigen's GEMM takes its blocking buffers on the stack up to this size instead
+# of the heap: the engine must not allocate per step. Public, so every user of
+# Eigen in the project agrees (it changes Eigen's inline functions).
+target_compile_definitions(lsre_models PUBLIC EIGEN_STACK_ALLOCATION_LIMIT=4194304)
 target_link_libraries(lsre_models
   PUBLIC lsre::rt Eigen3::Eigen
   PRIVATE nlohmann_json::nlohmann_json lsre::project_flags)
+
+if(LSRE_WITH_TORCH)
+  add_subdirectory(torch)
+endif()
+# GCC 12 reports (maybe-)uninitialized inside its own AVX-512 intrinsics when
+# Eigen inlines them (GCC bug 105593, a false positive): silenced for the engine only.
+set_source_files_properties(src/cpu_engine.cpp PROPERTIES COMPILE_OPTIONS "-Wno-maybe-uninitialized;-Wno-uninitialized")

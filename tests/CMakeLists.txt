@@ -28,6 +28,12 @@ target_link_libraries(models_tests PRIVATE lsre::models lsre_allocation_counter 
   GTest::gtest_main lsre::project_flags)
 gtest_discover_tests(models_tests PROPERTIES LABELS models DISCOVERY_TIMEOUT 60)
 
+if(LSRE_WITH_TORCH)
+  add_executable(models_parity_tests models/cpu_engine_parity_test.cpp)
+  target_link_libraries(models_parity_tests PRIVATE lsre::torch_models GTest::gtest_main lsre::project_flags)
+  gtest_discover_tests(models_parity_tests PROPERTIES LABELS "models;parity" DISCOVERY_TIMEOUT 120)
+endif()
+
 add_subdirectory(bench)
 
 # The `lsre` command, run as a user would run it.

@@ -1,0 +1,71 @@
+// CpuEngine: the LSRE model on the CPU with Eigen, for batch 1 (one vehicle)
+// and small batches (counterfactual rollouts). Every buffer, weights included,
+// is carved from one FixedArena when the model is loaded; the stage functions
+// below allocate nothing, lock nothing and throw nothing.
+//
+// Layouts (plain float arrays, ggml-style):
+//   conv activations  [channel][view][row][column], so the four views share
+//                     one im2col matrix and one GEMM per layer;
+//   batched vectors   column-major [size][batch]: column b is sample b.
+// Eigen's GEMM takes its blocking buffers on the stack (EIGEN_STACK_ALLOCATION_LIMIT
+// is raised for the whole project): the calling thread needs about 1 MiB of
+// stack beyond its own use, pre-faulted by rt::setup on the real-time thread.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <span>
+
+#include "lsre/models/model_file.hpp"
+#include "lsre/rt/fixed_arena.hpp"
+
+namespace lsre::models {
+
+class CpuEngine {
+ public:
+  /// Copies `model`'s weights into the engine; `max_batch` bounds the
+  /// rollout batch (1 + the number of counterfactual plans).
+  explicit CpuEngine(const Model& model, int max_batch = 1);
+  CpuEngine(const CpuEngine&) = delete;
+  CpuEngine& operator=(const CpuEngine&) = delete;
+  ~CpuEngine();
+
+  [[nodiscard]] const ModelMetadata& metadata() const noexcept { return metadata_; }
+  [[nodiscard]] const ModelArchitecture& architecture() const noexcept { return metadata_.architecture; }
+  [[nodiscard]] int max_batch() const noexcept { return max_batch_; }
+  [[nodiscard]] std::size_t arena_bytes() const noexcept;
+
+  /// Observation embedding. `views`: one image_size x image_size RGB uint8
+  /// image (rows of interleaved R, G, B) per view, in the model's view order;
+  /// `ego_normalised`: ego_dim values. Writes `embed` (embed values).
+  void encode(std::span<const std::uint8_t* const> views, const float* ego_normalised, float* embed) noexcept;
+
+  /// h_out = GRU(ELU(input([z, action])), h) for `batch` columns.
+  void transition(const float* h, const float* z, const float* action_normalised, float* h_out, int batch) noexcept;
+
+  /// Prior mean (and std when `std_out` is not null) from h, for `batch` columns.
+  void prior(const float* h, float* mean_out, float* std_out, int batch) noexcept;
+
+  /// Posterior mean (and std when `std_out` is not null) from one h and embedding.
+  void posterior(const float* h, const float* embed, float* mean_out, float* std_out) noexcept;
+
+  /// Margin g([h, z]) for `batch` columns.
+  void margin(const float* h, const float* z, float* g_out, int batch) noexcept;
+
+  /// (raw - mean) / std for the ego state and the action.
+  void normalise_ego(const float* raw, float* out) const noexcept;
+  void normalise_action(const float* raw, float* out) const noexcept;
+
+ private:
+  struct Weights;
+  struct Buffers;
+
+  ModelMetadata metadata_;
+  int max_batch_;
+  rt::FixedArena arena_;
+  std::unique_ptr<Weights> weights_;
+  std::unique_ptr<Buffers> buffers_;
+};
+
+}  // namespace lsre::models

@@ -1,0 +1,360 @@
+// CpuEngine (see cpu_engine.hpp): weights and buffers carved from one arena,
+// layers as Eigen products over plain arrays.
+#include "lsre/models/cpu_engine.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+namespace lsre::models {
+namespace {
+
+using RowMajorMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using ColumnMajorMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor>;
+using Vector = Eigen::VectorXf;
+
+constexpr std::size_t kAlignment = 64;
+constexpr float kLayerNormEpsilon = 1e-5F;  // torch::nn::LayerNorm's default
+
+/// A dense layer: weight row-major [outputs][inputs], bias [outputs] or null.
+struct Linear {
+  const float* weight = nullptr;
+  const float* bias = nullptr;
+  int outputs = 0;
+  int inputs = 0;
+};
+
+struct Conv {
+  Linear linear;  ///< weight [out_channels][in_channels * kernel * kernel]
+  int in_channels = 0;
+  int in_side = 0;
+  int out_side = 0;
+};
+
+/// y (column-major [outputs][batch]) = W x + b for x column-major [inputs][batch].
+void apply(const Linear& layer, const float* x, float* y, int batch) noexcept {
+  const Eigen::Map<const RowMajorMatrix> weight(layer.weight, layer.outputs, layer.inputs);
+  const Eigen::Map<const ColumnMajorMatrix> input(x, layer.inputs, batch);
+  Eigen::Map<ColumnMajorMatrix> output(y, layer.outputs, batch);
+  if (batch == 1) {
+    output.col(0).noalias() = weight * input.col(0);
+  } else {
+    output.noalias() = weight * input;
+  }
+  if (layer.bias != nullptr) output.colwise() += Eigen::Map<const Vector>(layer.bias, layer.outputs);
+}
+
+void elu(float* values, std::size_t count) noexcept {
+  for (std::size_t i = 0; i < count; ++i) values[i] = values[i] > 0.0F ? values[i] : std::expm1(values[i]);
+}
+
+float sigmoid(float x) noexcept { return 1.0F / (1.0F + std::exp(-x)); }
+
+/// Copies column-major [a_rows][batch] and [b_rows][batch] into [a_rows + b_rows][batch].
+void concatenate(const float* a, int a_rows, const float* b, int b_rows, float* out, int batch) noexcept {
+  for (int column = 0; column < batch; ++column) {
+    float* target = out + static_cast<std::ptrdiff_t>(column) * (a_rows + b_rows);
+    std::memcpy(target, a + static_cast<std::ptrdiff_t>(column) * a_rows, sizeof(float) * a_rows);
+    std::memcpy(target + a_rows, b + static_cast<std::ptrdiff_t>(column) * b_rows, sizeof(float) * b_rows);
+  }
+}
+
+}  // namespace
+
+struct CpuEngine::Weights {
+  std::vector<Conv> convs;
+  Linear embed, input, gru, prior_hidden, prior_out, posterior_hidden, posterior_out;
+  const float* gru_norm_weight = nullptr;
+  const float* gru_norm_bias = nullptr;
+  std::vector<Linear> classifier;
+};
+
+struct CpuEngine::Buffers {
+  float* image = nullptr;         ///< [3][view][row][column], normalised
+  float* columns = nullptr;       ///< im2col matrix of the largest conv
+  float* activation_a = nullptr;  ///< conv outputs, ping-pong
+  float* activation_b = nullptr;
+  float* encoder_input = nullptr;  ///< flattened maps (view-major) + ego
+  float* concat = nullptr;         ///< [largest concatenated input][batch]
+  float* hidden = nullptr;         ///< [hidden][batch]
+  float* gates = nullptr;          ///< [3 deter][batch]
+  float* head = nullptr;           ///< [2 stoch][batch]
+  float* classifier_a = nullptr;   ///< [widest classifier layer][batch]
+  float* classifier_b = nullptr;
+};
+
+namespace {
+
+/// Everything the arena must hold, computed before it is created.
+struct BufferSizes {
+  std::size_t image, columns, activation, encoder_input, concat, hidden, gates, head, classifier;
+};
+
+BufferSizes buffer_sizes(const ModelArchitecture& a, int max_batch) {
+  BufferSizes sizes{};
+  const auto views = static_cast<std::size_t>(a.view_count());
+  const auto batch = static_cast<std::size_t>(max_batch);
+  sizes.image = 3 * views * static_cast<std::size_t>(a.image_size * a.image_size);
+  int in_channels = 3;
+  for (std::size_t i = 0; i < a.channels.size(); ++i) {
+    const auto side = static_cast<std::size_t>(a.conv_output_side(i));
+    sizes.columns =
+        std::max(sizes.columns, static_cast<std::size_t>(in_channels * a.kernel * a.kernel) * views * side * side);
+    sizes.activation = std::max(sizes.activation, static_cast<std::size_t>(a.channels[i]) * views * side * side);
+    in_channels = a.channels[i];
+  }
+  sizes.encoder_input = static_cast<std::size_t>(a.encoder_features());
+  const int widest_concat = std::max({a.stoch + a.action_dim, a.hidden + a.deter, a.deter + a.embed, a.feature_size()});
+  sizes.concat = static_cast<std::size_t>(widest_concat) * batch;
+  sizes.hidden = static_cast<std::size_t>(a.hidden) * batch;
+  sizes.gates = static_cast<std::size_t>(3 * a.deter) * batch;
+  sizes.head = static_cast<std::size_t>(2 * a.stoch) * batch;
+  int widest = 1;
+  for (int width : a.classifier_hidden) widest = std::max(widest, width);
+  sizes.classifier = static_cast<std::size_t>(widest) * batch;
+  return sizes;
+}
+
+std::size_t padded(std::size_t floats) { return (floats * sizeof(float) + kAlignment - 1) / kAlignment * kAlignment; }
+
+std::size_t arena_size(const Model& model, int max_batch) {
+  std::size_t bytes = 0;
+  for (const auto& [name, tensor] : model.tensors) bytes += padded(tensor.values.size());
+  const BufferSizes s = buffer_sizes(model.metadata.architecture, max_batch);
+  for (std::size_t floats : {s.image, s.columns, s.activation, s.activation, s.encoder_input, s.concat, s.hidden,
+                             s.gates, s.head, s.classifier, s.classifier}) {
+    bytes += padded(floats);
+  }
+  return bytes;
+}
+
+}  // namespace
+
+CpuEngine::CpuEngine(const Model& model, int max_batch)
+    : metadata_(model.metadata),
+      max_batch_(std::max(1, max_batch)),
+      arena_(arena_size(model, std::max(1, max_batch))),
+      weights_(std::make_unique<Weights>()),
+      buffers_(std::make_unique<Buffers>()) {
+  const ModelArchitecture& a = metadata_.architecture;
+  auto copy = [this, &model](const std::string& name) -> const float* {
+    const Tensor& tensor = model.tensor(name);
+    std::span<float> target = arena_.allocate_array<float>(tensor.values.size(), kAlignment);
+    std::copy(tensor.values.begin(), tensor.values.end(), target.begin());
+    return target.data();
+  };
+  auto linear = [&](const std::string& name, bool bias = true) {
+    const Tensor& weight = model.tensor(name + ".weight");
+    return Linear{copy(name + ".weight"), bias ? copy(name + ".bias") : nullptr, static_cast<int>(weight.shape[0]),
+                  static_cast<int>(weight.shape[1])};
+  };
+
+  int in_channels = 3;
+  int in_side = a.image_size;
+  for (std::size_t i = 0; i < a.channels.size(); ++i) {
+    const std::string name = "encoder.conv" + std::to_string(i + 1);
+    Conv conv;
+    conv.linear = {copy(name + ".weight"), copy(name + ".bias"), a.channels[i], in_channels * a.kernel * a.kernel};
+    conv.in_channels = in_channels;
+    conv.in_side = in_side;
+    conv.out_side = a.conv_output_side(i);
+    weights_->convs.push_back(conv);
+    in_channels = a.channels[i];
+    in_side = conv.out_side;
+  }
+  Weights& w = *weights_;
+  w.embed = linear("encoder.embed");
+  w.input = linear("rssm.input");
+  w.gru = linear("rssm.gru", /*bias=*/false);
+  w.gru_norm_weight = copy("rssm.gru_norm.weight");
+  w.gru_norm_bias = copy("rssm.gru_norm.bias");
+  w.prior_hidden = linear("rssm.prior_hidden");
+  w.prior_out = linear("rssm.prior_out");
+  w.posterior_hidden = linear("rssm.posterior_hidden");
+  w.posterior_out = linear("rssm.posterior_out");
+  for (std::size_t i = 0; i <= a.classifier_hidden.size(); ++i) {
+    w.classifier.push_back(linear("classifier.layer" + std::to_string(i + 1)));
+  }
+
+  const BufferSizes s = buffer_sizes(a, max_batch_);
+  auto take = [this](std::size_t floats) { return arena_.allocate_array<float>(floats, kAlignment).data(); };
+  Buffers& b = *buffers_;
+  b.image = take(s.image);
+  b.columns = take(s.columns);
+  b.activation_a = take(s.activation);
+  b.activation_b = take(s.activation);
+  b.encoder_input = take(s.encoder_input);
+  b.concat = take(s.concat);
+  b.hidden = take(s.hidden);
+  b.gates = take(s.gates);
+  b.head = take(s.head);
+  b.classifier_a = take(s.classifier);
+  b.classifier_b = take(s.classifier);
+}
+
+CpuEngine::~CpuEngine() = default;
+
+std::size_t CpuEngine::arena_bytes() const noexcept { return arena_.capacity(); }
+
+void CpuEngine::normalise_ego(const float* raw, float* out) const noexcept {
+  const Normalisation& n = metadata_.normalisation;
+  for (int i = 0; i < architecture().ego_dim; ++i) out[i] = (raw[i] - n.ego_mean[i]) / n.ego_std[i];
+}
+
+void CpuEngine::normalise_action(const float* raw, float* out) const noexcept {
+  const Normalisation& n = metadata_.normalisation;
+  for (int i = 0; i < architecture().action_dim; ++i) out[i] = (raw[i] - n.action_mean[i]) / n.action_std[i];
+}
+
+void CpuEngine::encode(std::span<const std::uint8_t* const> views, const float* ego_normalised, float* embed) noexcept {
+  const ModelArchitecture& a = architecture();
+  const int view_count = a.view_count();
+  const int side = a.image_size;
+  const std::size_t plane = static_cast<std::size_t>(side) * side;
+  Buffers& b = *buffers_;
+
+  // uint8 HWC per view -> float [channel][view][row][column] in [-0.5, 0.5].
+  for (int view = 0; view < view_count; ++view) {
+    const std::uint8_t* pixels = views[static_cast<std::size_t>(view)];
+    for (int channel = 0; channel < 3; ++channel) {
+      float* out = b.image + (static_cast<std::size_t>(channel) * view_count + view) * plane;
+      for (std::size_t i = 0; i < plane; ++i) out[i] = static_cast<float>(pixels[3 * i + channel]) / 255.0F - 0.5F;
+    }
+  }
+
+  const float* input = b.image;
+  float* output = b.activation_a;
+  for (const Conv& conv : weights_->convs) {
+    const int k = a.kernel;
+    const int out_side = conv.out_side;
+    const std::size_t positions = static_cast<std::size_t>(view_count) * out_side * out_side;
+    const std::size_t in_plane = static_cast<std::size_t>(conv.in_side) * conv.in_side;
+    // im2col: row (channel, ky, kx) in the weight's order; column (view, oy, ox).
+    for (int channel = 0; channel < conv.in_channels; ++channel) {
+      for (int ky = 0; ky < k; ++ky) {
+        for (int kx = 0; kx < k; ++kx) {
+          float* row = b.columns + static_cast<std::size_t>((channel * k + ky) * k + kx) * positions;
+          for (int view = 0; view < view_count; ++view) {
+            const float* source = input + (static_cast<std::size_t>(channel) * view_count + view) * in_plane;
+            for (int oy = 0; oy < out_side; ++oy) {
+              const float* source_row = source + static_cast<std::size_t>(oy * a.stride + ky) * conv.in_side + kx;
+              for (int ox = 0; ox < out_side; ++ox) *row++ = source_row[ox * a.stride];
+            }
+          }
+        }
+      }
+    }
+    const Eigen::Map<const RowMajorMatrix> weight(conv.linear.weight, conv.linear.outputs, conv.linear.inputs);
+    const Eigen::Map<const RowMajorMatrix> columns(b.columns, conv.linear.inputs, static_cast<Eigen::Index>(positions));
+    Eigen::Map<RowMajorMatrix> result(output, conv.linear.outputs, static_cast<Eigen::Index>(positions));
+    result.noalias() = weight * columns;
+    result.colwise() += Eigen::Map<const Vector>(conv.linear.bias, conv.linear.outputs);
+    elu(output, static_cast<std::size_t>(conv.linear.outputs) * positions);
+    input = output;
+    output = output == b.activation_a ? b.activation_b : b.activation_a;
+  }
+
+  // [channel][view][pixel] -> [view][channel][pixel], as torch flattens, then the ego state.
+  const Conv& last = weights_->convs.back();
+  const int channels = last.linear.outputs;
+  const std::size_t out_plane = static_cast<std::size_t>(last.out_side) * last.out_side;
+  float* flat = b.encoder_input;
+  for (int view = 0; view < view_count; ++view) {
+    for (int channel = 0; channel < channels; ++channel) {
+      const float* source = input + (static_cast<std::size_t>(channel) * view_count + view) * out_plane;
+      flat = std::copy(source, source + out_plane, flat);
+    }
+  }
+  std::copy(ego_normalised, ego_normalised + a.ego_dim, flat);
+  apply(weights_->embed, b.encoder_input, embed, 1);
+  elu(embed, static_cast<std::size_t>(a.embed));
+}
+
+void CpuEngine::transition(const float* h, const float* z, const float* action_normalised, float* h_out,
+                           int batch) noexcept {
+  const ModelArchitecture& a = architecture();
+  const Weights& w = *weights_;
+  Buffers& b = *buffers_;
+  const int deter = a.deter;
+
+  concatenate(z, a.stoch, action_normalised, a.action_dim, b.concat, batch);
+  apply(w.input, b.concat, b.hidden, batch);
+  elu(b.hidden, static_cast<std::size_t>(a.hidden) * batch);
+  concatenate(b.hidden, a.hidden, h, deter, b.concat, batch);
+  apply(w.gru, b.concat, b.gates, batch);
+
+  for (int column = 0; column < batch; ++column) {
+    float* parts = b.gates + static_cast<std::ptrdiff_t>(column) * 3 * deter;
+    const Eigen::Map<Vector> all(parts, 3 * deter);
+    const float mean = all.mean();
+    const float variance = (all.array() - mean).square().mean();
+    const float scale = 1.0F / std::sqrt(variance + kLayerNormEpsilon);
+    for (int i = 0; i < 3 * deter; ++i)
+      parts[i] = (parts[i] - mean) * scale * w.gru_norm_weight[i] + w.gru_norm_bias[i];
+
+    const float* previous = h + static_cast<std::ptrdiff_t>(column) * deter;
+    float* next = h_out + static_cast<std::ptrdiff_t>(column) * deter;
+    for (int i = 0; i < deter; ++i) {
+      const float reset = sigmoid(parts[i]);
+      const float candidate = std::tanh(reset * parts[deter + i]);
+      const float update = sigmoid(parts[2 * deter + i] - 1.0F);
+      next[i] = update * candidate + (1.0F - update) * previous[i];
+    }
+  }
+}
+
+namespace {
+
+/// The Gaussian head's outputs [2 stoch][batch] -> mean and std = 2 sigmoid(x / 2) + 0.1.
+void split_gaussian(const float* head, int stoch, int batch, float* mean_out, float* std_out) noexcept {
+  for (int column = 0; column < batch; ++column) {
+    const float* source = head + static_cast<std::ptrdiff_t>(column) * 2 * stoch;
+    std::copy(source, source + stoch, mean_out + static_cast<std::ptrdiff_t>(column) * stoch);
+    if (std_out != nullptr) {
+      for (int i = 0; i < stoch; ++i) {
+        std_out[static_cast<std::ptrdiff_t>(column) * stoch + i] = 2.0F * sigmoid(source[stoch + i] / 2.0F) + 0.1F;
+      }
+    }
+  }
+}
+
+}  // namespace
+
+void CpuEngine::prior(const float* h, float* mean_out, float* std_out, int batch) noexcept {
+  const ModelArchitecture& a = architecture();
+  Buffers& b = *buffers_;
+  apply(weights_->prior_hidden, h, b.hidden, batch);
+  elu(b.hidden, static_cast<std::size_t>(a.hidden) * batch);
+  apply(weights_->prior_out, b.hidden, b.head, batch);
+  split_gaussian(b.head, a.stoch, batch, mean_out, std_out);
+}
+
+void CpuEngine::posterior(const float* h, const float* embed, float* mean_out, float* std_out) noexcept {
+  const ModelArchitecture& a = architecture();
+  Buffers& b = *buffers_;
+  concatenate(h, a.deter, embed, a.embed, b.concat, 1);
+  apply(weights_->posterior_hidden, b.concat, b.hidden, 1);
+  elu(b.hidden, static_cast<std::size_t>(a.hidden));
+  apply(weights_->posterior_out, b.hidden, b.head, 1);
+  split_gaussian(b.head, a.stoch, 1, mean_out, std_out);
+}
+
+void CpuEngine::margin(const float* h, const float* z, float* g_out, int batch) noexcept {
+  const ModelArchitecture& a = architecture();
+  Buffers& b = *buffers_;
+  concatenate(h, a.deter, z, a.stoch, b.concat, batch);
+  const float* input = b.concat;
+  float* output = b.classifier_a;
+  const std::vector<Linear>& layers = weights_->classifier;
+  for (std::size_t i = 0; i + 1 < layers.size(); ++i) {
+    apply(layers[i], input, output, batch);
+    elu(output, static_cast<std::size_t>(layers[i].outputs) * batch);
+    input = output;
+    output = output == b.classifier_a ? b.classifier_b : b.classifier_a;
+  }
+  apply(layers.back(), input, g_out, batch);
+}
+
+}  // namespace lsre::models

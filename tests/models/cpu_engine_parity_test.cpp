@@ -1,0 +1,106 @@
+// CpuEngine against the libtorch modules on random weights and inputs: every
+// stage within 1e-4 relative, float32, for batch 1 and for a batch of plans.
+#include <gtest/gtest.h>
+
+#include <random>
+#include <vector>
+
+#include "lsre/models/cpu_engine.hpp"
+#include "lsre/models/torch/world_model.hpp"
+#include "parity.hpp"
+
+namespace lsre::models {
+namespace {
+
+namespace reference = torch_reference;
+
+std::span<const float> span_of(const torch::Tensor& tensor) {
+  return {tensor.data_ptr<float>(), static_cast<std::size_t>(tensor.numel())};
+}
+
+/// Column-major [size][batch] from a torch [batch][size] tensor (the same bytes).
+torch::Tensor contiguous(const torch::Tensor& tensor) { return tensor.contiguous(); }
+
+class CpuEngineParity : public ::testing::Test {
+ protected:
+  static constexpr int kBatch = 3;
+
+  CpuEngineParity()
+      : model_(random_model(ModelMetadata::with_identity_normalisation(ModelArchitecture{}), 11)),
+        engine_(model_, kBatch),
+        module_(model_.metadata.architecture) {
+    reference::load_weights(module_, model_);
+    module_->eval();
+    torch::manual_seed(5);
+  }
+
+  const ModelArchitecture& a() const { return model_.metadata.architecture; }
+
+  Model model_;
+  CpuEngine engine_;
+  reference::WorldModel module_;
+  torch::NoGradGuard no_grad_;
+};
+
+TEST_F(CpuEngineParity, EncoderMatchesLibtorch) {
+  const torch::Tensor views =
+      torch::randint(0, 256, {1, a().view_count(), a().image_size, a().image_size, 3}, torch::kUInt8);
+  const torch::Tensor ego = torch::randn({1, a().ego_dim});
+  const torch::Tensor expected = module_->encoder->forward(reference::normalise_views(views), ego);
+
+  std::vector<const std::uint8_t*> view_pointers;
+  for (int view = 0; view < a().view_count(); ++view) view_pointers.push_back(views[0][view].data_ptr<std::uint8_t>());
+  std::vector<float> embed(static_cast<std::size_t>(a().embed));
+  engine_.encode(view_pointers, ego.data_ptr<float>(), embed.data());
+  EXPECT_TRUE(test::within_relative(embed, span_of(expected)));
+}
+
+TEST_F(CpuEngineParity, TransitionPriorAndMarginMatchLibtorchForABatch) {
+  const torch::Tensor h = torch::randn({kBatch, a().deter});
+  const torch::Tensor z = torch::randn({kBatch, a().stoch});
+  const torch::Tensor action = torch::randn({kBatch, a().action_dim});
+
+  const torch::Tensor expected_h = contiguous(module_->rssm->transition(h, z, action));
+  std::vector<float> h_out(static_cast<std::size_t>(a().deter * kBatch));
+  engine_.transition(h.data_ptr<float>(), z.data_ptr<float>(), action.data_ptr<float>(), h_out.data(), kBatch);
+  EXPECT_TRUE(test::within_relative(h_out, span_of(expected_h))) << "transition";
+
+  const reference::Gaussian expected_prior = module_->rssm->prior(h);
+  std::vector<float> mean(static_cast<std::size_t>(a().stoch * kBatch)), std(mean.size());
+  engine_.prior(h.data_ptr<float>(), mean.data(), std.data(), kBatch);
+  EXPECT_TRUE(test::within_relative(mean, span_of(contiguous(expected_prior.mean)))) << "prior mean";
+  EXPECT_TRUE(test::within_relative(std, span_of(contiguous(expected_prior.std)))) << "prior std";
+
+  const torch::Tensor expected_g = module_->classifier->forward(torch::cat({h, z}, 1));
+  std::vector<float> g(kBatch);
+  engine_.margin(h.data_ptr<float>(), z.data_ptr<float>(), g.data(), kBatch);
+  EXPECT_TRUE(test::within_relative(g, span_of(expected_g))) << "margin";
+}
+
+TEST_F(CpuEngineParity, PosteriorMatchesLibtorch) {
+  const torch::Tensor h = torch::randn({1, a().deter});
+  const torch::Tensor embed = torch::randn({1, a().embed});
+  const reference::Gaussian expected = module_->rssm->posterior(h, embed);
+  std::vector<float> mean(static_cast<std::size_t>(a().stoch)), std(mean.size());
+  engine_.posterior(h.data_ptr<float>(), embed.data_ptr<float>(), mean.data(), std.data());
+  EXPECT_TRUE(test::within_relative(mean, span_of(expected.mean)));
+  EXPECT_TRUE(test::within_relative(std, span_of(expected.std)));
+}
+
+TEST_F(CpuEngineParity, BatchOfOneEqualsEachColumnOfABatch) {
+  const torch::Tensor h = torch::randn({kBatch, a().deter});
+  const torch::Tensor z = torch::randn({kBatch, a().stoch});
+  const torch::Tensor action = torch::randn({kBatch, a().action_dim});
+  std::vector<float> batched(static_cast<std::size_t>(a().deter * kBatch));
+  engine_.transition(h.data_ptr<float>(), z.data_ptr<float>(), action.data_ptr<float>(), batched.data(), kBatch);
+  for (int column = 0; column < kBatch; ++column) {
+    std::vector<float> single(static_cast<std::size_t>(a().deter));
+    engine_.transition(h[column].data_ptr<float>(), z[column].data_ptr<float>(), action[column].data_ptr<float>(),
+                       single.data(), 1);
+    const std::span<const float> column_values(batched.data() + column * a().deter, single.size());
+    EXPECT_TRUE(test::within_relative(single, column_values, 1e-6)) << "column " << column;
+  }
+}
+
+}  // namespace
+}  // namespace lsre::models
