@@ -8,6 +8,9 @@ add_library(lsre_models
   src/cpu_engine.cpp
   src/model_file.cpp
   src/model_metadata.cpp
+  src/monitor.cpp
+  src/packed_linear.cpp
+  src/rollout.cpp
   src/safetensors.cpp)
 add_library(lsre::models ALIAS lsre_models)
 target_include_directories(lsre_models PUBLIC include)
@@ -24,4 +27,6 @@ if(LSRE_WITH_TORCH)
 endif()
 # GCC 12 reports (maybe-)uninitialized inside its own AVX-512 intrinsics when
 # Eigen inlines them (GCC bug 105593, a false positive): silenced for the engine only.
-set_source_files_properties(src/cpu_engine.cpp PROPERTIES COMPILE_OPTIONS "-Wno-maybe-uninitialized;-Wno-uninitialized")
+# -O3 for the kernels: it vectorises the im2col gathers (a third of the encoder's time at -O2).
+set_source_files_properties(src/cpu_engine.cpp PROPERTIES COMPILE_OPTIONS "-O3;-Wno-maybe-uninitialized;-Wno-uninitialized")
+set_source_files_properties(src/packed_linear.cpp PROPERTIES COMPILE_OPTIONS "-O3")

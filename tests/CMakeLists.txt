@@ -23,7 +23,8 @@ gtest_discover_tests(rt_tests PROPERTIES LABELS rt DISCOVERY_TIMEOUT 60)
 
 find_package(nlohmann_json 3 REQUIRED)
 add_executable(models_tests
-  models/model_file_test.cpp)
+  models/model_file_test.cpp
+  models/monitor_test.cpp)
 target_link_libraries(models_tests PRIVATE lsre::models lsre_allocation_counter nlohmann_json::nlohmann_json
   GTest::gtest_main lsre::project_flags)
 gtest_discover_tests(models_tests PROPERTIES LABELS models DISCOVERY_TIMEOUT 60)

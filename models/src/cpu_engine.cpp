@@ -2,6 +2,8 @@
 // layers as Eigen products over plain arrays.
 #include "lsre/models/cpu_engine.hpp"
 
+#include "packed_linear.hpp"
+
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -18,12 +20,14 @@ using Vector = Eigen::VectorXf;
 constexpr std::size_t kAlignment = 64;
 constexpr float kLayerNormEpsilon = 1e-5F;  // torch::nn::LayerNorm's default
 
-/// A dense layer: weight row-major [outputs][inputs], bias [outputs] or null.
+/// A dense layer: weight row-major [outputs][inputs], bias [outputs] or null;
+/// layers run on batches also hold the packed form (packed.panels not null).
 struct Linear {
   const float* weight = nullptr;
   const float* bias = nullptr;
   int outputs = 0;
   int inputs = 0;
+  PackedLinear packed;
 };
 
 struct Conv {
@@ -34,7 +38,13 @@ struct Conv {
 };
 
 /// y (column-major [outputs][batch]) = W x + b for x column-major [inputs][batch].
+/// One column: Eigen's GEMV (fastest measured). Several: the packed kernel,
+/// which reads the weights once for all columns (2-2.5x Eigen's GEMM at 2-9).
 void apply(const Linear& layer, const float* x, float* y, int batch) noexcept {
+  if (batch > 1 && layer.packed.panels != nullptr) {
+    apply_packed(layer.packed, x, y, batch);
+    return;
+  }
   const Eigen::Map<const RowMajorMatrix> weight(layer.weight, layer.outputs, layer.inputs);
   const Eigen::Map<const ColumnMajorMatrix> input(x, layer.inputs, batch);
   Eigen::Map<ColumnMajorMatrix> output(y, layer.outputs, batch);
@@ -46,8 +56,14 @@ void apply(const Linear& layer, const float* x, float* y, int batch) noexcept {
   if (layer.bias != nullptr) output.colwise() += Eigen::Map<const Vector>(layer.bias, layer.outputs);
 }
 
+using Array = Eigen::ArrayXf;
+
+/// ELU in place as max(x, 0) + exp(min(x, 0)) - 1: every operation runs on
+/// SIMD packets, where Eigen 3.4's select() and expm1() fall back to scalar
+/// libm calls (17 % of a step). The absolute error stays below 1e-7.
 void elu(float* values, std::size_t count) noexcept {
-  for (std::size_t i = 0; i < count; ++i) values[i] = values[i] > 0.0F ? values[i] : std::expm1(values[i]);
+  Eigen::Map<Array> x(values, static_cast<Eigen::Index>(count));
+  x = x.max(0.0F) + (x.min(0.0F).exp() - 1.0F);
 }
 
 float sigmoid(float x) noexcept { return 1.0F / (1.0F + std::exp(-x)); }
@@ -121,7 +137,13 @@ std::size_t padded(std::size_t floats) { return (floats * sizeof(float) + kAlign
 
 std::size_t arena_size(const Model& model, int max_batch) {
   std::size_t bytes = 0;
-  for (const auto& [name, tensor] : model.tensors) bytes += padded(tensor.values.size());
+  for (const auto& [name, tensor] : model.tensors) {
+    bytes += padded(tensor.values.size());
+    if (max_batch > 1 && tensor.shape.size() == 2) {  // a linear layer's packed copy
+      bytes += padded(static_cast<std::size_t>(
+          packed_floats(static_cast<int>(tensor.shape[0]), static_cast<int>(tensor.shape[1]))));
+    }
+  }
   const BufferSizes s = buffer_sizes(model.metadata.architecture, max_batch);
   for (std::size_t floats : {s.image, s.columns, s.activation, s.activation, s.encoder_input, s.concat, s.hidden,
                              s.gates, s.head, s.classifier, s.classifier}) {
@@ -147,8 +169,19 @@ CpuEngine::CpuEngine(const Model& model, int max_batch)
   };
   auto linear = [&](const std::string& name, bool bias = true) {
     const Tensor& weight = model.tensor(name + ".weight");
-    return Linear{copy(name + ".weight"), bias ? copy(name + ".bias") : nullptr, static_cast<int>(weight.shape[0]),
-                  static_cast<int>(weight.shape[1])};
+    Linear layer{copy(name + ".weight"),
+                 bias ? copy(name + ".bias") : nullptr,
+                 static_cast<int>(weight.shape[0]),
+                 static_cast<int>(weight.shape[1]),
+                 {}};
+    if (max_batch_ > 1) {  // the rollout runs this layer on batches
+      float* panels =
+          arena_.allocate_array<float>(static_cast<std::size_t>(packed_floats(layer.outputs, layer.inputs)), kAlignment)
+              .data();
+      pack_weight(layer.weight, layer.outputs, layer.inputs, panels);
+      layer.packed = {panels, layer.bias, layer.outputs, layer.inputs, (layer.outputs + kPanelRows - 1) / kPanelRows};
+    }
+    return layer;
   };
 
   int in_channels = 3;
@@ -156,7 +189,7 @@ CpuEngine::CpuEngine(const Model& model, int max_batch)
   for (std::size_t i = 0; i < a.channels.size(); ++i) {
     const std::string name = "encoder.conv" + std::to_string(i + 1);
     Conv conv;
-    conv.linear = {copy(name + ".weight"), copy(name + ".bias"), a.channels[i], in_channels * a.kernel * a.kernel};
+    conv.linear = {copy(name + ".weight"), copy(name + ".bias"), a.channels[i], in_channels * a.kernel * a.kernel, {}};
     conv.in_channels = in_channels;
     conv.in_side = in_side;
     conv.out_side = a.conv_output_side(i);
@@ -294,14 +327,15 @@ void CpuEngine::transition(const float* h, const float* z, const float* action_n
     for (int i = 0; i < 3 * deter; ++i)
       parts[i] = (parts[i] - mean) * scale * w.gru_norm_weight[i] + w.gru_norm_bias[i];
 
-    const float* previous = h + static_cast<std::ptrdiff_t>(column) * deter;
-    float* next = h_out + static_cast<std::ptrdiff_t>(column) * deter;
-    for (int i = 0; i < deter; ++i) {
-      const float reset = sigmoid(parts[i]);
-      const float candidate = std::tanh(reset * parts[deter + i]);
-      const float update = sigmoid(parts[2 * deter + i] - 1.0F);
-      next[i] = update * candidate + (1.0F - update) * previous[i];
-    }
+    // Dreamer's gates: reset, candidate, update (biased towards keeping h).
+    const Eigen::Map<const Array> previous(h + static_cast<std::ptrdiff_t>(column) * deter, deter);
+    Eigen::Map<Array> next(h_out + static_cast<std::ptrdiff_t>(column) * deter, deter);
+    // In place, without Eigen temporaries (they would allocate).
+    Eigen::Map<Array> reset(parts, deter), candidate(parts + deter, deter), update(parts + 2 * deter, deter);
+    reset = reset.logistic();
+    candidate = (reset * candidate).tanh();
+    update = (update - 1.0F).logistic();
+    next = update * candidate + (1.0F - update) * previous;
   }
 }
 

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "lsre/models/cpu_engine.hpp"
+#include "lsre/models/monitor.hpp"
 #include "lsre/models/torch/world_model.hpp"
 #include "parity.hpp"
 
@@ -100,6 +101,61 @@ TEST_F(CpuEngineParity, BatchOfOneEqualsEachColumnOfABatch) {
     const std::span<const float> column_values(batched.data() + column * a().deter, single.size());
     EXPECT_TRUE(test::within_relative(single, column_values, 1e-6)) << "column " << column;
   }
+}
+
+/// V over a prior-mean rollout of `horizon` steps with `action` held, in libtorch.
+torch::Tensor reference_value(reference::WorldModel& module, torch::Tensor h, torch::Tensor z,
+                              const torch::Tensor& action, int horizon, double gamma) {
+  torch::Tensor sum = module->classifier->forward(torch::cat({h, z}, 1));
+  double discount = 1.0;
+  double weights = 1.0;
+  for (int step = 0; step < horizon; ++step) {
+    h = module->rssm->transition(h, z, action);
+    z = module->rssm->prior(h).mean;
+    discount *= gamma;
+    weights += discount;
+    sum = sum + discount * module->classifier->forward(torch::cat({h, z}, 1));
+  }
+  return sum / weights;
+}
+
+TEST_F(CpuEngineParity, FiftyStepRolloutValueMatchesLibtorch) {
+  const torch::Tensor h = torch::randn({1, a().deter});
+  const torch::Tensor z = torch::randn({1, a().stoch});
+  const torch::Tensor action = torch::randn({1, a().action_dim});
+  const torch::Tensor expected = reference_value(module_, h, z, action, 50, model_.metadata.gamma);
+
+  CpuEngine engine(model_, 1);
+  Rollout rollout(engine, {});
+  float margin_now = 0.0F;
+  engine.margin(h.data_ptr<float>(), z.data_ptr<float>(), &margin_now, 1);
+  // The action is already normalised: identity normalisation makes raw == normalised.
+  const RolloutResult result =
+      rollout.run(h.data_ptr<float>(), z.data_ptr<float>(), margin_now, action.data_ptr<float>(), {}, 50, 0);
+  ASSERT_EQ(result.steps, 50);
+  const float value = result.value;
+  EXPECT_TRUE(test::within_relative(std::span<const float>(&value, 1), span_of(expected)));
+}
+
+TEST_F(CpuEngineParity, AMonitorStepMatchesLibtorchEndToEnd) {
+  const torch::Tensor views =
+      torch::randint(0, 256, {1, a().view_count(), a().image_size, a().image_size, 3}, torch::kUInt8);
+  const torch::Tensor ego = torch::randn({1, a().ego_dim});
+  const torch::Tensor action = torch::randn({1, a().action_dim});
+
+  // From the zero state: transition with the action, posterior with the embedding.
+  const torch::Tensor h = module_->rssm->transition(torch::zeros({1, a().deter}), torch::zeros({1, a().stoch}), action);
+  const torch::Tensor embed = module_->encoder->forward(reference::normalise_views(views), ego);
+  const torch::Tensor z = module_->rssm->posterior(h, embed).mean;
+  const torch::Tensor margin = module_->classifier->forward(torch::cat({h, z}, 1));
+  const torch::Tensor value = reference_value(module_, h, z, action, model_.metadata.horizon, model_.metadata.gamma);
+
+  Monitor monitor(model_);
+  std::vector<const std::uint8_t*> view_pointers;
+  for (int view = 0; view < a().view_count(); ++view) view_pointers.push_back(views[0][view].data_ptr<std::uint8_t>());
+  const RiskReport report = monitor.step({view_pointers, span_of(ego), span_of(action), {}, 0});
+  EXPECT_TRUE(test::within_relative(std::span<const float>(&report.margin, 1), span_of(margin))) << "g_t";
+  EXPECT_TRUE(test::within_relative(std::span<const float>(&report.value, 1), span_of(value))) << "V_t";
 }
 
 }  // namespace

@@ -1,0 +1,90 @@
+// Monitor: the one piece of code that turns an observation into a risk report
+// (DESIGN.md section 1). It owns the engine and everything that persists
+// between ticks (latent state h and z, hysteresis state); lsred drives it from
+// its 100 ms task and lsre eval from a log, with identical results for the
+// same inputs. step() allocates nothing, locks nothing, throws nothing and
+// never reports SAFE when an input or the model's output is not finite.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "lsre/models/cpu_engine.hpp"
+#include "lsre/models/hysteresis.hpp"
+#include "lsre/models/rollout.hpp"
+
+namespace lsre::models {
+
+enum class RiskState : std::uint8_t { safe = 0, caution = 1, unsafe = 2, fault = 3 };
+
+/// Why a report is FAULT (bits of RiskReport::faults).
+enum MonitorFault : std::uint32_t {
+  kFaultInputNotFinite = 1U << 0,  ///< ego state or action holds NaN or Inf
+  kFaultMissingView = 1U << 1,     ///< fewer views than the model has, or a null one
+  kFaultModelNotFinite = 1U << 2,  ///< the model produced NaN or Inf (latent state reset)
+};
+
+struct Observation {
+  std::span<const std::uint8_t* const> views;  ///< model view order, image_size^2 RGB each
+  std::span<const float> ego;                  ///< raw ego state (ego_dim)
+  std::span<const float> action;           ///< the action applied since the last step (action_dim); held in the rollout
+  std::span<const float> planned_actions;  ///< optional: horizon x action_dim raw actions for the own rollout
+  std::int64_t rollout_deadline_ns = 0;    ///< CLOCK_MONOTONIC; 0: roll out the full horizon
+};
+
+struct StageTimings {
+  std::int64_t encode_ns = 0;
+  std::int64_t filter_ns = 0;  ///< transition, posterior and margin
+  std::int64_t rollout_ns = 0;
+  std::int64_t total_ns = 0;
+};
+
+inline constexpr std::size_t kMaxCounterfactualPlans = 8;
+
+struct RiskReport {
+  std::uint64_t sequence = 0;  ///< steps since construction or reset()
+  float margin = 0.0F;         ///< g_t
+  float value = 0.0F;          ///< V_t
+  float signal = 0.0F;         ///< what the hysteresis watched (V_t or g_t)
+  float risk = 1.0F;           ///< in [0, 1]: 0 at signal >= margin delta, 1 at <= -delta
+  RiskState state = RiskState::fault;
+  bool unsafe = true;        ///< the hysteresis state
+  std::uint32_t faults = 0;  ///< MonitorFault bits
+  int steps = 0;             ///< rollout steps taken
+  bool rollout_cut_short = false;
+  std::uint32_t counterfactual_count = 0;
+  std::array<float, kMaxCounterfactualPlans> counterfactual_values{};
+  StageTimings timings;
+};
+
+struct MonitorConfig {
+  std::vector<ActionPlan> counterfactual_plans = default_counterfactual_plans();
+};
+
+class Monitor {
+ public:
+  /// Throws std::invalid_argument when the configuration does not fit the model.
+  Monitor(const Model& model, MonitorConfig config = {});
+
+  /// Back to the state before the first step: zero latent state, SAFE hysteresis.
+  void reset() noexcept;
+
+  RiskReport step(const Observation& observation) noexcept;
+
+  [[nodiscard]] const CpuEngine& engine() const noexcept { return engine_; }
+  [[nodiscard]] const std::vector<ActionPlan>& counterfactual_plans() const noexcept { return rollout_.plans(); }
+
+ private:
+  RiskReport fault(std::uint32_t faults, std::int64_t started_ns) noexcept;
+  void clear_latent_state() noexcept;
+
+  CpuEngine engine_;
+  Rollout rollout_;
+  Hysteresis hysteresis_;
+  std::uint64_t sequence_ = 0;
+  AlignedBuffer h_, h_next_, z_, ego_, action_, embed_;
+};
+
+}  // namespace lsre::models

@@ -1,0 +1,124 @@
+// Monitor (see monitor.hpp).
+#include "lsre/models/monitor.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "lsre/rt/monotonic_clock.hpp"
+
+namespace lsre::models {
+namespace {
+
+bool all_finite(std::span<const float> values) noexcept {
+  return std::all_of(values.begin(), values.end(), [](float value) { return std::isfinite(value); });
+}
+
+int batch_for(const MonitorConfig& config) {
+  if (config.counterfactual_plans.size() > kMaxCounterfactualPlans) {
+    throw std::invalid_argument("Monitor: " + std::to_string(config.counterfactual_plans.size()) +
+                                " counterfactual plans, at most " + std::to_string(kMaxCounterfactualPlans));
+  }
+  return 1 + static_cast<int>(config.counterfactual_plans.size());
+}
+
+}  // namespace
+
+Monitor::Monitor(const Model& model, MonitorConfig config)
+    : engine_(model, batch_for(config)),
+      rollout_(engine_, std::move(config.counterfactual_plans)),
+      hysteresis_(model.metadata.theta_low, model.metadata.theta_high) {
+  const ModelArchitecture& a = engine_.architecture();
+  h_ = AlignedBuffer(static_cast<std::size_t>(a.deter));
+  h_next_ = AlignedBuffer(h_.size());
+  z_ = AlignedBuffer(static_cast<std::size_t>(a.stoch));
+  ego_ = AlignedBuffer(static_cast<std::size_t>(a.ego_dim));
+  action_ = AlignedBuffer(static_cast<std::size_t>(a.action_dim));
+  embed_ = AlignedBuffer(static_cast<std::size_t>(a.embed));
+  reset();
+}
+
+void Monitor::clear_latent_state() noexcept {
+  h_.fill(0.0F);
+  z_.fill(0.0F);
+}
+
+void Monitor::reset() noexcept {
+  clear_latent_state();
+  hysteresis_.reset();
+  sequence_ = 0;
+}
+
+RiskReport Monitor::fault(std::uint32_t faults, std::int64_t started_ns) noexcept {
+  RiskReport report;  // state FAULT, unsafe, risk 1 by default
+  report.sequence = sequence_++;
+  report.faults = faults;
+  report.timings.total_ns = rt::monotonic_now_ns() - started_ns;
+  return report;
+}
+
+RiskReport Monitor::step(const Observation& observation) noexcept {
+  const std::int64_t started = rt::monotonic_now_ns();
+  const ModelArchitecture& a = engine_.architecture();
+  const ModelMetadata& metadata = engine_.metadata();
+
+  if (observation.views.size() != static_cast<std::size_t>(a.view_count()) ||
+      std::any_of(observation.views.begin(), observation.views.end(),
+                  [](const auto* view) { return view == nullptr; })) {
+    return fault(kFaultMissingView, started);
+  }
+  if (observation.ego.size() != ego_.size() || observation.action.size() != action_.size() ||
+      !all_finite(observation.ego) || !all_finite(observation.action)) {
+    return fault(kFaultInputNotFinite, started);
+  }
+
+  RiskReport report;
+  report.sequence = sequence_++;
+  engine_.normalise_ego(observation.ego.data(), ego_.data());
+  engine_.normalise_action(observation.action.data(), action_.data());
+  engine_.encode(observation.views, ego_.data(), embed_.data());
+  const std::int64_t encoded = rt::monotonic_now_ns();
+
+  engine_.transition(h_.data(), z_.data(), action_.data(), h_next_.data(), 1);
+  h_.swap(h_next_);
+  engine_.posterior(h_.data(), embed_.data(), z_.data(), nullptr);
+  engine_.margin(h_.data(), z_.data(), &report.margin, 1);
+  const std::int64_t filtered = rt::monotonic_now_ns();
+
+  const RolloutResult rollout =
+      rollout_.run(h_.data(), z_.data(), report.margin, observation.action.data(), observation.planned_actions,
+                   metadata.horizon, observation.rollout_deadline_ns);
+  const std::int64_t rolled_out = rt::monotonic_now_ns();
+  report.value = rollout.value;
+  report.steps = rollout.steps;
+  report.rollout_cut_short = rollout.cut_short;
+  report.counterfactual_count = static_cast<std::uint32_t>(rollout.counterfactual_values.size());
+  std::copy(rollout.counterfactual_values.begin(), rollout.counterfactual_values.end(),
+            report.counterfactual_values.begin());
+  report.timings = {encoded - started, filtered - encoded, rolled_out - filtered, rolled_out - started};
+
+  const bool finite = std::isfinite(report.margin) && std::isfinite(report.value) && all_finite(h_.span()) &&
+                      all_finite(rollout.counterfactual_values);
+  if (!finite) {
+    clear_latent_state();  // a NaN in h or z would poison every later step
+    report.faults |= kFaultModelNotFinite;
+    report.state = RiskState::fault;
+    report.unsafe = true;
+    report.risk = 1.0F;
+    return report;
+  }
+
+  report.signal = metadata.signal == HysteresisSignal::value ? report.value : report.margin;
+  report.unsafe = hysteresis_.update(report.signal);
+  report.risk = std::clamp((metadata.margin - report.signal) / (2.0F * metadata.margin), 0.0F, 1.0F);
+  if (report.unsafe) {
+    report.state = RiskState::unsafe;
+  } else if (report.signal < hysteresis_.theta_high()) {
+    report.state = RiskState::caution;  // safe, but inside the band or below it on the way down
+  } else {
+    report.state = RiskState::safe;
+  }
+  return report;
+}
+
+}  // namespace lsre::models

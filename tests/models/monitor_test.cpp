@@ -1,0 +1,264 @@
+// Hysteresis, Rollout and Monitor on random models: band transitions, the
+// value formula, counterfactual batches equal to separate rollouts, anytime
+// cut-off, determinism, zero allocations per step, and FAULT (never SAFE) on
+// broken inputs or a model that produces NaN.
+#include "lsre/models/monitor.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "allocation_counter.hpp"
+#include "lsre/rt/monotonic_clock.hpp"
+
+namespace lsre::models {
+namespace {
+
+Model test_model(std::uint64_t seed = 3) {
+  return random_model(ModelMetadata::with_identity_normalisation(ModelArchitecture{}), seed);
+}
+
+/// Four random views and an ego state / action, kept alive for an Observation.
+struct ObservationData {
+  explicit ObservationData(const ModelArchitecture& a, std::uint64_t seed) {
+    std::mt19937 random(static_cast<std::uint32_t>(seed));
+    std::uniform_int_distribution<int> pixel(0, 255);
+    std::normal_distribution<float> normal(0.0F, 1.0F);
+    for (int view = 0; view < a.view_count(); ++view) {
+      images.emplace_back(static_cast<std::size_t>(a.image_size * a.image_size * 3));
+      for (auto& value : images.back()) value = static_cast<std::uint8_t>(pixel(random));
+    }
+    for (auto& image : images) pointers.push_back(image.data());
+    for (int i = 0; i < a.ego_dim; ++i) ego.push_back(normal(random));
+    for (int i = 0; i < a.action_dim; ++i) action.push_back(normal(random));
+  }
+  [[nodiscard]] Observation observation() const { return {pointers, ego, action, {}, 0}; }
+
+  std::vector<std::vector<std::uint8_t>> images;
+  std::vector<const std::uint8_t*> pointers;
+  std::vector<float> ego, action;
+};
+
+TEST(Hysteresis, ChangesStateOnlyOutsideTheBand) {
+  Hysteresis hysteresis(-0.5F, 0.5F);
+  EXPECT_FALSE(hysteresis.update(0.0F));
+  EXPECT_FALSE(hysteresis.update(-0.49F)) << "inside the band: unchanged";
+  EXPECT_TRUE(hysteresis.update(-0.5F)) << "at theta_low: unsafe";
+  EXPECT_TRUE(hysteresis.update(0.49F)) << "inside the band: stays unsafe";
+  EXPECT_TRUE(hysteresis.update(std::nanf(""))) << "NaN: unchanged";
+  EXPECT_FALSE(hysteresis.update(0.5F)) << "at theta_high: safe again";
+  EXPECT_FALSE(hysteresis.update(-0.2F));
+  EXPECT_TRUE(hysteresis.update(-3.0F));
+  hysteresis.reset();
+  EXPECT_FALSE(hysteresis.unsafe());
+}
+
+TEST(Rollout, ValueIsTheDiscountedMeanOfTheMargins) {
+  Model model = test_model();
+  model.metadata.gamma = 0.8F;
+  CpuEngine engine(model, 1);
+  Rollout rollout(engine, {});
+  const ModelArchitecture& a = engine.architecture();
+  std::mt19937 random(1);
+  std::normal_distribution<float> normal;
+  std::vector<float> h(static_cast<std::size_t>(a.deter)), z(static_cast<std::size_t>(a.stoch)), action{0.3F, -0.1F};
+  for (float& value : h) value = normal(random);
+  for (float& value : z) value = normal(random);
+  const float margin_now = 0.7F;
+
+  const RolloutResult result = rollout.run(h.data(), z.data(), margin_now, action.data(), {}, 3, 0);
+  ASSERT_EQ(result.steps, 3);
+  EXPECT_FALSE(result.cut_short);
+
+  // The same three steps by hand with the engine's stages.
+  std::vector<float> normalised(2), h_next(h.size());
+  engine.normalise_action(action.data(), normalised.data());
+  float sum = margin_now;
+  float weights = 1.0F;
+  float discount = 1.0F;
+  for (int step = 0; step < 3; ++step) {
+    engine.transition(h.data(), z.data(), normalised.data(), h_next.data(), 1);
+    h = h_next;
+    engine.prior(h.data(), z.data(), nullptr, 1);
+    float g = 0.0F;
+    engine.margin(h.data(), z.data(), &g, 1);
+    discount *= 0.8F;
+    sum += discount * g;
+    weights += discount;
+  }
+  EXPECT_NEAR(result.value, sum / weights, 1e-6F);
+}
+
+TEST(Rollout, ACounterfactualBatchEqualsSeparateRollouts) {
+  const Model model = test_model();
+  const std::vector<ActionPlan> plans = default_counterfactual_plans();
+  CpuEngine batched_engine(model, 1 + static_cast<int>(plans.size()));
+  Rollout batched(batched_engine, plans);
+  CpuEngine single_engine(model, 1);
+  Rollout single(single_engine, {});
+  const ModelArchitecture& a = model.metadata.architecture;
+  std::vector<float> h(static_cast<std::size_t>(a.deter), 0.1F), z(static_cast<std::size_t>(a.stoch), -0.2F);
+  const std::vector<float> action{0.5F, 0.02F};
+
+  const RolloutResult together = batched.run(h.data(), z.data(), 0.0F, action.data(), {}, 50, 0);
+  ASSERT_EQ(together.counterfactual_values.size(), plans.size());
+  EXPECT_NEAR(together.value, single.run(h.data(), z.data(), 0.0F, action.data(), {}, 50, 0).value, 1e-5F);
+  for (std::size_t plan = 0; plan < plans.size(); ++plan) {
+    std::vector<float> held = action;
+    for (std::size_t i = 0; i < held.size(); ++i) {
+      if (!std::isnan(plans[plan].action[i])) held[i] = plans[plan].action[i];
+    }
+    const float separate = single.run(h.data(), z.data(), 0.0F, held.data(), {}, 50, 0).value;
+    EXPECT_NEAR(together.counterfactual_values[plan], separate, 1e-5F) << plans[plan].name;
+  }
+}
+
+TEST(Rollout, ASuppliedPlanIsFollowedStepByStep) {
+  const Model model = test_model();
+  CpuEngine engine(model, 1);
+  Rollout rollout(engine, {});
+  const ModelArchitecture& a = model.metadata.architecture;
+  std::vector<float> h(static_cast<std::size_t>(a.deter), 0.1F), z(static_cast<std::size_t>(a.stoch), 0.0F);
+  const std::vector<float> held{1.0F, 0.0F};
+  const std::vector<float> same_as_held(20 * 2, 0.0F);
+  std::vector<float> plan = same_as_held;
+  for (int step = 0; step < 20; ++step) plan[step * 2] = 1.0F;
+  const float value_held = rollout.run(h.data(), z.data(), 0.0F, held.data(), {}, 20, 0).value;
+  EXPECT_NEAR(rollout.run(h.data(), z.data(), 0.0F, held.data(), plan, 20, 0).value, value_held, 1e-6F);
+  for (int step = 10; step < 20; ++step) plan[step * 2] = -4.0F;  // brake halfway
+  EXPECT_NE(rollout.run(h.data(), z.data(), 0.0F, held.data(), plan, 20, 0).value, value_held);
+}
+
+TEST(Rollout, AnytimeModeStopsAtTheDeadline) {
+  const Model model = test_model();
+  CpuEngine engine(model, 1);
+  Rollout rollout(engine, {});
+  const ModelArchitecture& a = model.metadata.architecture;
+  std::vector<float> h(static_cast<std::size_t>(a.deter), 0.1F), z(static_cast<std::size_t>(a.stoch), 0.0F);
+  const std::vector<float> action{0.0F, 0.0F};
+
+  const std::int64_t full_start = rt::monotonic_now_ns();
+  const RolloutResult full = rollout.run(h.data(), z.data(), 0.0F, action.data(), {}, 400, 0);
+  const std::int64_t per_step = (rt::monotonic_now_ns() - full_start) / 400;
+  EXPECT_EQ(full.steps, 400);
+
+  const std::int64_t start = rt::monotonic_now_ns();
+  const std::int64_t deadline = start + 40 * per_step;
+  const RolloutResult cut = rollout.run(h.data(), z.data(), 0.0F, action.data(), {}, 400, deadline);
+  const std::int64_t finished = rt::monotonic_now_ns();
+  EXPECT_TRUE(cut.cut_short);
+  EXPECT_LT(cut.steps, 400);
+  EXPECT_GT(cut.steps, 0);
+  // It checks the clock before each step, so it ends at most one step late
+  // (generous slack for a loaded machine).
+  EXPECT_LE(finished, deadline + 20 * per_step + 2 * rt::kNanosecondsPerMillisecond);
+  EXPECT_TRUE(std::isfinite(cut.value));
+}
+
+TEST(Monitor, StepsAllocateNothing) {
+  const Model model = test_model();
+  Monitor monitor(model);
+  const ObservationData data(model.metadata.architecture, 9);
+  (void)monitor.step(data.observation());  // the first call may fault in lazily mapped pages, never allocate
+  test::AllocationCounter counter;
+  for (int i = 0; i < 1000; ++i) {
+    const RiskReport report = monitor.step(data.observation());
+    ASSERT_NE(report.state, RiskState::fault);
+  }
+  EXPECT_EQ(counter.allocations(), 0U);
+}
+
+TEST(Monitor, TheSameInputsGiveBitIdenticalReports) {
+  const Model model = test_model();
+  Monitor first(model);
+  Monitor second(model);
+  for (std::uint64_t i = 0; i < 20; ++i) {
+    const ObservationData data(model.metadata.architecture, i);
+    const RiskReport a = first.step(data.observation());
+    const RiskReport b = second.step(data.observation());
+    EXPECT_EQ(a.sequence, b.sequence);
+    EXPECT_EQ(std::memcmp(&a.margin, &b.margin, sizeof(float)), 0);
+    EXPECT_EQ(std::memcmp(&a.value, &b.value, sizeof(float)), 0);
+    EXPECT_EQ(a.state, b.state);
+    EXPECT_EQ(a.steps, 50);
+    EXPECT_EQ(std::memcmp(a.counterfactual_values.data(), b.counterfactual_values.data(),
+                          sizeof(float) * a.counterfactual_count),
+              0);
+  }
+  first.reset();
+  second.reset();
+  const ObservationData data(model.metadata.architecture, 0);
+  EXPECT_EQ(first.step(data.observation()).sequence, 0U) << "reset restarts the sequence";
+}
+
+TEST(Monitor, StateFollowsTheSignalThroughTheBand) {
+  Model model = test_model();
+  // Thresholds around the signal this model produces, to see every state.
+  Monitor probe(model);
+  const ObservationData data(model.metadata.architecture, 4);
+  const float signal = probe.step(data.observation()).signal;
+
+  model.metadata.theta_low = signal + 0.1F;  // signal below theta_low: unsafe
+  model.metadata.theta_high = signal + 0.2F;
+  EXPECT_EQ(Monitor(model).step(data.observation()).state, RiskState::unsafe);
+  model.metadata.theta_low = signal - 0.1F;  // inside the band, starting safe: caution
+  model.metadata.theta_high = signal + 0.1F;
+  EXPECT_EQ(Monitor(model).step(data.observation()).state, RiskState::caution);
+  model.metadata.theta_low = signal - 0.2F;  // above theta_high: safe
+  model.metadata.theta_high = signal - 0.1F;
+  const RiskReport safe = Monitor(model).step(data.observation());
+  EXPECT_EQ(safe.state, RiskState::safe);
+  EXPECT_GE(safe.risk, 0.0F);
+  EXPECT_LE(safe.risk, 1.0F);
+}
+
+TEST(Monitor, BrokenInputsAreFaultsNeverSafe) {
+  const Model model = test_model();
+  Monitor monitor(model);
+  ObservationData data(model.metadata.architecture, 1);
+  data.ego[2] = std::nanf("");
+  RiskReport report = monitor.step(data.observation());
+  EXPECT_EQ(report.state, RiskState::fault);
+  EXPECT_TRUE(report.faults & kFaultInputNotFinite);
+  EXPECT_TRUE(report.unsafe);
+  EXPECT_EQ(report.risk, 1.0F);
+
+  data.ego[2] = 0.0F;
+  std::vector<const std::uint8_t*> three_views(data.pointers.begin(), data.pointers.begin() + 3);
+  Observation missing = data.observation();
+  missing.views = three_views;
+  EXPECT_TRUE(monitor.step(missing).faults & kFaultMissingView);
+  std::vector<const std::uint8_t*> null_view = data.pointers;
+  null_view[1] = nullptr;
+  missing.views = null_view;
+  EXPECT_EQ(monitor.step(missing).state, RiskState::fault);
+
+  EXPECT_NE(monitor.step(data.observation()).state, RiskState::fault) << "good input again: no fault";
+}
+
+TEST(Monitor, AModelThatProducesNaNIsAFault) {
+  Model model = test_model();
+  model.tensors["classifier.layer3.bias"].values[0] = std::nanf("");  // in memory: files refuse NaN
+  Monitor monitor(model);
+  const ObservationData data(model.metadata.architecture, 2);
+  for (int i = 0; i < 3; ++i) {
+    const RiskReport report = monitor.step(data.observation());
+    EXPECT_EQ(report.state, RiskState::fault);
+    EXPECT_TRUE(report.faults & kFaultModelNotFinite);
+    EXPECT_TRUE(report.unsafe);
+  }
+}
+
+TEST(Monitor, RefusesMoreCounterfactualPlansThanItHasRoomFor) {
+  MonitorConfig config;
+  config.counterfactual_plans.assign(kMaxCounterfactualPlans + 1, {"keep", {std::nanf(""), std::nanf("")}});
+  EXPECT_THROW(Monitor(test_model(), config), std::invalid_argument);
+  config.counterfactual_plans = {{"one value only", {1.0F}}};
+  EXPECT_THROW(Monitor(test_model(), config), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace lsre::models
