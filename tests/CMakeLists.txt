@@ -49,3 +49,7 @@ add_test(NAME lsre.bench_scheduler.refuses_a_budget_above_the_period
   COMMAND lsre bench scheduler --period-ms 10 --budget-ms 20)
 set_tests_properties(lsre.bench_scheduler.refuses_a_budget_above_the_period PROPERTIES
   LABELS tools PASS_REGULAR_EXPRESSION "--budget-ms: must not exceed --period-ms")
+add_test(NAME lsre.bench_model.prints_the_stage_table
+  COMMAND lsre bench model --ticks 20 --plans 1 --no-torch)
+set_tests_properties(lsre.bench_model.prints_the_stage_table PROPERTIES
+  LABELS tools PASS_REGULAR_EXPRESSION "lsre cpu \\| whole step")

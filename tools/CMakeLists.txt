@@ -2,7 +2,14 @@
 # file; main.cpp only parses the command line and dispatches.
 add_executable(lsre
   lsre/main.cpp
+  lsre/bench_model.cpp
   lsre/bench_scheduler.cpp
   lsre/progress_line.cpp)
 target_include_directories(lsre PRIVATE lsre)
-target_link_libraries(lsre PRIVATE lsre::rt CLI11::CLI11 lsre::project_flags)
+target_link_libraries(lsre PRIVATE lsre::rt lsre::models CLI11::CLI11 lsre::project_flags)
+if(LSRE_WITH_TORCH)
+  target_compile_definitions(lsre PRIVATE LSRE_BENCH_WITH_TORCH=1)
+  target_link_libraries(lsre PRIVATE lsre::torch_models)
+endif()
+# Eigen inlined with AVX-512 trips GCC 12's bug 105593 (see models/CMakeLists.txt).
+set_source_files_properties(lsre/bench_model.cpp PROPERTIES COMPILE_OPTIONS "-Wno-maybe-uninitialized;-Wno-uninitialized")

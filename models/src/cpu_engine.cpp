@@ -30,12 +30,39 @@ struct Linear {
   PackedLinear packed;
 };
 
+/// A strided conv computed as a stride-1 conv over its space-to-depth input:
+/// with kernel k = f * s and stride s, input pixel (s*Y + ry, s*X + rx) of
+/// channel c becomes pixel (Y, X) of channel (c*s + ry)*s + rx, and the conv
+/// becomes an f x f stride-1 conv over s*s times the channels. Its im2col rows
+/// are then contiguous runs (copies) instead of strided gathers, which took
+/// half of the encoder's time.
 struct Conv {
-  Linear linear;  ///< weight [out_channels][in_channels * kernel * kernel]
+  Linear linear;  ///< weight [out_channels][(depth channel, qy, qx)], rearranged at load
   int in_channels = 0;
   int in_side = 0;
   int out_side = 0;
+  int stride = 0;      ///< s
+  int depth_side = 0;  ///< ceil(in_side / s): side of the space-to-depth maps
+  int kernel = 0;      ///< f = k / s
 };
+
+/// Rearranges a [out][c][ky][kx] conv weight for the space-to-depth form.
+void rearrange_conv_weight(const float* weight, int outputs, int channels, int kernel, int stride,
+                           float* out) noexcept {
+  const int factor = kernel / stride;
+  const int per_output = channels * kernel * kernel;
+  for (int o = 0; o < outputs; ++o) {
+    for (int c = 0; c < channels; ++c) {
+      for (int ky = 0; ky < kernel; ++ky) {
+        for (int kx = 0; kx < kernel; ++kx) {
+          const int depth_channel = (c * stride + ky % stride) * stride + kx % stride;
+          const int column = (depth_channel * factor + ky / stride) * factor + kx / stride;
+          out[o * per_output + column] = weight[o * per_output + (c * kernel + ky) * kernel + kx];
+        }
+      }
+    }
+  }
+}
 
 /// y (column-major [outputs][batch]) = W x + b for x column-major [inputs][batch].
 /// One column: Eigen's GEMV (fastest measured). Several: the packed kernel,
@@ -77,6 +104,57 @@ void concatenate(const float* a, int a_rows, const float* b, int b_rows, float* 
   }
 }
 
+/// in [c][view][y][x] (side in_side) -> depth [(c*s + ry)*s + rx][view][Y][X]
+/// (side depth_side), zero where s*Y + ry falls outside the input.
+void space_to_depth(const Conv& conv, const float* in, int views, float* depth) noexcept {
+  const int s = conv.stride;
+  const int side = conv.in_side;
+  const int depth_side = conv.depth_side;
+  const std::size_t in_plane = static_cast<std::size_t>(side) * side;
+  const std::size_t depth_plane = static_cast<std::size_t>(depth_side) * depth_side;
+  for (int c = 0; c < conv.in_channels; ++c) {
+    for (int ry = 0; ry < s; ++ry) {
+      for (int rx = 0; rx < s; ++rx) {
+        const int depth_channel = (c * s + ry) * s + rx;
+        for (int view = 0; view < views; ++view) {
+          const float* source = in + (static_cast<std::size_t>(c) * views + view) * in_plane;
+          float* target = depth + (static_cast<std::size_t>(depth_channel) * views + view) * depth_plane;
+          for (int y = 0; y < depth_side; ++y) {
+            const int source_y = y * s + ry;
+            for (int x = 0; x < depth_side; ++x) {
+              const int source_x = x * s + rx;
+              target[y * depth_side + x] =
+                  source_y < side && source_x < side ? source[source_y * side + source_x] : 0.0F;
+            }
+          }
+        }
+      }
+    }
+  }
+}
+
+/// im2col of the stride-1 f x f conv over the depth maps: row
+/// (depth channel, qy, qx), column (view, y, x); each run of out_side values
+/// is a contiguous copy.
+void depth_im2col(const Conv& conv, const float* depth, int views, float* columns) noexcept {
+  const int f = conv.kernel;
+  const int out = conv.out_side;
+  const int depth_side = conv.depth_side;
+  const std::size_t depth_plane = static_cast<std::size_t>(depth_side) * depth_side;
+  const int depth_channels = conv.in_channels * conv.stride * conv.stride;
+  float* row = columns;
+  for (int channel = 0; channel < depth_channels; ++channel) {
+    for (int qy = 0; qy < f; ++qy) {
+      for (int qx = 0; qx < f; ++qx) {
+        for (int view = 0; view < views; ++view) {
+          const float* plane = depth + (static_cast<std::size_t>(channel) * views + view) * depth_plane;
+          for (int y = 0; y < out; ++y) row = std::copy_n(plane + (y + qy) * depth_side + qx, out, row);
+        }
+      }
+    }
+  }
+}
+
 }  // namespace
 
 struct CpuEngine::Weights {
@@ -89,6 +167,7 @@ struct CpuEngine::Weights {
 
 struct CpuEngine::Buffers {
   float* image = nullptr;         ///< [3][view][row][column], normalised
+  float* depth = nullptr;         ///< space-to-depth maps of the largest conv input
   float* columns = nullptr;       ///< im2col matrix of the largest conv
   float* activation_a = nullptr;  ///< conv outputs, ping-pong
   float* activation_b = nullptr;
@@ -105,7 +184,7 @@ namespace {
 
 /// Everything the arena must hold, computed before it is created.
 struct BufferSizes {
-  std::size_t image, columns, activation, encoder_input, concat, hidden, gates, head, classifier;
+  std::size_t image, depth, columns, activation, encoder_input, concat, hidden, gates, head, classifier;
 };
 
 BufferSizes buffer_sizes(const ModelArchitecture& a, int max_batch) {
@@ -114,7 +193,12 @@ BufferSizes buffer_sizes(const ModelArchitecture& a, int max_batch) {
   const auto batch = static_cast<std::size_t>(max_batch);
   sizes.image = 3 * views * static_cast<std::size_t>(a.image_size * a.image_size);
   int in_channels = 3;
+  int in_side = a.image_size;
   for (std::size_t i = 0; i < a.channels.size(); ++i) {
+    const auto depth_side = static_cast<std::size_t>((in_side + a.stride - 1) / a.stride);
+    sizes.depth = std::max(
+        sizes.depth, static_cast<std::size_t>(in_channels * a.stride * a.stride) * views * depth_side * depth_side);
+    in_side = a.conv_output_side(i);
     const auto side = static_cast<std::size_t>(a.conv_output_side(i));
     sizes.columns =
         std::max(sizes.columns, static_cast<std::size_t>(in_channels * a.kernel * a.kernel) * views * side * side);
@@ -145,8 +229,8 @@ std::size_t arena_size(const Model& model, int max_batch) {
     }
   }
   const BufferSizes s = buffer_sizes(model.metadata.architecture, max_batch);
-  for (std::size_t floats : {s.image, s.columns, s.activation, s.activation, s.encoder_input, s.concat, s.hidden,
-                             s.gates, s.head, s.classifier, s.classifier}) {
+  for (std::size_t floats : {s.image, s.depth, s.columns, s.activation, s.activation, s.encoder_input, s.concat,
+                             s.hidden, s.gates, s.head, s.classifier, s.classifier}) {
     bytes += padded(floats);
   }
   return bytes;
@@ -184,15 +268,25 @@ CpuEngine::CpuEngine(const Model& model, int max_batch)
     return layer;
   };
 
+  if (a.kernel % a.stride != 0) {
+    throw ModelFileError("CpuEngine: kernel " + std::to_string(a.kernel) + " is not a multiple of stride " +
+                         std::to_string(a.stride) + "; the engine computes convs in space-to-depth form");
+  }
   int in_channels = 3;
   int in_side = a.image_size;
   for (std::size_t i = 0; i < a.channels.size(); ++i) {
     const std::string name = "encoder.conv" + std::to_string(i + 1);
+    const Tensor& weight = model.tensor(name + ".weight");
+    float* rearranged = arena_.allocate_array<float>(weight.values.size(), kAlignment).data();
+    rearrange_conv_weight(weight.values.data(), a.channels[i], in_channels, a.kernel, a.stride, rearranged);
     Conv conv;
-    conv.linear = {copy(name + ".weight"), copy(name + ".bias"), a.channels[i], in_channels * a.kernel * a.kernel, {}};
+    conv.linear = {rearranged, copy(name + ".bias"), a.channels[i], in_channels * a.kernel * a.kernel, {}};
     conv.in_channels = in_channels;
     conv.in_side = in_side;
     conv.out_side = a.conv_output_side(i);
+    conv.stride = a.stride;
+    conv.depth_side = (in_side + a.stride - 1) / a.stride;
+    conv.kernel = a.kernel / a.stride;
     weights_->convs.push_back(conv);
     in_channels = a.channels[i];
     in_side = conv.out_side;
@@ -215,6 +309,7 @@ CpuEngine::CpuEngine(const Model& model, int max_batch)
   auto take = [this](std::size_t floats) { return arena_.allocate_array<float>(floats, kAlignment).data(); };
   Buffers& b = *buffers_;
   b.image = take(s.image);
+  b.depth = take(s.depth);
   b.columns = take(s.columns);
   b.activation_a = take(s.activation);
   b.activation_b = take(s.activation);
@@ -260,25 +355,10 @@ void CpuEngine::encode(std::span<const std::uint8_t* const> views, const float* 
   const float* input = b.image;
   float* output = b.activation_a;
   for (const Conv& conv : weights_->convs) {
-    const int k = a.kernel;
     const int out_side = conv.out_side;
     const std::size_t positions = static_cast<std::size_t>(view_count) * out_side * out_side;
-    const std::size_t in_plane = static_cast<std::size_t>(conv.in_side) * conv.in_side;
-    // im2col: row (channel, ky, kx) in the weight's order; column (view, oy, ox).
-    for (int channel = 0; channel < conv.in_channels; ++channel) {
-      for (int ky = 0; ky < k; ++ky) {
-        for (int kx = 0; kx < k; ++kx) {
-          float* row = b.columns + static_cast<std::size_t>((channel * k + ky) * k + kx) * positions;
-          for (int view = 0; view < view_count; ++view) {
-            const float* source = input + (static_cast<std::size_t>(channel) * view_count + view) * in_plane;
-            for (int oy = 0; oy < out_side; ++oy) {
-              const float* source_row = source + static_cast<std::size_t>(oy * a.stride + ky) * conv.in_side + kx;
-              for (int ox = 0; ox < out_side; ++ox) *row++ = source_row[ox * a.stride];
-            }
-          }
-        }
-      }
-    }
+    space_to_depth(conv, input, view_count, b.depth);
+    depth_im2col(conv, b.depth, view_count, b.columns);
     const Eigen::Map<const RowMajorMatrix> weight(conv.linear.weight, conv.linear.outputs, conv.linear.inputs);
     const Eigen::Map<const RowMajorMatrix> columns(b.columns, conv.linear.inputs, static_cast<Eigen::Index>(positions));
     Eigen::Map<RowMajorMatrix> result(output, conv.linear.outputs, static_cast<Eigen::Index>(positions));

@@ -2,6 +2,7 @@
 // Each subcommand lives in its own file and registers itself here.
 #include <CLI/CLI.hpp>
 
+#include "bench_model.hpp"
 #include "bench_scheduler.hpp"
 
 int main(int argc, char** argv) {
@@ -11,6 +12,7 @@ int main(int argc, char** argv) {
 
   CLI::App* bench = app.add_subcommand("bench", "Measure lsre's real-time and model performance");
   bench->require_subcommand(1);
+  lsre::tools::add_bench_model_command(*bench, exit_code);
   lsre::tools::add_bench_scheduler_command(*bench, exit_code);
 
   CLI11_PARSE(app, argc, argv);

@@ -1,0 +1,248 @@
+// `lsre bench model` (see bench_model.hpp).
+#include "bench_model.hpp"
+
+#include <Eigen/Dense>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "lsre/models/monitor.hpp"
+#include "lsre/rt/latency_histogram.hpp"
+#include "lsre/rt/monotonic_clock.hpp"
+#include "lsre/rt/process_setup.hpp"
+#include "progress_line.hpp"
+
+#ifdef LSRE_BENCH_WITH_TORCH
+#include "lsre/models/torch/world_model.hpp"
+#endif
+
+namespace lsre::tools {
+namespace {
+
+struct ModelBenchOptions {
+  std::string model_path;  // empty: random weights, default architecture
+  int ticks = 1000;
+  int plans = 3;
+  bool with_torch = true;
+};
+
+/// Per-stage latency of one engine.
+struct StageHistograms {
+  rt::LatencyHistogram encode, filter, rollout, total;
+};
+
+/// Multiply-adds of one step: the encoder once, the filter step once, and
+/// `horizon` rollout steps for `batch` columns.
+double step_flops(const models::ModelArchitecture& a, int horizon, int batch) {
+  double macs = 0;
+  int in_channels = 3;
+  for (std::size_t i = 0; i < a.channels.size(); ++i) {
+    const double side = a.conv_output_side(i);
+    macs += a.view_count() * side * side * a.channels[i] * in_channels * a.kernel * a.kernel;
+    in_channels = a.channels[i];
+  }
+  macs += static_cast<double>(a.encoder_features()) * a.embed;
+  const double transition = (a.stoch + a.action_dim) * a.hidden + (a.hidden + a.deter) * 3.0 * a.deter;
+  const double prior = a.deter * a.hidden + a.hidden * 2.0 * a.stoch;
+  double classifier = 0;
+  int inputs = a.feature_size();
+  for (int width : a.classifier_hidden) {
+    classifier += inputs * width;
+    inputs = width;
+  }
+  classifier += inputs;
+  const double posterior = (a.deter + a.embed) * a.hidden + a.hidden * 2.0 * a.stoch;
+  macs += transition + posterior + classifier;
+  macs += static_cast<double>(horizon) * batch * (transition + prior + classifier);
+  return 2.0 * macs;
+}
+
+/// Single-core float GEMM rate of this machine (Eigen, 512^3, best of 20).
+double measured_gemm_peak_gflops() {
+  using Matrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic>;
+  const Matrix a = Matrix::Random(512, 512), b = Matrix::Random(512, 512);
+  Matrix c(512, 512);
+  double best = 1e30;
+  for (int i = 0; i < 20; ++i) {
+    const std::int64_t start = rt::monotonic_now_ns();
+    c.noalias() = a * b;
+    best = std::min(best, static_cast<double>(rt::monotonic_now_ns() - start));
+  }
+  return 2.0 * 512 * 512 * 512 / best;
+}
+
+/// Random camera-like views, a fixed ego state and action.
+struct SyntheticInput {
+  explicit SyntheticInput(const models::ModelArchitecture& a) {
+    std::mt19937 random(1);
+    std::uniform_int_distribution<int> pixel(0, 255);
+    for (int view = 0; view < a.view_count(); ++view) {
+      images.emplace_back(static_cast<std::size_t>(a.image_size * a.image_size * 3));
+      for (auto& value : images.back()) value = static_cast<std::uint8_t>(pixel(random));
+      pointers.push_back(images.back().data());
+    }
+    ego.assign(static_cast<std::size_t>(a.ego_dim), 0.5F);
+    action.assign(static_cast<std::size_t>(a.action_dim), 0.1F);
+  }
+  std::vector<std::vector<std::uint8_t>> images;
+  std::vector<const std::uint8_t*> pointers;
+  std::vector<float> ego, action;
+};
+
+void run_lsre(const models::Model& model, const ModelBenchOptions& options, const SyntheticInput& input,
+              StageHistograms& out) {
+  models::MonitorConfig config;
+  config.counterfactual_plans.resize(0);
+  const auto defaults = models::default_counterfactual_plans();
+  for (int i = 0; i < options.plans; ++i) {
+    config.counterfactual_plans.push_back(defaults[static_cast<std::size_t>(i) % defaults.size()]);
+  }
+  models::Monitor monitor(model, config);
+  const models::Observation observation{input.pointers, input.ego, input.action, {}, 0};
+  for (int i = 0; i < 20; ++i) (void)monitor.step(observation);  // warm caches and pages
+  ProgressLine progress("lsre engine", options.ticks, "ticks");
+  for (int tick = 0; tick < options.ticks; ++tick) {
+    const models::RiskReport report = monitor.step(observation);
+    out.encode.record(report.timings.encode_ns);
+    out.filter.record(report.timings.filter_ns);
+    out.rollout.record(report.timings.rollout_ns);
+    out.total.record(report.timings.total_ns);
+    if (tick % 50 == 0) progress.update(tick, "");
+  }
+  progress.finish("");
+}
+
+#ifdef LSRE_BENCH_WITH_TORCH
+void run_torch(const models::Model& model, const ModelBenchOptions& options, const SyntheticInput& input,
+               StageHistograms& out) {
+  namespace reference = models::torch_reference;
+  torch::set_num_threads(1);
+  torch::NoGradGuard no_grad;
+  const models::ModelArchitecture& a = model.metadata.architecture;
+  reference::WorldModel module(a);
+  reference::load_weights(module, model);
+  module->eval();
+  const int batch = 1 + options.plans;
+
+  torch::Tensor views = torch::empty({1, a.view_count(), a.image_size, a.image_size, 3}, torch::kUInt8);
+  for (int view = 0; view < a.view_count(); ++view) {
+    std::memcpy(views[0][view].data_ptr<std::uint8_t>(), input.images[static_cast<std::size_t>(view)].data(),
+                input.images[static_cast<std::size_t>(view)].size());
+  }
+  const torch::Tensor ego = torch::tensor(input.ego).reshape({1, a.ego_dim});
+  const torch::Tensor action = torch::tensor(input.action).reshape({1, a.action_dim});
+  const torch::Tensor actions = action.repeat({batch, 1});
+  torch::Tensor h = torch::zeros({1, a.deter});
+  torch::Tensor z = torch::zeros({1, a.stoch});
+
+  ProgressLine progress("libtorch", options.ticks + 20, "ticks");
+  for (int tick = 0; tick < options.ticks + 20; ++tick) {
+    const std::int64_t start = rt::monotonic_now_ns();
+    const torch::Tensor embed = module->encoder->forward(reference::normalise_views(views), ego);
+    const std::int64_t encoded = rt::monotonic_now_ns();
+    h = module->rssm->transition(h, z, action);
+    z = module->rssm->posterior(h, embed).mean;
+    const torch::Tensor margin = module->classifier->forward(torch::cat({h, z}, 1));
+    const std::int64_t filtered = rt::monotonic_now_ns();
+    torch::Tensor rollout_h = h.repeat({batch, 1});
+    torch::Tensor rollout_z = z.repeat({batch, 1});
+    torch::Tensor sum = margin.repeat({batch});
+    double discount = 1.0;
+    for (int step = 0; step < model.metadata.horizon; ++step) {
+      rollout_h = module->rssm->transition(rollout_h, rollout_z, actions);
+      rollout_z = module->rssm->prior(rollout_h).mean;
+      discount *= model.metadata.gamma;
+      sum = sum + discount * module->classifier->forward(torch::cat({rollout_h, rollout_z}, 1));
+    }
+    (void)sum.data_ptr<float>();
+    const std::int64_t rolled_out = rt::monotonic_now_ns();
+    if (tick >= 20) {
+      out.encode.record(encoded - start);
+      out.filter.record(filtered - encoded);
+      out.rollout.record(rolled_out - filtered);
+      out.total.record(rolled_out - start);
+    }
+    if (tick % 50 == 0) progress.update(tick, "");
+  }
+  progress.finish("");
+}
+#endif
+
+void print_row(const char* engine, const char* stage, const rt::LatencyHistogram& histogram) {
+  std::printf("| %-8s | %-14s | %9.3f | %9.3f |\n", engine, stage,
+              static_cast<double>(histogram.quantile_ns(0.5)) / 1e6,
+              static_cast<double>(histogram.quantile_ns(0.99)) / 1e6);
+}
+
+void print_engine(const char* engine, const StageHistograms& stages) {
+  print_row(engine, "encode", stages.encode);
+  print_row(engine, "filter", stages.filter);
+  print_row(engine, "rollout", stages.rollout);
+  print_row(engine, "whole step", stages.total);
+}
+
+int run(const ModelBenchOptions& options) {
+  const models::Model model =
+      options.model_path.empty()
+          ? models::random_model(models::ModelMetadata::with_identity_normalisation(models::ModelArchitecture{}), 1)
+          : models::load_model(options.model_path);
+  const models::ModelArchitecture& a = model.metadata.architecture;
+  const SyntheticInput input(a);
+  const int pinned[] = {0};
+  (void)rt::setup::set_cpu_affinity(pinned);  // one core, as the daemon's tick
+
+  std::printf("lsre bench model: %s, K = %d, %d counterfactual plans, %d ticks, one thread\n",
+              options.model_path.empty() ? "random weights (default architecture)" : options.model_path.c_str(),
+              model.metadata.horizon, options.plans, options.ticks);
+  const double peak = measured_gemm_peak_gflops();
+  StageHistograms lsre;
+  run_lsre(model, options, input, lsre);
+#ifdef LSRE_BENCH_WITH_TORCH
+  StageHistograms torch_stages;
+  const bool torch_ran = options.with_torch;
+  if (torch_ran) run_torch(model, options, input, torch_stages);
+#else
+  const bool torch_ran = false;
+#endif
+
+  std::printf(
+      "\n| engine   | stage          | median ms |    p99 ms "
+      "|\n|----------|----------------|-----------|-----------|\n");
+  print_engine("lsre cpu", lsre);
+#ifdef LSRE_BENCH_WITH_TORCH
+  if (torch_ran) print_engine("libtorch", torch_stages);
+#endif
+  const double flops = step_flops(a, model.metadata.horizon, 1 + options.plans);
+  const double median_ns = static_cast<double>(lsre.total.quantile_ns(0.5));
+  std::printf(
+      "\nwork per step: %.1f MFLOP; lsre cpu achieves %.1f GFLOP/s, %.0f %% of this core's GEMM peak (%.1f GFLOP/s)\n",
+      flops / 1e6, flops / median_ns, 100.0 * flops / median_ns / peak, peak);
+#ifdef LSRE_BENCH_WITH_TORCH
+  if (torch_ran) {
+    std::printf("libtorch / lsre cpu, whole step median: %.2fx\n",
+                static_cast<double>(torch_stages.total.quantile_ns(0.5)) / median_ns);
+  }
+#endif
+  if (!torch_ran)
+    std::printf("libtorch peer: not run (%s)\n", options.with_torch ? "built without LSRE_WITH_TORCH" : "--no-torch");
+  return 0;
+}
+
+}  // namespace
+
+void add_bench_model_command(CLI::App& bench, int& exit_code) {
+  auto options = std::make_shared<ModelBenchOptions>();
+  CLI::App* command = bench.add_subcommand("model", "Time Monitor::step per stage, against libtorch on the same model");
+  command->add_option("--model", options->model_path, "Model file (default: random weights, default architecture)");
+  command->add_option("--ticks", options->ticks, "Steps to time")->check(CLI::Range(1, 1000000))->capture_default_str();
+  command->add_option("--plans", options->plans, "Counterfactual plans rolled out beside the own one")
+      ->check(CLI::Range(0, static_cast<int>(models::kMaxCounterfactualPlans)))
+      ->capture_default_str();
+  command->add_flag("!--no-torch", options->with_torch, "Skip the libtorch peer");
+  command->callback([options, &exit_code] { exit_code = run(*options); });
+}
+
+}  // namespace lsre::tools
