@@ -23,8 +23,10 @@ gtest_discover_tests(rt_tests PROPERTIES LABELS rt DISCOVERY_TIMEOUT 60)
 
 find_package(nlohmann_json 3 REQUIRED)
 add_executable(models_tests
+  models/golden_parity_test.cpp
   models/model_file_test.cpp
   models/monitor_test.cpp)
+target_compile_definitions(models_tests PRIVATE LSRE_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models/golden")
 target_link_libraries(models_tests PRIVATE lsre::models lsre_allocation_counter nlohmann_json::nlohmann_json
   GTest::gtest_main lsre::project_flags)
 gtest_discover_tests(models_tests PROPERTIES LABELS models DISCOVERY_TIMEOUT 60)
@@ -33,6 +35,17 @@ if(LSRE_WITH_TORCH)
   add_executable(models_parity_tests models/cpu_engine_parity_test.cpp)
   target_link_libraries(models_parity_tests PRIVATE lsre::torch_models GTest::gtest_main lsre::project_flags)
   gtest_discover_tests(models_parity_tests PROPERTIES LABELS "models;parity" DISCOVERY_TIMEOUT 120)
+
+  # Rewrites the golden parity files from libtorch: `cmake --build build --target golden`.
+  add_executable(models_make_golden models/make_golden.cpp)
+  target_link_libraries(models_make_golden PRIVATE lsre::torch_models lsre::project_flags)
+  add_custom_target(golden
+    COMMAND models_make_golden ${CMAKE_CURRENT_SOURCE_DIR}/models/golden
+    DEPENDS models_make_golden
+    COMMENT "Writing tests/models/golden/ from libtorch")
+else()
+  message(STATUS "LSRE_WITH_TORCH is OFF: the libtorch parity tests are not built; "
+                 "the golden parity tests check the CPU engine against committed libtorch outputs instead")
 endif()
 
 add_subdirectory(bench)
