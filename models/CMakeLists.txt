@@ -11,7 +11,8 @@ add_library(lsre_models
   src/monitor.cpp
   src/packed_linear.cpp
   src/rollout.cpp
-  src/safetensors.cpp)
+  src/safetensors.cpp
+  src/view_resizer.cpp)
 add_library(lsre::models ALIAS lsre_models)
 target_include_directories(lsre_models PUBLIC include)
 # Eigen's GEMM takes its blocking buffers on the stack up to this size instead
@@ -29,4 +30,4 @@ endif()
 # Eigen inlines them (GCC bug 105593, a false positive): silenced for the engine only.
 # -O3 for the kernels: it vectorises the im2col gathers (a third of the encoder's time at -O2).
 set_source_files_properties(src/cpu_engine.cpp PROPERTIES COMPILE_OPTIONS "-O3;-Wno-maybe-uninitialized;-Wno-uninitialized")
-set_source_files_properties(src/packed_linear.cpp PROPERTIES COMPILE_OPTIONS "-O3")
+set_source_files_properties(src/packed_linear.cpp src/view_resizer.cpp PROPERTIES COMPILE_OPTIONS "-O3")

@@ -25,7 +25,11 @@ find_package(nlohmann_json 3 REQUIRED)
 add_executable(models_tests
   models/golden_parity_test.cpp
   models/model_file_test.cpp
-  models/monitor_test.cpp)
+  models/monitor_test.cpp
+  models/view_resizer_test.cpp)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc)
+target_link_libraries(models_tests PRIVATE opencv_core opencv_imgproc)
+target_include_directories(models_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(models_tests PRIVATE LSRE_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models/golden")
 target_link_libraries(models_tests PRIVATE lsre::models lsre_allocation_counter nlohmann_json::nlohmann_json
   GTest::gtest_main lsre::project_flags)
