@@ -30,34 +30,29 @@ struct Linear {
   PackedLinear packed;
 };
 
-/// A strided conv computed as a stride-1 conv over its space-to-depth input:
-/// with kernel k = f * s and stride s, input pixel (s*Y + ry, s*X + rx) of
-/// channel c becomes pixel (Y, X) of channel (c*s + ry)*s + rx, and the conv
-/// becomes an f x f stride-1 conv over s*s times the channels. Its im2col rows
-/// are then contiguous runs (copies) instead of strided gathers, which took
-/// half of the encoder's time.
+/// A conv over channel-last maps [view][row][column][channel]. In that layout
+/// the k input pixels of one kernel row are adjacent in memory, so each row of
+/// the im2col matrix is k contiguous runs of k * channels values (gathers from
+/// planar maps took half of the encoder's time).
 struct Conv {
-  Linear linear;  ///< weight [out_channels][(depth channel, qy, qx)], rearranged at load
+  const float* weight = nullptr;  ///< [out channel][(ky, kx, in channel)], rearranged at load
+  const float* bias = nullptr;
   int in_channels = 0;
+  int out_channels = 0;
   int in_side = 0;
   int out_side = 0;
-  int stride = 0;      ///< s
-  int depth_side = 0;  ///< ceil(in_side / s): side of the space-to-depth maps
-  int kernel = 0;      ///< f = k / s
+  int kernel = 0;
+  int stride = 0;
 };
 
-/// Rearranges a [out][c][ky][kx] conv weight for the space-to-depth form.
-void rearrange_conv_weight(const float* weight, int outputs, int channels, int kernel, int stride,
-                           float* out) noexcept {
-  const int factor = kernel / stride;
-  const int per_output = channels * kernel * kernel;
+/// torch's [out][in][ky][kx] -> [out][(ky, kx, in)], the order of the im2col columns.
+void rearrange_conv_weight(const float* weight, int outputs, int channels, int kernel, float* out) noexcept {
   for (int o = 0; o < outputs; ++o) {
     for (int c = 0; c < channels; ++c) {
       for (int ky = 0; ky < kernel; ++ky) {
         for (int kx = 0; kx < kernel; ++kx) {
-          const int depth_channel = (c * stride + ky % stride) * stride + kx % stride;
-          const int column = (depth_channel * factor + ky / stride) * factor + kx / stride;
-          out[o * per_output + column] = weight[o * per_output + (c * kernel + ky) * kernel + kx];
+          out[(static_cast<std::size_t>(o) * kernel * kernel + ky * kernel + kx) * channels + c] =
+              weight[((o * channels + c) * kernel + ky) * kernel + kx];
         }
       }
     }
@@ -104,51 +99,22 @@ void concatenate(const float* a, int a_rows, const float* b, int b_rows, float* 
   }
 }
 
-/// in [c][view][y][x] (side in_side) -> depth [(c*s + ry)*s + rx][view][Y][X]
-/// (side depth_side), zero where s*Y + ry falls outside the input.
-void space_to_depth(const Conv& conv, const float* in, int views, float* depth) noexcept {
-  const int s = conv.stride;
-  const int side = conv.in_side;
-  const int depth_side = conv.depth_side;
-  const std::size_t in_plane = static_cast<std::size_t>(side) * side;
-  const std::size_t depth_plane = static_cast<std::size_t>(depth_side) * depth_side;
-  for (int c = 0; c < conv.in_channels; ++c) {
-    for (int ry = 0; ry < s; ++ry) {
-      for (int rx = 0; rx < s; ++rx) {
-        const int depth_channel = (c * s + ry) * s + rx;
-        for (int view = 0; view < views; ++view) {
-          const float* source = in + (static_cast<std::size_t>(c) * views + view) * in_plane;
-          float* target = depth + (static_cast<std::size_t>(depth_channel) * views + view) * depth_plane;
-          for (int y = 0; y < depth_side; ++y) {
-            const int source_y = y * s + ry;
-            for (int x = 0; x < depth_side; ++x) {
-              const int source_x = x * s + rx;
-              target[y * depth_side + x] =
-                  source_y < side && source_x < side ? source[source_y * side + source_x] : 0.0F;
-            }
-          }
-        }
-      }
-    }
-  }
-}
-
-/// im2col of the stride-1 f x f conv over the depth maps: row
-/// (depth channel, qy, qx), column (view, y, x); each run of out_side values
-/// is a contiguous copy.
-void depth_im2col(const Conv& conv, const float* depth, int views, float* columns) noexcept {
-  const int f = conv.kernel;
-  const int out = conv.out_side;
-  const int depth_side = conv.depth_side;
-  const std::size_t depth_plane = static_cast<std::size_t>(depth_side) * depth_side;
-  const int depth_channels = conv.in_channels * conv.stride * conv.stride;
-  float* row = columns;
-  for (int channel = 0; channel < depth_channels; ++channel) {
-    for (int qy = 0; qy < f; ++qy) {
-      for (int qx = 0; qx < f; ++qx) {
-        for (int view = 0; view < views; ++view) {
-          const float* plane = depth + (static_cast<std::size_t>(channel) * views + view) * depth_plane;
-          for (int y = 0; y < out; ++y) row = std::copy_n(plane + (y + qy) * depth_side + qx, out, row);
+/// im2col of a channel-last conv: row (view, y, x), columns (ky, kx, channel).
+void conv_im2col(const Conv& conv, const float* in, int views, float* columns) noexcept {
+  const int k = conv.kernel;
+  const int run = k * conv.in_channels;  // one kernel row: k adjacent pixels
+  const std::size_t in_row = static_cast<std::size_t>(conv.in_side) * conv.in_channels;
+  const std::size_t in_view = in_row * conv.in_side;
+  float* out = columns;
+  for (int view = 0; view < views; ++view) {
+    for (int y = 0; y < conv.out_side; ++y) {
+      for (int x = 0; x < conv.out_side; ++x) {
+        const float* patch = in + view * in_view + static_cast<std::size_t>(y * conv.stride) * in_row +
+                             static_cast<std::size_t>(x * conv.stride) * conv.in_channels;
+        for (int ky = 0; ky < k; ++ky) {
+          const float* source = patch + ky * in_row;
+          for (int i = 0; i < run; ++i) out[i] = source[i];
+          out += run;
         }
       }
     }
@@ -166,8 +132,7 @@ struct CpuEngine::Weights {
 };
 
 struct CpuEngine::Buffers {
-  float* image = nullptr;         ///< [3][view][row][column], normalised
-  float* depth = nullptr;         ///< space-to-depth maps of the largest conv input
+  float* image = nullptr;         ///< [view][row][column][3], normalised
   float* columns = nullptr;       ///< im2col matrix of the largest conv
   float* activation_a = nullptr;  ///< conv outputs, ping-pong
   float* activation_b = nullptr;
@@ -184,7 +149,7 @@ namespace {
 
 /// Everything the arena must hold, computed before it is created.
 struct BufferSizes {
-  std::size_t image, depth, columns, activation, encoder_input, concat, hidden, gates, head, classifier;
+  std::size_t image, columns, activation, encoder_input, concat, hidden, gates, head, classifier;
 };
 
 BufferSizes buffer_sizes(const ModelArchitecture& a, int max_batch) {
@@ -193,12 +158,7 @@ BufferSizes buffer_sizes(const ModelArchitecture& a, int max_batch) {
   const auto batch = static_cast<std::size_t>(max_batch);
   sizes.image = 3 * views * static_cast<std::size_t>(a.image_size * a.image_size);
   int in_channels = 3;
-  int in_side = a.image_size;
   for (std::size_t i = 0; i < a.channels.size(); ++i) {
-    const auto depth_side = static_cast<std::size_t>((in_side + a.stride - 1) / a.stride);
-    sizes.depth = std::max(
-        sizes.depth, static_cast<std::size_t>(in_channels * a.stride * a.stride) * views * depth_side * depth_side);
-    in_side = a.conv_output_side(i);
     const auto side = static_cast<std::size_t>(a.conv_output_side(i));
     sizes.columns =
         std::max(sizes.columns, static_cast<std::size_t>(in_channels * a.kernel * a.kernel) * views * side * side);
@@ -229,8 +189,8 @@ std::size_t arena_size(const Model& model, int max_batch) {
     }
   }
   const BufferSizes s = buffer_sizes(model.metadata.architecture, max_batch);
-  for (std::size_t floats : {s.image, s.depth, s.columns, s.activation, s.activation, s.encoder_input, s.concat,
-                             s.hidden, s.gates, s.head, s.classifier, s.classifier}) {
+  for (std::size_t floats : {s.image, s.columns, s.activation, s.activation, s.encoder_input, s.concat, s.hidden,
+                             s.gates, s.head, s.classifier, s.classifier}) {
     bytes += padded(floats);
   }
   return bytes;
@@ -268,25 +228,22 @@ CpuEngine::CpuEngine(const Model& model, int max_batch)
     return layer;
   };
 
-  if (a.kernel % a.stride != 0) {
-    throw ModelFileError("CpuEngine: kernel " + std::to_string(a.kernel) + " is not a multiple of stride " +
-                         std::to_string(a.stride) + "; the engine computes convs in space-to-depth form");
-  }
   int in_channels = 3;
   int in_side = a.image_size;
   for (std::size_t i = 0; i < a.channels.size(); ++i) {
     const std::string name = "encoder.conv" + std::to_string(i + 1);
     const Tensor& weight = model.tensor(name + ".weight");
     float* rearranged = arena_.allocate_array<float>(weight.values.size(), kAlignment).data();
-    rearrange_conv_weight(weight.values.data(), a.channels[i], in_channels, a.kernel, a.stride, rearranged);
+    rearrange_conv_weight(weight.values.data(), a.channels[i], in_channels, a.kernel, rearranged);
     Conv conv;
-    conv.linear = {rearranged, copy(name + ".bias"), a.channels[i], in_channels * a.kernel * a.kernel, {}};
+    conv.weight = rearranged;
+    conv.bias = copy(name + ".bias");
     conv.in_channels = in_channels;
+    conv.out_channels = a.channels[i];
     conv.in_side = in_side;
     conv.out_side = a.conv_output_side(i);
+    conv.kernel = a.kernel;
     conv.stride = a.stride;
-    conv.depth_side = (in_side + a.stride - 1) / a.stride;
-    conv.kernel = a.kernel / a.stride;
     weights_->convs.push_back(conv);
     in_channels = a.channels[i];
     in_side = conv.out_side;
@@ -309,7 +266,6 @@ CpuEngine::CpuEngine(const Model& model, int max_batch)
   auto take = [this](std::size_t floats) { return arena_.allocate_array<float>(floats, kAlignment).data(); };
   Buffers& b = *buffers_;
   b.image = take(s.image);
-  b.depth = take(s.depth);
   b.columns = take(s.columns);
   b.activation_a = take(s.activation);
   b.activation_b = take(s.activation);
@@ -339,45 +295,44 @@ void CpuEngine::normalise_action(const float* raw, float* out) const noexcept {
 void CpuEngine::encode(std::span<const std::uint8_t* const> views, const float* ego_normalised, float* embed) noexcept {
   const ModelArchitecture& a = architecture();
   const int view_count = a.view_count();
-  const int side = a.image_size;
-  const std::size_t plane = static_cast<std::size_t>(side) * side;
+  const std::size_t plane = static_cast<std::size_t>(a.image_size) * a.image_size;
   Buffers& b = *buffers_;
 
-  // uint8 HWC per view -> float [channel][view][row][column] in [-0.5, 0.5].
+  // uint8 RGB rows -> float [view][row][column][channel] in [-0.5, 0.5]: the same order, no transpose.
   for (int view = 0; view < view_count; ++view) {
     const std::uint8_t* pixels = views[static_cast<std::size_t>(view)];
-    for (int channel = 0; channel < 3; ++channel) {
-      float* out = b.image + (static_cast<std::size_t>(channel) * view_count + view) * plane;
-      for (std::size_t i = 0; i < plane; ++i) out[i] = static_cast<float>(pixels[3 * i + channel]) / 255.0F - 0.5F;
-    }
+    float* out = b.image + static_cast<std::size_t>(view) * plane * 3;
+    for (std::size_t i = 0; i < plane * 3; ++i) out[i] = static_cast<float>(pixels[i]) * (1.0F / 255.0F) - 0.5F;
   }
 
   const float* input = b.image;
   float* output = b.activation_a;
   for (const Conv& conv : weights_->convs) {
-    const int out_side = conv.out_side;
-    const std::size_t positions = static_cast<std::size_t>(view_count) * out_side * out_side;
-    space_to_depth(conv, input, view_count, b.depth);
-    depth_im2col(conv, b.depth, view_count, b.columns);
-    const Eigen::Map<const RowMajorMatrix> weight(conv.linear.weight, conv.linear.outputs, conv.linear.inputs);
-    const Eigen::Map<const RowMajorMatrix> columns(b.columns, conv.linear.inputs, static_cast<Eigen::Index>(positions));
-    Eigen::Map<RowMajorMatrix> result(output, conv.linear.outputs, static_cast<Eigen::Index>(positions));
+    const auto positions = static_cast<Eigen::Index>(view_count) * conv.out_side * conv.out_side;
+    const int patch = conv.kernel * conv.kernel * conv.in_channels;
+    conv_im2col(conv, input, view_count, b.columns);
+    // The product as [out channel][position] = W [out][patch] x columns^T [patch][position]:
+    // column-major, that is the channel-last [position][out channel] memory the next layer
+    // reads, and it is the wide-N shape Eigen's GEMM runs fastest (N = positions, not 16).
+    const Eigen::Map<const ColumnMajorMatrix> columns(b.columns, patch, positions);
+    const Eigen::Map<const RowMajorMatrix> weight(conv.weight, conv.out_channels, patch);
+    Eigen::Map<ColumnMajorMatrix> result(output, conv.out_channels, positions);
     result.noalias() = weight * columns;
-    result.colwise() += Eigen::Map<const Vector>(conv.linear.bias, conv.linear.outputs);
-    elu(output, static_cast<std::size_t>(conv.linear.outputs) * positions);
+    result.colwise() += Eigen::Map<const Vector>(conv.bias, conv.out_channels);
+    elu(output, static_cast<std::size_t>(positions) * conv.out_channels);
     input = output;
     output = output == b.activation_a ? b.activation_b : b.activation_a;
   }
 
-  // [channel][view][pixel] -> [view][channel][pixel], as torch flattens, then the ego state.
+  // [view][y][x][channel] -> [view][channel][y][x], as torch flattens, then the ego state.
   const Conv& last = weights_->convs.back();
-  const int channels = last.linear.outputs;
-  const std::size_t out_plane = static_cast<std::size_t>(last.out_side) * last.out_side;
+  const int channels = last.out_channels;
+  const int out_plane = last.out_side * last.out_side;
   float* flat = b.encoder_input;
   for (int view = 0; view < view_count; ++view) {
+    const float* maps = input + static_cast<std::size_t>(view) * out_plane * channels;
     for (int channel = 0; channel < channels; ++channel) {
-      const float* source = input + (static_cast<std::size_t>(channel) * view_count + view) * out_plane;
-      flat = std::copy(source, source + out_plane, flat);
+      for (int pixel = 0; pixel < out_plane; ++pixel) *flat++ = maps[pixel * channels + channel];
     }
   }
   std::copy(ego_normalised, ego_normalised + a.ego_dim, flat);
