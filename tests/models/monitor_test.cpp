@@ -116,12 +116,23 @@ TEST(Rollout, ACounterfactualBatchEqualsSeparateRollouts) {
   }
 }
 
-TEST(Rollout, ASuppliedPlanIsFollowedStepByStep) {
-  const Model model = test_model();
-  CpuEngine engine(model, 1);
-  Rollout rollout(engine, {});
-  const ModelArchitecture& a = model.metadata.architecture;
-  std::vector<float> h(static_cast<std::size_t>(a.deter), 0.1F), z(static_cast<std::size_t>(a.stoch), 0.0F);
+/// A random model's engine and a rollout without counterfactual plans, from a fixed state.
+class SingleRollout : public ::testing::Test {
+ protected:
+  SingleRollout()
+      : model(test_model()),
+        engine(model, 1),
+        rollout(engine, {}),
+        h(static_cast<std::size_t>(model.metadata.architecture.deter), 0.1F),
+        z(static_cast<std::size_t>(model.metadata.architecture.stoch), 0.0F) {}
+
+  Model model;
+  CpuEngine engine;
+  Rollout rollout;
+  std::vector<float> h, z;
+};
+
+TEST_F(SingleRollout, ASuppliedPlanIsFollowedStepByStep) {
   const std::vector<float> held{1.0F, 0.0F};
   const std::vector<float> same_as_held(20 * 2, 0.0F);
   std::vector<float> plan = same_as_held;
@@ -132,12 +143,7 @@ TEST(Rollout, ASuppliedPlanIsFollowedStepByStep) {
   EXPECT_NE(rollout.run(h.data(), z.data(), 0.0F, held.data(), plan, 20, 0).value, value_held);
 }
 
-TEST(Rollout, AnytimeModeStopsAtTheDeadline) {
-  const Model model = test_model();
-  CpuEngine engine(model, 1);
-  Rollout rollout(engine, {});
-  const ModelArchitecture& a = model.metadata.architecture;
-  std::vector<float> h(static_cast<std::size_t>(a.deter), 0.1F), z(static_cast<std::size_t>(a.stoch), 0.0F);
+TEST_F(SingleRollout, AnytimeModeStopsAtTheDeadline) {
   const std::vector<float> action{0.0F, 0.0F};
 
   const std::int64_t full_start = rt::monotonic_now_ns();
