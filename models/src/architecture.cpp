@@ -15,7 +15,20 @@ int ModelArchitecture::encoder_features() const {
 }
 
 std::string ModelArchitecture::problem() const {
-  if (views.empty()) return "no views";
+  // Upper bounds far above any real model keep every derived size inside int.
+  constexpr int kMaxSize = 1 << 16;
+  if (views.empty() || views.size() > 16) return "needs 1 to 16 views";
+  if (image_size <= 0 || image_size > 4096) return "image_size must be in 1..4096";
+  if (channels.size() > 16 || classifier_hidden.size() > 16) return "at most 16 conv and 16 classifier layers";
+  for (int size : {kernel, stride, ego_dim, action_dim, embed, deter, stoch, hidden}) {
+    if (size > kMaxSize) return "sizes must be at most " + std::to_string(kMaxSize);
+  }
+  for (int width : channels) {
+    if (width > 4096) return "conv channels must be at most 4096";
+  }
+  for (int width : classifier_hidden) {
+    if (width > kMaxSize) return "classifier widths must be at most " + std::to_string(kMaxSize);
+  }
   if (channels.empty()) return "no conv layers";
   if (kernel <= 0 || stride <= 0) return "kernel and stride must be positive";
   for (int channel : channels) {

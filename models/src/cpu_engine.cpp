@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <stdexcept>
 #include <vector>
 
 namespace lsre::models {
@@ -204,6 +205,10 @@ CpuEngine::CpuEngine(const Model& model, int max_batch)
       arena_(arena_size(model, std::max(1, max_batch))),
       weights_(std::make_unique<Weights>()),
       buffers_(std::make_unique<Buffers>()) {
+  if (max_batch > kMaxPackedBatch) {
+    throw std::invalid_argument("CpuEngine: max_batch " + std::to_string(max_batch) + " exceeds " +
+                                std::to_string(kMaxPackedBatch) + " (1 own plan + 8 counterfactual plans)");
+  }
   const ModelArchitecture& a = metadata_.architecture;
   auto copy = [this, &model](const std::string& name) -> const float* {
     const Tensor& tensor = model.tensor(name);
@@ -276,6 +281,14 @@ CpuEngine::CpuEngine(const Model& model, int max_batch)
   b.head = take(s.head);
   b.classifier_a = take(s.classifier);
   b.classifier_b = take(s.classifier);
+
+  // One encode now: Eigen's GEMM sets up its cache-size tables (a function-
+  // local static) on first use, which must not happen inside a tick.
+  const std::vector<std::uint8_t> blank(static_cast<std::size_t>(a.image_size * a.image_size * 3), 0);
+  const std::vector<const std::uint8_t*> views(static_cast<std::size_t>(a.view_count()), blank.data());
+  const std::vector<float> ego(static_cast<std::size_t>(a.ego_dim), 0.0F);
+  std::vector<float> embed(static_cast<std::size_t>(a.embed));
+  encode(views, ego.data(), embed.data());
 }
 
 CpuEngine::~CpuEngine() = default;

@@ -4,6 +4,8 @@
 #include "lsre/models/model_metadata.hpp"
 
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 namespace lsre::models {
@@ -25,19 +27,37 @@ const json& member(const json& object, const std::string& parent, const std::str
   return *found;
 }
 
+/// A JSON value as T, refused when it does not fit: an integer beyond int, or
+/// a number that is not finite once it is a float (1e39 would become inf).
+/// `in_list` only changes the wording of the error.
+template <typename T>
+T checked(const json& node, const std::string& path, bool in_list) {
+  auto must = [&](const char* one, const char* many) {
+    fail(path, std::string(in_list ? "must hold " : "must be ") + (in_list ? many : one));
+  };
+  if constexpr (std::is_same_v<T, std::string>) {
+    if (!node.is_string()) must("a string", "strings");
+    return node.get<std::string>();
+  } else if constexpr (std::is_same_v<T, int>) {
+    if (!node.is_number_integer()) must("an integer", "integers");
+    const bool too_large = node.is_number_unsigned() ? node.get<std::uint64_t>() > std::numeric_limits<int>::max()
+                                                     : node.get<std::int64_t>() > std::numeric_limits<int>::max();
+    if (too_large || node.get<std::int64_t>() < std::numeric_limits<int>::min()) {
+      fail(path, "is out of range for an integer: " + node.dump());
+    }
+    return static_cast<int>(node.get<std::int64_t>());
+  } else {
+    if (!node.is_number()) must("a number", "numbers");
+    const auto value = node.get<float>();
+    if (!std::isfinite(value)) fail(path, "must be finite as a float32, got " + node.dump());
+    return value;
+  }
+}
+
 template <typename T>
 T value_of(const json& object, const std::string& parent, const std::string& key) {
   const json& node = member(object, parent, key);
-  const std::string path = parent.empty() ? key : parent + "." + key;
-  if constexpr (std::is_same_v<T, std::string>) {
-    if (!node.is_string()) fail(path, "must be a string");
-  } else if constexpr (std::is_same_v<T, int>) {
-    if (!node.is_number_integer()) fail(path, "must be an integer");
-  } else {
-    if (!node.is_number()) fail(path, "must be a number");
-    if (!std::isfinite(node.get<double>())) fail(path, "must be finite");
-  }
-  return node.get<T>();
+  return checked<T>(node, parent.empty() ? key : parent + "." + key, false);
 }
 
 template <typename T>
@@ -49,16 +69,7 @@ std::vector<T> list_of(const json& object, const std::string& parent, const std:
     fail(path, "must have " + std::to_string(size) + " entries, has " + std::to_string(node.size()));
   }
   std::vector<T> values;
-  for (const json& entry : node) {
-    if constexpr (std::is_same_v<T, std::string>) {
-      if (!entry.is_string()) fail(path, "must hold strings");
-    } else if constexpr (std::is_same_v<T, int>) {
-      if (!entry.is_number_integer()) fail(path, "must hold integers");
-    } else {
-      if (!entry.is_number() || !std::isfinite(entry.get<double>())) fail(path, "must hold finite numbers");
-    }
-    values.push_back(entry.get<T>());
-  }
+  for (const json& entry : node) values.push_back(checked<T>(entry, path, true));
   return values;
 }
 
@@ -136,7 +147,7 @@ ModelMetadata metadata_from_json(const std::string& text) {
   json document;
   try {
     document = json::parse(text);
-  } catch (const json::parse_error& error) {
+  } catch (const json::exception& error) {  // parse errors, and numbers beyond a double (out_of_range)
     throw ModelFileError(std::string("metadata: not valid JSON: ") + error.what());
   }
   if (!document.is_object()) fail("(top level)", "must be an object");

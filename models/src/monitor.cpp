@@ -71,6 +71,13 @@ RiskReport Monitor::step(const Observation& observation) noexcept {
       !all_finite(observation.ego) || !all_finite(observation.action)) {
     return fault(kFaultInputNotFinite, started);
   }
+  // A bad plan is the planner's fault, not the model's: refuse it before it
+  // reaches the latent state.
+  if (!observation.planned_actions.empty() &&
+      (observation.planned_actions.size() != static_cast<std::size_t>(metadata.horizon) * action_.size() ||
+       !all_finite(observation.planned_actions))) {
+    return fault(kFaultPlanInvalid, started);
+  }
 
   RiskReport report;
   report.sequence = sequence_++;
@@ -98,7 +105,7 @@ RiskReport Monitor::step(const Observation& observation) noexcept {
   report.timings = {encoded - started, filtered - encoded, rolled_out - filtered, rolled_out - started};
 
   const bool finite = std::isfinite(report.margin) && std::isfinite(report.value) && all_finite(h_.span()) &&
-                      all_finite(rollout.counterfactual_values);
+                      all_finite(z_.span()) && all_finite(rollout.counterfactual_values);
   if (!finite) {
     clear_latent_state();  // a NaN in h or z would poison every later step
     report.faults |= kFaultModelNotFinite;

@@ -78,8 +78,8 @@ void apply_packed(const PackedLinear& layer, const float* x, float* y, int batch
       return run_panels<7, 1>(layer, x, y);
     case 8:
       return run_panels<8, 1>(layer, x, y);
-    default:
-      return run_panels<9, 1>(layer, x, y);
+    default:  // the engine refuses a max_batch above kMaxPackedBatch
+      return run_panels<kMaxPackedBatch, 1>(layer, x, y);
   }
 }
 

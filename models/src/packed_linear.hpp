@@ -9,6 +9,7 @@
 namespace lsre::models {
 
 inline constexpr int kPanelRows = 16;
+inline constexpr int kMaxPackedBatch = 9;  ///< the widest batch apply_packed has a kernel for
 
 struct PackedLinear {
   const float* panels = nullptr;  ///< [panel_count][inputs][kPanelRows], rows past `outputs` are 0

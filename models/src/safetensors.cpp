@@ -100,7 +100,7 @@ SafetensorsFile parse_safetensors(std::span<const std::byte> bytes, const std::s
   json header;
   try {
     header = json::parse(header_begin, header_begin + header_length);
-  } catch (const json::parse_error& error) {
+  } catch (const json::exception& error) {  // parse errors, and numbers beyond a double (out_of_range)
     throw ModelFileError(source + ": header is not valid JSON: " + error.what());
   }
   if (!header.is_object()) throw ModelFileError(source + ": header must be a JSON object");
@@ -124,11 +124,18 @@ SafetensorsFile parse_safetensors(std::span<const std::byte> bytes, const std::s
 }
 
 SafetensorsFile read_safetensors(const std::string& path) {
+  std::error_code error;
+  if (!std::filesystem::is_regular_file(path, error)) {
+    throw ModelFileError(path + ": not a regular file" + (error ? ": " + error.message() : std::string()));
+  }
   std::ifstream stream(path, std::ios::binary);
   if (!stream) throw ModelFileError(path + ": cannot open: " + std::strerror(errno));
   std::vector<std::byte> bytes;
   stream.seekg(0, std::ios::end);
-  bytes.resize(static_cast<std::size_t>(stream.tellg()));
+  const std::streamoff size = stream.tellg();
+  constexpr std::streamoff kMaxFileBytes = std::streamoff{4} << 30;  // 4 GiB: far above any lsre model
+  if (size < 0 || size > kMaxFileBytes) throw ModelFileError(path + ": cannot size the file, or it exceeds 4 GiB");
+  bytes.resize(static_cast<std::size_t>(size));
   stream.seekg(0);
   stream.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
   if (!stream) throw ModelFileError(path + ": read failed");

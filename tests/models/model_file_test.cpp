@@ -250,8 +250,40 @@ TEST_F(ModelFileTest, RefusesBadMetadataNamingTheKey) {
             std::string::npos);
   EXPECT_NE(message_for([](nlohmann::json& m) { m["version"] = 2; }).find("this build reads version 1"),
             std::string::npos);
+  EXPECT_NE(message_for([](nlohmann::json& m) {
+              m["hysteresis"]["theta_low"] = -1e39;
+            }).find("hysteresis.theta_low must be finite as a float32"),
+            std::string::npos)
+      << "1e39 is a finite double but an infinite float";
+  EXPECT_NE(message_for([](nlohmann::json& m) {
+              m["architecture"]["image_size"] = 4294967312ULL;
+            }).find("architecture.image_size is out of range"),
+            std::string::npos)
+      << "must not wrap to 16";
+  EXPECT_NE(message_for([](nlohmann::json& m) { m["architecture"]["deter"] = 1 << 20; }).find("at most"),
+            std::string::npos);
   const auto no_metadata = serialise_safetensors({}, {});
   EXPECT_NE(refusal(no_metadata).find("not an lsre model file"), std::string::npos);
+}
+
+TEST_F(ModelFileTest, NumbersBeyondADoubleAreAModelFileError) {
+  // nlohmann reports these as out_of_range, not parse_error.
+  const std::string header = R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,1e400]}})";
+  std::vector<std::byte> bytes(8 + header.size() + 4);
+  const std::uint64_t length = header.size();
+  std::memcpy(bytes.data(), &length, 8);
+  std::memcpy(bytes.data() + 8, header.data(), header.size());
+  EXPECT_THROW(parse_safetensors(bytes, "x.safetensors"), ModelFileError);
+  EXPECT_THROW(metadata_from_json(R"({"format": 1e400})"), ModelFileError);
+}
+
+TEST_F(ModelFileTest, ADirectoryIsRefusedAsNotAFile) {
+  try {
+    (void)read_safetensors(directory_.string());
+    FAIL() << "a directory was read as a model";
+  } catch (const ModelFileError& error) {
+    EXPECT_NE(std::string(error.what()).find("not a regular file"), std::string::npos) << error.what();
+  }
 }
 
 TEST_F(ModelFileTest, SavingNeverLeavesAHalfWrittenFile) {

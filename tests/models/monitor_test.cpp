@@ -245,6 +245,32 @@ TEST(Monitor, BrokenInputsAreFaultsNeverSafe) {
   EXPECT_NE(monitor.step(data.observation()).state, RiskState::fault) << "good input again: no fault";
 }
 
+TEST(Monitor, ABadPlanIsAPlanFaultAndLeavesTheLatentStateAlone) {
+  const Model model = test_model();
+  Monitor monitor(model);
+  Monitor reference(model);
+  const ObservationData data(model.metadata.architecture, 5);
+  (void)monitor.step(data.observation());
+  (void)reference.step(data.observation());
+
+  std::vector<float> plan(static_cast<std::size_t>(model.metadata.horizon) * 2, 0.5F);
+  plan[7] = std::nanf("");
+  Observation with_plan = data.observation();
+  with_plan.planned_actions = plan;
+  RiskReport report = monitor.step(with_plan);
+  EXPECT_EQ(report.state, RiskState::fault);
+  EXPECT_EQ(report.faults, kFaultPlanInvalid);
+  const std::vector<float> short_plan(10, 0.5F);
+  with_plan.planned_actions = short_plan;
+  EXPECT_EQ(monitor.step(with_plan).faults, kFaultPlanInvalid) << "a plan of the wrong length is refused, not ignored";
+
+  // The refused steps did not touch the filter: the next good step matches a monitor that never saw them.
+  const RiskReport after = monitor.step(data.observation());
+  const RiskReport expected = reference.step(data.observation());
+  EXPECT_EQ(after.margin, expected.margin);
+  EXPECT_EQ(after.value, expected.value);
+}
+
 TEST(Monitor, AModelThatProducesNaNIsAFault) {
   Model model = test_model();
   model.tensors["classifier.layer3.bias"].values[0] = std::nanf("");  // in memory: files refuse NaN
@@ -256,6 +282,11 @@ TEST(Monitor, AModelThatProducesNaNIsAFault) {
     EXPECT_TRUE(report.faults & kFaultModelNotFinite);
     EXPECT_TRUE(report.unsafe);
   }
+}
+
+TEST(CpuEngine, RefusesABatchWiderThanItsKernels) {
+  EXPECT_THROW(CpuEngine(test_model(), 10), std::invalid_argument);
+  EXPECT_NO_THROW(CpuEngine(test_model(), 9));
 }
 
 TEST(Monitor, RefusesMoreCounterfactualPlansThanItHasRoomFor) {

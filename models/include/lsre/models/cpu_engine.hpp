@@ -24,8 +24,9 @@ namespace lsre::models {
 
 class CpuEngine {
  public:
-  /// Copies `model`'s weights into the engine; `max_batch` bounds the
-  /// rollout batch (1 + the number of counterfactual plans).
+  /// Copies `model`'s weights into the engine; `max_batch` (at most 9) bounds
+  /// the rollout batch (1 + the number of counterfactual plans). Throws
+  /// std::invalid_argument above 9.
   explicit CpuEngine(const Model& model, int max_batch = 1);
   CpuEngine(const CpuEngine&) = delete;
   CpuEngine& operator=(const CpuEngine&) = delete;

@@ -24,13 +24,14 @@ enum MonitorFault : std::uint32_t {
   kFaultInputNotFinite = 1U << 0,  ///< ego state or action holds NaN or Inf
   kFaultMissingView = 1U << 1,     ///< fewer views than the model has, or a null one
   kFaultModelNotFinite = 1U << 2,  ///< the model produced NaN or Inf (latent state reset)
+  kFaultPlanInvalid = 1U << 3,     ///< planned_actions given but not horizon x action_dim finite values
 };
 
 struct Observation {
   std::span<const std::uint8_t* const> views;  ///< model view order, image_size^2 RGB each
   std::span<const float> ego;                  ///< raw ego state (ego_dim)
   std::span<const float> action;           ///< the action applied since the last step (action_dim); held in the rollout
-  std::span<const float> planned_actions;  ///< optional: horizon x action_dim raw actions for the own rollout
+  std::span<const float> planned_actions;  ///< optional: exactly horizon x action_dim raw actions for the own rollout
   std::int64_t rollout_deadline_ns = 0;    ///< CLOCK_MONOTONIC; 0: roll out the full horizon
 };
 

@@ -1,5 +1,6 @@
 // ViewResizer: brings a camera image of another size to the model's square
-// input (area averaging, as OpenCV's INTER_AREA, separable), with every table
+// input (area averaging, separable: OpenCV's INTER_AREA when shrinking; when
+// enlarging it takes the covering source pixel where OpenCV interpolates), with every table
 // and buffer made in the constructor. cv::resize allocates two buffers per
 // call (measured), which the 100 ms path may not; this does not.
 #pragma once
