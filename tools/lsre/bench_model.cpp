@@ -26,6 +26,7 @@ struct ModelBenchOptions {
   std::string model_path;  // empty: random weights, default architecture
   int ticks = 1000;
   int plans = 3;
+  int cpu = 1;  // CPU 0 takes most interrupts on the build machines
   bool with_torch = true;
 };
 
@@ -191,12 +192,12 @@ int run(const ModelBenchOptions& options) {
           : models::load_model(options.model_path);
   const models::ModelArchitecture& a = model.metadata.architecture;
   const SyntheticInput input(a);
-  const int pinned[] = {0};
+  const int pinned[] = {options.cpu};
   (void)rt::setup::set_cpu_affinity(pinned);  // one core, as the daemon's tick
 
-  std::printf("lsre bench model: %s, K = %d, %d counterfactual plans, %d ticks, one thread\n",
+  std::printf("lsre bench model: %s, K = %d, %d counterfactual plans, %d ticks, one thread on CPU %d\n",
               options.model_path.empty() ? "random weights (default architecture)" : options.model_path.c_str(),
-              model.metadata.horizon, options.plans, options.ticks);
+              model.metadata.horizon, options.plans, options.ticks, options.cpu);
   const double peak = measured_gemm_peak_gflops();
   StageHistograms lsre;
   run_lsre(model, options, input, lsre);
@@ -240,6 +241,9 @@ void add_bench_model_command(CLI::App& bench, int& exit_code) {
   command->add_option("--ticks", options->ticks, "Steps to time")->check(CLI::Range(1, 1000000))->capture_default_str();
   command->add_option("--plans", options->plans, "Counterfactual plans rolled out beside the own one")
       ->check(CLI::Range(0, static_cast<int>(models::kMaxCounterfactualPlans)))
+      ->capture_default_str();
+  command->add_option("--cpu", options->cpu, "CPU to pin the benchmark thread to")
+      ->check(CLI::Range(0, 1023))
       ->capture_default_str();
   command->add_flag("!--no-torch", options->with_torch, "Skip the libtorch peer");
   command->callback([options, &exit_code] { exit_code = run(*options); });
