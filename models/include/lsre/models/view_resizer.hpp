@@ -36,7 +36,7 @@ class ViewResizer {
 
   int source_width_, source_height_, target_side_;
   AxisTable columns_, rows_;
-  std::vector<float> horizontal_;  ///< [source row][target column][3]
+  std::vector<float> vertical_;  ///< [target row][source column][3]
   std::vector<std::uint8_t> output_;
 };
 
