@@ -4,8 +4,8 @@
 // below allocate nothing, lock nothing and throw nothing.
 //
 // Layouts (plain float arrays, ggml-style):
-//   conv activations  [channel][view][row][column], so the four views share
-//                     one im2col matrix and one GEMM per layer;
+//   conv activations  channel-last [view][row][column][channel]; the four
+//                     views share one im2col matrix and one GEMM per layer;
 //   batched vectors   column-major [size][batch]: column b is sample b.
 // Eigen's GEMM takes its blocking buffers on the stack (EIGEN_STACK_ALLOCATION_LIMIT
 // is raised for the whole project): the calling thread needs about 1 MiB of
