@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "lsre/models/model_file_error.hpp"
 
@@ -98,11 +99,22 @@ SafetensorsFile parse_safetensors(std::span<const std::byte> bytes, const std::s
   }
   const auto* header_begin = reinterpret_cast<const char*>(bytes.data() + kHeaderLengthBytes);
   json header;
+  std::set<std::string> top_level_keys;
+  std::string duplicate;
+  // JSON lets a later key silently replace an earlier one; a tensor defined
+  // twice must be refused instead.
+  const json::parser_callback_t note_duplicates = [&](int depth, json::parse_event_t event, json& parsed) {
+    if (depth == 1 && event == json::parse_event_t::key && !top_level_keys.insert(parsed.get<std::string>()).second) {
+      duplicate = parsed.get<std::string>();
+    }
+    return true;
+  };
   try {
-    header = json::parse(header_begin, header_begin + header_length);
+    header = json::parse(header_begin, header_begin + header_length, note_duplicates);
   } catch (const json::exception& error) {  // parse errors, and numbers beyond a double (out_of_range)
     throw ModelFileError(source + ": header is not valid JSON: " + error.what());
   }
+  if (!duplicate.empty()) throw ModelFileError(source + ": header defines '" + duplicate + "' twice");
   if (!header.is_object()) throw ModelFileError(source + ": header must be a JSON object");
 
   SafetensorsFile file;

@@ -207,6 +207,11 @@ TEST_F(ModelFileTest, RefusesAnotherDtypeAndBrokenOffsets) {
             std::string::npos);
   EXPECT_NE(parse_error(file_with(R"({"__metadata__":{"k":3}})", 0)).find("__metadata__.k must be a string"),
             std::string::npos);
+  EXPECT_NE(parse_error(file_with(R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]},)"
+                                  R"("a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]}})",
+                                  4))
+                .find("defines 'a' twice"),
+            std::string::npos);
 
   // A valid F16 file is refused by the model loader, naming the dtype.
   const Model model = small_model();
