@@ -35,6 +35,14 @@ Monitor::Monitor(const Model& model, MonitorConfig config)
   ego_ = AlignedBuffer(static_cast<std::size_t>(a.ego_dim));
   action_ = AlignedBuffer(static_cast<std::size_t>(a.action_dim));
   embed_ = AlignedBuffer(static_cast<std::size_t>(a.embed));
+  if (!config.camera_sizes.empty()) {
+    if (config.camera_sizes.size() != static_cast<std::size_t>(a.view_count())) {
+      throw std::invalid_argument("Monitor: " + std::to_string(config.camera_sizes.size()) +
+                                  " camera sizes for a model with " + std::to_string(a.view_count()) + " views");
+    }
+    for (const CameraSize& size : config.camera_sizes) resizers_.emplace_back(size.width, size.height, a.image_size);
+  }
+  model_views_.resize(static_cast<std::size_t>(a.view_count()));
   reset();
 }
 
@@ -83,7 +91,16 @@ RiskReport Monitor::step(const Observation& observation) noexcept {
   report.sequence = sequence_++;
   engine_.normalise_ego(observation.ego.data(), ego_.data());
   engine_.normalise_action(observation.action.data(), action_.data());
-  engine_.encode(observation.views, ego_.data(), embed_.data());
+  std::span<const std::uint8_t* const> views = observation.views;
+  if (!resizers_.empty()) {
+    for (std::size_t view = 0; view < resizers_.size(); ++view) {
+      ViewResizer& resizer = resizers_[view];
+      model_views_[view] =
+          resizer.resize(observation.views[view], static_cast<std::size_t>(resizer.source_width()) * 3);
+    }
+    views = model_views_;
+  }
+  engine_.encode(views, ego_.data(), embed_.data());
   const std::int64_t encoded = rt::monotonic_now_ns();
 
   engine_.transition(h_.data(), z_.data(), action_.data(), h_next_.data(), 1);

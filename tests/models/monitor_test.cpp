@@ -284,6 +284,39 @@ TEST(Monitor, AModelThatProducesNaNIsAFault) {
   }
 }
 
+TEST(Monitor, ResizesCameraImagesOfAnotherSize) {
+  const Model model = test_model();
+  MonitorConfig config;
+  config.camera_sizes.assign(4, {384, 216});
+  Monitor resizing(model, config);
+  Monitor at_model_size(model);
+
+  std::mt19937 random(8);
+  std::uniform_int_distribution<int> pixel(0, 255);
+  std::vector<std::vector<std::uint8_t>> cameras(4, std::vector<std::uint8_t>(384 * 216 * 3));
+  for (auto& image : cameras) {
+    for (auto& value : image) value = static_cast<std::uint8_t>(pixel(random));
+  }
+  std::vector<const std::uint8_t*> camera_views, resized_views;
+  std::vector<ViewResizer> resizers(4, ViewResizer(384, 216, 64));
+  for (std::size_t view = 0; view < 4; ++view) {
+    camera_views.push_back(cameras[view].data());
+    resized_views.push_back(resizers[view].resize(cameras[view].data(), 384 * 3));
+  }
+  const std::vector<float> ego{10.0F, 0.0F, 0.0F, 0.0F}, action{0.0F, 0.0F};
+
+  test::AllocationCounter counter;
+  const RiskReport from_cameras = resizing.step({camera_views, ego, action, {}, 0});
+  EXPECT_EQ(counter.allocations(), 0U) << "resizing happens in preallocated buffers";
+  const RiskReport from_resized = at_model_size.step({resized_views, ego, action, {}, 0});
+  EXPECT_NE(from_cameras.state, RiskState::fault);
+  EXPECT_EQ(from_cameras.margin, from_resized.margin);
+  EXPECT_EQ(from_cameras.value, from_resized.value);
+
+  config.camera_sizes.assign(3, {384, 216});
+  EXPECT_THROW(Monitor(model, config), std::invalid_argument) << "one size per view";
+}
+
 TEST(CpuEngine, RefusesABatchWiderThanItsKernels) {
   EXPECT_THROW(CpuEngine(test_model(), 10), std::invalid_argument);
   EXPECT_NO_THROW(CpuEngine(test_model(), 9));

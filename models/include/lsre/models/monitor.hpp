@@ -14,6 +14,7 @@
 #include "lsre/models/cpu_engine.hpp"
 #include "lsre/models/hysteresis.hpp"
 #include "lsre/models/rollout.hpp"
+#include "lsre/models/view_resizer.hpp"
 
 namespace lsre::models {
 
@@ -28,8 +29,9 @@ enum MonitorFault : std::uint32_t {
 };
 
 struct Observation {
-  std::span<const std::uint8_t* const> views;  ///< model view order, image_size^2 RGB each
-  std::span<const float> ego;                  ///< raw ego state (ego_dim)
+  std::span<const std::uint8_t* const>
+      views;                               ///< model view order, RGB rows; image_size^2 or MonitorConfig::camera_sizes
+  std::span<const float> ego;              ///< raw ego state (ego_dim)
   std::span<const float> action;           ///< the action applied since the last step (action_dim); held in the rollout
   std::span<const float> planned_actions;  ///< optional: exactly horizon x action_dim raw actions for the own rollout
   std::int64_t rollout_deadline_ns = 0;    ///< CLOCK_MONOTONIC; 0: roll out the full horizon
@@ -60,8 +62,18 @@ struct RiskReport {
   StageTimings timings;
 };
 
+/// The size of the images one camera delivers (rows of width x 3 bytes).
+struct CameraSize {
+  int width = 0;
+  int height = 0;
+};
+
 struct MonitorConfig {
   std::vector<ActionPlan> counterfactual_plans = default_counterfactual_plans();
+  /// Per view, in the model's view order: the cameras' image size, when it is
+  /// not the model's input size; Monitor then resizes each view (ViewResizer).
+  /// Empty: every view already comes at the model's size.
+  std::vector<CameraSize> camera_sizes;
 };
 
 class Monitor {
@@ -86,6 +98,8 @@ class Monitor {
   Hysteresis hysteresis_;
   std::uint64_t sequence_ = 0;
   AlignedBuffer h_, h_next_, z_, ego_, action_, embed_;
+  std::vector<ViewResizer> resizers_;             ///< one per view, or none
+  std::vector<const std::uint8_t*> model_views_;  ///< what encode() reads: resized views
 };
 
 }  // namespace lsre::models
