@@ -317,6 +317,19 @@ TEST(Monitor, ResizesCameraImagesOfAnotherSize) {
   EXPECT_THROW(Monitor(model, config), std::invalid_argument) << "one size per view";
 }
 
+TEST(Monitor, APassedDeadlineRollsOutNothingAndSaysSo) {
+  const Model model = test_model();
+  Monitor monitor(model);
+  const ObservationData data(model.metadata.architecture, 6);
+  Observation late = data.observation();
+  late.rollout_deadline_ns = 1;  // long past
+  const RiskReport report = monitor.step(late);
+  EXPECT_NE(report.state, RiskState::fault);
+  EXPECT_EQ(report.steps, 0);
+  EXPECT_TRUE(report.rollout_cut_short);
+  EXPECT_EQ(report.value, report.margin) << "with no step imagined, V is the current margin";
+}
+
 TEST(CpuEngine, RefusesABatchWiderThanItsKernels) {
   EXPECT_THROW(CpuEngine(test_model(), 10), std::invalid_argument);
   EXPECT_NO_THROW(CpuEngine(test_model(), 9));
