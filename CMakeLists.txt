@@ -27,6 +27,7 @@ endif()
 enable_testing()
 
 add_subdirectory(rt)
+add_subdirectory(hal)
 add_subdirectory(models)
 add_subdirectory(tools)
 add_subdirectory(tests)

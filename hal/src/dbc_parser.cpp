@@ -1,0 +1,370 @@
+// The DBC parser (see dbc.hpp): a tokenizer that keeps line and column, and
+// a recursive-descent reader of the statements lsre needs (BO_, SG_, VAL_);
+// every other statement is read past to its end.
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "lsre/hal/dbc.hpp"
+
+namespace lsre::hal {
+namespace {
+
+struct Token {
+  enum class Kind { identifier, number, string, symbol, end };
+  Kind kind = Kind::end;
+  std::string text;
+  int line = 0;
+  int column = 0;
+};
+
+class Lexer {
+ public:
+  Lexer(std::string_view text, const std::string& source) : text_(text), source_(source) {}
+
+  Token next() {
+    skip_space();
+    Token token;
+    token.line = line_;
+    token.column = column_;
+    if (position_ >= text_.size()) return token;
+    const char c = text_[position_];
+    if (std::isalpha(static_cast<unsigned char>(c)) || c == '_') {
+      token.kind = Token::Kind::identifier;
+      while (position_ < text_.size() &&
+             (std::isalnum(static_cast<unsigned char>(text_[position_])) || text_[position_] == '_')) {
+        token.text += advance();
+      }
+    } else if (std::isdigit(static_cast<unsigned char>(c)) || (c == '.' && next_is_digit())) {
+      token.kind = Token::Kind::number;
+      read_number(token.text);
+    } else if (c == '"') {
+      token.kind = Token::Kind::string;
+      advance();
+      while (position_ < text_.size() && text_[position_] != '"') {
+        if (text_[position_] == '\\' && position_ + 1 < text_.size()) advance();
+        token.text += advance();
+      }
+      if (position_ >= text_.size()) fail(token.line, token.column, "string is not closed");
+      advance();
+    } else if (std::string_view(":|@+-()[],;").find(c) != std::string_view::npos) {
+      token.kind = Token::Kind::symbol;
+      token.text = advance();
+    } else {
+      fail(line_, column_, std::string("unexpected character '") + c + "'");
+    }
+    return token;
+  }
+
+  [[noreturn]] void fail(int line, int column, const std::string& problem) const {
+    throw DbcError(source_ + ":" + std::to_string(line) + ":" + std::to_string(column) + ": " + problem);
+  }
+
+ private:
+  char advance() {
+    const char c = text_[position_++];
+    if (c == '\n') {
+      ++line_;
+      column_ = 1;
+    } else {
+      ++column_;
+    }
+    return c;
+  }
+  bool next_is_digit() const {
+    return position_ + 1 < text_.size() && std::isdigit(static_cast<unsigned char>(text_[position_ + 1]));
+  }
+  void skip_space() {
+    while (position_ < text_.size() && std::isspace(static_cast<unsigned char>(text_[position_]))) advance();
+  }
+  void read_number(std::string& out) {
+    while (position_ < text_.size()) {
+      const char c = text_[position_];
+      const bool exponent_sign = (c == '+' || c == '-') && !out.empty() && (out.back() == 'e' || out.back() == 'E');
+      if (std::isdigit(static_cast<unsigned char>(c)) || c == '.' || c == 'e' || c == 'E' || exponent_sign) {
+        out += advance();
+      } else {
+        break;
+      }
+    }
+  }
+
+  std::string_view text_;
+  const std::string& source_;
+  std::size_t position_ = 0;
+  int line_ = 1;
+  int column_ = 1;
+};
+
+/// Statements that lsre reads past: everything up to their ';'.
+const std::set<std::string>& skipped_statements() {
+  static const std::set<std::string> names = {"CM_",          "BA_DEF_",       "BA_",
+                                              "BA_DEF_DEF_",  "VAL_TABLE_",    "SIG_GROUP_",
+                                              "SIG_VALTYPE_", "BO_TX_BU_",     "EV_",
+                                              "ENVVAR_DATA_", "SGTYPE_",       "BA_DEF_SGTYPE_",
+                                              "BA_SGTYPE_",   "SIG_TYPE_REF_", "SIGTYPE_VALTYPE_",
+                                              "BA_DEF_REL_",  "BA_REL_",       "BA_DEF_DEF_REL_",
+                                              "BU_SG_REL_",   "BU_EV_REL_",    "BU_BO_REL_",
+                                              "SG_MUL_VAL_",  "CAT_DEF_",      "CAT_",
+                                              "FILTER"};
+  return names;
+}
+
+class Parser {
+ public:
+  Parser(std::string_view text, std::string source) : source_(std::move(source)), lexer_(text, source_) { shift(); }
+
+  DbcDatabase parse() {
+    while (current_.kind != Token::Kind::end) statement();
+    check_multiplexing();
+    return std::move(database_);
+  }
+
+ private:
+  void shift() { current_ = lexer_.next(); }
+  [[noreturn]] void fail_here(const std::string& problem) const {
+    lexer_.fail(current_.line, current_.column, problem);
+  }
+  std::string describe(const Token& token) const {
+    return token.kind == Token::Kind::end ? "the end of the file" : "'" + token.text + "'";
+  }
+
+  void expect_symbol(const char* symbol, const char* what) {
+    if (current_.kind != Token::Kind::symbol || current_.text != symbol) {
+      fail_here(std::string("expected '") + symbol + "' " + what + ", got " + describe(current_));
+    }
+    shift();
+  }
+  std::string expect_identifier(const char* what) {
+    if (current_.kind != Token::Kind::identifier)
+      fail_here(std::string("expected ") + what + ", got " + describe(current_));
+    std::string text = current_.text;
+    shift();
+    return text;
+  }
+  std::string expect_string(const char* what) {
+    if (current_.kind != Token::Kind::string)
+      fail_here(std::string("expected ") + what + " in quotes, got " + describe(current_));
+    std::string text = current_.text;
+    shift();
+    return text;
+  }
+  /// A number with an optional sign token before it.
+  double expect_number(const char* what) {
+    bool negative = false;
+    if (current_.kind == Token::Kind::symbol && (current_.text == "-" || current_.text == "+")) {
+      negative = current_.text == "-";
+      shift();
+    }
+    if (current_.kind != Token::Kind::number)
+      fail_here(std::string("expected ") + what + ", got " + describe(current_));
+    double value = 0.0;
+    const auto [end, error] = std::from_chars(current_.text.data(), current_.text.data() + current_.text.size(), value);
+    if (error != std::errc() || end != current_.text.data() + current_.text.size()) {
+      fail_here(std::string("'") + current_.text + "' is not a number (" + what + ")");
+    }
+    shift();
+    return negative ? -value : value;
+  }
+  std::int64_t expect_integer(const char* what, std::int64_t minimum, std::int64_t maximum) {
+    const Token at = current_;
+    const double value = expect_number(what);
+    if (value != std::floor(value) || value < static_cast<double>(minimum) || value > static_cast<double>(maximum)) {
+      lexer_.fail(
+          at.line, at.column,
+          std::string(what) + " must be an integer in " + std::to_string(minimum) + ".." + std::to_string(maximum));
+    }
+    return static_cast<std::int64_t>(value);
+  }
+
+  void statement() {
+    if (current_.kind != Token::Kind::identifier) fail_here("expected a keyword, got " + describe(current_));
+    const std::string keyword = current_.text;
+    if (keyword == "VERSION") {
+      shift();
+      expect_string("the version");
+    } else if (keyword == "NS_") {
+      shift();
+      expect_symbol(":", "after NS_");
+      // The list of new symbols runs until the next section.
+      while (current_.kind == Token::Kind::identifier && current_.text != "BS_" && current_.text != "BU_" &&
+             current_.text != "BO_") {
+        shift();
+      }
+    } else if (keyword == "BS_" || keyword == "BU_") {
+      const int line = current_.line;
+      shift();
+      expect_symbol(":", "after the section name");
+      while (current_.kind != Token::Kind::end && current_.line == line) shift();
+    } else if (keyword == "BO_") {
+      message();
+    } else if (keyword == "SG_") {
+      if (database_.messages.empty()) fail_here("SG_ before any BO_: a signal must follow its message");
+      signal(database_.messages.back());
+    } else if (keyword == "VAL_") {
+      value_names();
+    } else if (skipped_statements().count(keyword) != 0) {
+      while (current_.kind != Token::Kind::end && !(current_.kind == Token::Kind::symbol && current_.text == ";"))
+        shift();
+      if (current_.kind == Token::Kind::end) fail_here(keyword + " statement has no closing ';'");
+      shift();
+    } else {
+      fail_here("unknown keyword '" + keyword + "'");
+    }
+  }
+
+  void message() {
+    shift();  // BO_
+    const Token at = current_;
+    const auto raw_id = static_cast<std::uint64_t>(expect_integer("the message id", 0, 0xFFFFFFFF));
+    DbcMessage message;
+    message.extended = (raw_id & 0x80000000U) != 0;
+    message.id = static_cast<std::uint32_t>(raw_id & 0x1FFFFFFFU);
+    if (!message.extended && message.id > 0x7FF) {
+      lexer_.fail(at.line, at.column,
+                  "standard id " + std::to_string(message.id) + " exceeds 0x7FF (extended ids set bit 31)");
+    }
+    message.name = expect_identifier("the message name");
+    expect_symbol(":", "after the message name");
+    message.length = static_cast<int>(expect_integer("the message length", 0, 64));
+    message.transmitter = expect_identifier("the transmitting node");
+    if (database_.message(message.id, message.extended) != nullptr) {
+      lexer_.fail(at.line, at.column, "message id " + std::to_string(message.id) + " is defined twice");
+    }
+    database_.messages.push_back(std::move(message));
+  }
+
+  void signal(DbcMessage& message) {
+    const int line = current_.line;
+    shift();  // SG_
+    const Token at = current_;
+    DbcSignal signal;
+    signal.name = expect_identifier("the signal name");
+    if (current_.kind == Token::Kind::identifier) multiplex_indicator(signal);
+    expect_symbol(":", "after the signal name");
+    signal.start_bit = static_cast<int>(expect_integer("the start bit", 0, 511));
+    expect_symbol("|", "between start bit and length");
+    signal.length = static_cast<int>(expect_integer("the signal length", 1, 64));
+    expect_symbol("@", "before the byte order");
+    const std::int64_t order = expect_integer("the byte order (0 Motorola, 1 Intel)", 0, 1);
+    signal.byte_order = order == 1 ? ByteOrder::little_endian : ByteOrder::big_endian;
+    if (current_.kind != Token::Kind::symbol || (current_.text != "+" && current_.text != "-")) {
+      fail_here("expected '+' (unsigned) or '-' (signed) after the byte order, got " + describe(current_));
+    }
+    signal.is_signed = current_.text == "-";
+    shift();
+    expect_symbol("(", "before factor and offset");
+    signal.factor = expect_number("the factor");
+    expect_symbol(",", "between factor and offset");
+    signal.offset = expect_number("the offset");
+    expect_symbol(")", "after the offset");
+    expect_symbol("[", "before the range");
+    signal.minimum = expect_number("the minimum");
+    expect_symbol("|", "between minimum and maximum");
+    signal.maximum = expect_number("the maximum");
+    expect_symbol("]", "after the range");
+    signal.unit = expect_string("the unit");
+    while (current_.kind == Token::Kind::identifier && current_.line == line) {
+      signal.receivers.push_back(current_.text);
+      shift();
+      if (current_.kind == Token::Kind::symbol && current_.text == ",") shift();
+    }
+    if (signal.factor == 0.0) lexer_.fail(at.line, at.column, "signal '" + signal.name + "' has factor 0");
+    if (!fits(signal, static_cast<std::size_t>(message.length))) {
+      lexer_.fail(at.line, at.column,
+                  "signal '" + signal.name + "' (start bit " + std::to_string(signal.start_bit) + ", " +
+                      std::to_string(signal.length) + " bits) does not fit the " + std::to_string(message.length) +
+                      "-byte message '" + message.name + "'");
+    }
+    if (message.signal(signal.name) != nullptr) {
+      lexer_.fail(at.line, at.column,
+                  "signal '" + signal.name + "' is defined twice in message '" + message.name + "'");
+    }
+    message.signals.push_back(std::move(signal));
+  }
+
+  void multiplex_indicator(DbcSignal& signal) {
+    const std::string& text = current_.text;
+    if (text == "M") {
+      signal.multiplexing = Multiplexing::multiplexor;
+    } else if (text.size() >= 2 && text[0] == 'm' && std::isdigit(static_cast<unsigned char>(text[1]))) {
+      std::size_t digits = 1;
+      while (digits < text.size() && std::isdigit(static_cast<unsigned char>(text[digits]))) ++digits;
+      if (digits != text.size() && text.substr(digits) != "M") fail_here("bad multiplex indicator '" + text + "'");
+      signal.multiplexing = Multiplexing::multiplexed;  // "m3M" (nested multiplexing) is read as multiplexed
+      signal.multiplex_value = std::stoll(text.substr(1, digits - 1));
+    } else {
+      fail_here("expected ':' or a multiplex indicator (M, mN) after the signal name, got '" + text + "'");
+    }
+    shift();
+  }
+
+  void value_names() {
+    shift();  // VAL_
+    const Token at = current_;
+    const auto raw_id = static_cast<std::uint64_t>(expect_integer("the message id", 0, 0xFFFFFFFF));
+    const std::string signal_name = expect_identifier("the signal name");
+    DbcMessage* message = nullptr;
+    for (DbcMessage& candidate : database_.messages) {
+      if (candidate.id == (raw_id & 0x1FFFFFFFU) && candidate.extended == ((raw_id & 0x80000000U) != 0))
+        message = &candidate;
+    }
+    DbcSignal* signal = nullptr;
+    if (message != nullptr) {
+      for (DbcSignal& candidate : message->signals) {
+        if (candidate.name == signal_name) signal = &candidate;
+      }
+    }
+    if (signal == nullptr) {
+      lexer_.fail(at.line, at.column,
+                  "VAL_ for unknown signal '" + signal_name + "' of message " + std::to_string(raw_id));
+    }
+    while (!(current_.kind == Token::Kind::symbol && current_.text == ";")) {
+      const std::int64_t value = expect_integer("a raw value", INT64_MIN / 2, INT64_MAX / 2);
+      signal->value_names[value] = expect_string("the value's description");
+    }
+    shift();
+  }
+
+  void check_multiplexing() const {
+    for (const DbcMessage& message : database_.messages) {
+      const bool has_multiplexed = std::any_of(message.signals.begin(), message.signals.end(), [](const DbcSignal& s) {
+        return s.multiplexing == Multiplexing::multiplexed;
+      });
+      const auto multiplexors = std::count_if(message.signals.begin(), message.signals.end(), [](const DbcSignal& s) {
+        return s.multiplexing == Multiplexing::multiplexor;
+      });
+      if (multiplexors > 1 || (has_multiplexed && multiplexors == 0)) {
+        throw DbcError(source_ + ": message '" + message.name +
+                       (multiplexors > 1 ? "' has more than one multiplexor (M)"
+                                         : "' has multiplexed signals but no multiplexor (M)"));
+      }
+    }
+  }
+  std::string source_;  // before lexer_, which keeps a reference to it
+  Lexer lexer_;
+  Token current_;
+  DbcDatabase database_;
+};
+
+}  // namespace
+
+DbcDatabase parse_dbc(std::string_view text, const std::string& source) {
+  Parser parser(text, source);
+  return parser.parse();
+}
+
+DbcDatabase load_dbc(const std::string& path) {
+  std::ifstream stream(path);
+  if (!stream) throw DbcError(path + ": cannot open");
+  std::ostringstream text;
+  text << stream.rdbuf();
+  return parse_dbc(text.str(), path);
+}
+
+}  // namespace lsre::hal
