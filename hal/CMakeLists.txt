@@ -2,6 +2,7 @@
 # parser and signal codec; cameras, SocketCAN and candump logs to come. May use rt/ only.
 add_library(lsre_hal
   src/dbc_codec.cpp
+  src/candump_log.cpp
   src/dbc_parser.cpp)
 add_library(lsre::hal ALIAS lsre_hal)
 target_include_directories(lsre_hal PUBLIC include)

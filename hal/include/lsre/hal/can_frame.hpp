@@ -1,0 +1,25 @@
+// CanFrame: one classic CAN or CAN FD frame as the HAL passes it around,
+// with its receive time. Plain data, fixed size, no heap.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+namespace lsre::hal {
+
+struct CanFrame {
+  static constexpr std::uint8_t kBitRateSwitch = 0x1;        ///< CAN FD BRS flag
+  static constexpr std::uint8_t kErrorStateIndicator = 0x2;  ///< CAN FD ESI flag
+
+  std::uint32_t id = 0;  ///< 11-bit, 29-bit, or the error class bits of an error frame
+  bool extended = false;
+  bool remote = false;  ///< remote transmission request
+  bool error = false;   ///< an error frame (bus-off, controller problems, ...)
+  bool fd = false;      ///< CAN FD
+  std::uint8_t fd_flags = 0;
+  std::uint8_t length = 0;  ///< data bytes: 0..8, or 0..64 for CAN FD
+  std::array<std::uint8_t, 64> data{};
+  std::int64_t timestamp_ns = 0;  ///< receive time: CLOCK_REALTIME for logs and sockets
+};
+
+}  // namespace lsre::hal
