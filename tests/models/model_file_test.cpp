@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <tuple>
 
 #include "lsre/models/safetensors.hpp"
 
@@ -193,25 +194,20 @@ TEST_F(ModelFileTest, RefusesAnotherDtypeAndBrokenOffsets) {
   };
   EXPECT_EQ(parse_error(file_with(R"({"a":{"dtype":"F16","shape":[2],"data_offsets":[0,4]}})", 4)), "(accepted)")
       << "F16 is valid safetensors; only the model loader refuses it";
-  EXPECT_NE(parse_error(file_with(R"({"a":{"dtype":"Q4","shape":[2],"data_offsets":[0,8]}})", 8)).find("unknown dtype"),
-            std::string::npos);
-  EXPECT_NE(parse_error(file_with(R"({"a":{"dtype":"F32","shape":[2],"data_offsets":[0,12]}})", 12))
-                .find("shape and dtype need 8"),
-            std::string::npos);
-  EXPECT_NE(parse_error(file_with(R"({"a":{"dtype":"F32","shape":[2],"data_offsets":[0,8]},)"
-                                  R"("b":{"dtype":"F32","shape":[1],"data_offsets":[4,8]}})",
-                                  8))
-                .find("overlaps"),
-            std::string::npos);
-  EXPECT_NE(parse_error(file_with(R"({"a":{"dtype":"F32","shape":[-2],"data_offsets":[0,8]}})", 8)).find("negative"),
-            std::string::npos);
-  EXPECT_NE(parse_error(file_with(R"({"__metadata__":{"k":3}})", 0)).find("__metadata__.k must be a string"),
-            std::string::npos);
-  EXPECT_NE(parse_error(file_with(R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]},)"
-                                  R"("a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]}})",
-                                  4))
-                .find("defines 'a' twice"),
-            std::string::npos);
+  const std::vector<std::tuple<std::string, std::size_t, std::string>> broken = {
+      {R"({"a":{"dtype":"Q4","shape":[2],"data_offsets":[0,8]}})", 8, "unknown dtype"},
+      {R"({"a":{"dtype":"F32","shape":[2],"data_offsets":[0,12]}})", 12, "shape and dtype need 8"},
+      {R"({"a":{"dtype":"F32","shape":[2],"data_offsets":[0,8]},"b":{"dtype":"F32","shape":[1],"data_offsets":[4,8]}})",
+       8, "overlaps"},
+      {R"({"a":{"dtype":"F32","shape":[-2],"data_offsets":[0,8]}})", 8, "negative"},
+      {R"({"__metadata__":{"k":3}})", 0, "__metadata__.k must be a string"},
+      {R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]},"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]}})",
+       4, "defines 'a' twice"},
+  };
+  for (const auto& [header, data_bytes, expected] : broken) {
+    const std::string message = parse_error(file_with(header, data_bytes));
+    EXPECT_NE(message.find(expected), std::string::npos) << header << " gave: " << message;
+  }
 
   // A valid F16 file is refused by the model loader, naming the dtype.
   const Model model = small_model();
