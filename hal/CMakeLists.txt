@@ -1,16 +1,32 @@
-# hal/: the vehicle as the daemon sees it (DESIGN.md section 2): camera replay
-# and health, DBC parsing and the signal codec, candump logs, the ego state.
-# SocketCAN and live cameras to come. May use rt/ only.
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
-
-add_library(lsre_hal
-  src/camera_health.cpp
+# hal/: the vehicle as the daemon sees it (DESIGN.md section 2). Two libraries,
+# so that the CAN side, which the SocketCAN VM test boots without OpenCV, has
+# no camera dependencies:
+#   lsre::hal_can     CAN frames, SocketCAN, candump logs, DBC, ego state
+#   lsre::hal_camera  camera sources and health (OpenCV)
+#   lsre::hal         both
+# May use rt/ only.
+add_library(lsre_hal_can
+  src/can_error_frame.cpp
+  src/can_receiver.cpp
   src/candump_log.cpp
   src/dbc_codec.cpp
   src/dbc_parser.cpp
   src/ego_state.cpp
+  src/socketcan.cpp)
+add_library(lsre::hal_can ALIAS lsre_hal_can)
+target_include_directories(lsre_hal_can PUBLIC include)
+target_link_libraries(lsre_hal_can PUBLIC lsre::rt PRIVATE lsre::project_flags)
+
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+add_library(lsre_hal_camera
+  src/camera_health.cpp
   src/image_directory_source.cpp)
+add_library(lsre::hal_camera ALIAS lsre_hal_camera)
+target_include_directories(lsre_hal_camera PUBLIC include)
+target_link_libraries(lsre_hal_camera PUBLIC lsre::rt
+  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio lsre::project_flags)
+target_include_directories(lsre_hal_camera SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+
+add_library(lsre_hal INTERFACE)
 add_library(lsre::hal ALIAS lsre_hal)
-target_include_directories(lsre_hal PUBLIC include)
-target_link_libraries(lsre_hal PUBLIC lsre::rt PRIVATE opencv_core opencv_imgproc opencv_imgcodecs lsre::project_flags)
-target_include_directories(lsre_hal SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(lsre_hal INTERFACE lsre::hal_can lsre::hal_camera)

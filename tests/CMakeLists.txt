@@ -21,7 +21,7 @@ add_executable(rt_tests
 target_link_libraries(rt_tests PRIVATE lsre::rt lsre_allocation_counter GTest::gtest_main lsre::project_flags)
 gtest_discover_tests(rt_tests PROPERTIES LABELS rt DISCOVERY_TIMEOUT 60)
 
-add_executable(hal_tests hal/camera_test.cpp hal/candump_log_test.cpp hal/dbc_test.cpp hal/ego_state_test.cpp)
+add_executable(hal_tests hal/camera_test.cpp hal/can_bus_test.cpp hal/candump_log_test.cpp hal/dbc_test.cpp hal/ego_state_test.cpp)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs)
 target_link_libraries(hal_tests PRIVATE lsre::hal lsre_allocation_counter opencv_core opencv_imgcodecs GTest::gtest_main
   lsre::project_flags)
@@ -29,6 +29,32 @@ target_include_directories(hal_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(hal_tests PRIVATE LSRE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/hal"
   LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 gtest_discover_tests(hal_tests PROPERTIES LABELS hal DISCOVERY_TIMEOUT 60)
+
+# SocketCAN for real, inside a qemu VM (this machine's kernel has no CAN).
+# Emulated CPUs lack AVX-512, so the program is built from the same sources
+# for baseline x86-64 rather than -march=native.
+function(lsre_sources_of target result)
+  get_target_property(directory ${target} SOURCE_DIR)
+  get_target_property(files ${target} SOURCES)
+  list(TRANSFORM files PREPEND "${directory}/")
+  set(${result} ${files} PARENT_SCOPE)
+endfunction()
+lsre_sources_of(lsre_rt rt_sources)
+lsre_sources_of(lsre_hal_can hal_can_sources)
+add_executable(hal_socketcan_tests hal/socketcan_test.cpp ${rt_sources} ${hal_can_sources})
+target_include_directories(hal_socketcan_tests PRIVATE
+  $<TARGET_PROPERTY:lsre_rt,INTERFACE_INCLUDE_DIRECTORIES>
+  $<TARGET_PROPERTY:lsre_hal_can,INTERFACE_INCLUDE_DIRECTORIES>)
+target_compile_options(hal_socketcan_tests PRIVATE -march=x86-64 -mtune=generic)
+target_compile_definitions(hal_socketcan_tests PRIVATE LSRE_CONFIG_DIR="/config")
+target_link_libraries(hal_socketcan_tests PRIVATE Threads::Threads GTest::gtest_main lsre::project_flags)
+set(LSRE_CAN_VM_DIR "/var/cache/lsre/can-vm" CACHE PATH
+  "Kernel and CAN modules for the SocketCAN VM test (tests/hal/vm/prepare-kernel.sh fills it)")
+add_test(NAME hal.socketcan_in_vm
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hal/vm/run-in-can-vm.sh --kernel-dir ${LSRE_CAN_VM_DIR}
+    --tool cansend --tool candump --copy ${PROJECT_SOURCE_DIR}/config/ego.dbc:/config/ego.dbc
+    -- $<TARGET_FILE:hal_socketcan_tests>)
+set_tests_properties(hal.socketcan_in_vm PROPERTIES LABELS "hal;vm" SKIP_RETURN_CODE 77 TIMEOUT 600)
 
 find_package(nlohmann_json 3 REQUIRED)
 add_executable(models_tests

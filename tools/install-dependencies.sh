@@ -14,8 +14,9 @@ packages=(
   cyclonedds-dev cyclonedds-tools
   libsystemd-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
   libcurl4-openssl-dev
-  # SocketCAN user-space tools (candump logs, cansend) for tests
-  can-utils
+  # SocketCAN user-space tools (candump logs, cansend) for tests, and what
+  # the SocketCAN VM test boots with (tests/hal/vm/)
+  can-utils qemu-system-x86 busybox-static xz-utils
   # training: libtorch, and an optimised BLAS so that its matrix products do
   # not fall back to the reference BLAS (about 30 times slower)
   libtorch-dev libopenblas0-pthread
@@ -27,8 +28,12 @@ for package in "${packages[@]}"; do
   [[ "$status" == "install ok installed" ]] || missing+=("$package")
 done
 
-if [[ ${#missing[@]} -eq 0 ]]; then
-  echo "install-dependencies: all ${#packages[@]} packages present"
+# Debian's stock kernel for the SocketCAN VM test, unpacked (not installed).
+can_vm_dir=${LSRE_CAN_VM_DIR:-/var/cache/lsre/can-vm}
+kernel_ready() { [[ -f "$can_vm_dir/current" && -f "$can_vm_dir/$(cat "$can_vm_dir/current")/ready" ]]; }
+
+if [[ ${#missing[@]} -eq 0 ]] && kernel_ready; then
+  echo "install-dependencies: all ${#packages[@]} packages present, VM kernel in $can_vm_dir"
   exit 0
 fi
 
@@ -37,8 +42,17 @@ if [[ $(id -u) -eq 0 ]]; then
 elif command -v sudo >/dev/null 2>&1; then
   as_root=(sudo)
 else
-  echo "install-dependencies: missing packages (${missing[*]}) and neither root nor sudo" >&2
+  echo "install-dependencies: missing packages (${missing[*]}) or VM kernel, and neither root nor sudo" >&2
   exit 1
+fi
+
+prepare_kernel() {
+  "${as_root[@]}" "$(dirname "$0")/../tests/hal/vm/prepare-kernel.sh" "$can_vm_dir"
+}
+
+if [[ ${#missing[@]} -eq 0 ]]; then
+  prepare_kernel
+  exit 0
 fi
 
 echo "install-dependencies: installing ${#missing[@]} packages: ${missing[*]}"
@@ -52,4 +66,5 @@ if ! { "${as_root[@]}" apt-get update -qq &&
   exit 1
 fi
 rm -f "$log"
+prepare_kernel
 echo "install-dependencies: done"

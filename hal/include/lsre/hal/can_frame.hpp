@@ -19,7 +19,10 @@ struct CanFrame {
   std::uint8_t fd_flags = 0;
   std::uint8_t length = 0;  ///< data bytes: 0..8, or 0..64 for CAN FD
   std::array<std::uint8_t, 64> data{};
-  std::int64_t timestamp_ns = 0;  ///< receive time: CLOCK_REALTIME for logs and sockets
+  /// Receive time: in candump logs the CLOCK_REALTIME of the recording; from
+  /// SocketCan the kernel's stamp mapped onto CLOCK_MONOTONIC, the tick's clock.
+  std::int64_t timestamp_ns = 0;
+  std::int64_t hardware_timestamp_ns = 0;  ///< the CAN controller's own clock; 0 when it gives none
 };
 
 }  // namespace lsre::hal
