@@ -20,7 +20,10 @@ target_link_libraries(lsre_hal_can PUBLIC lsre::rt PRIVATE lsre::project_flags)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 add_library(lsre_hal_camera
   src/camera_health.cpp
-  src/image_directory_source.cpp)
+  src/camera_thread.cpp
+  src/image_directory_source.cpp
+  src/publish_image.cpp
+  src/video_capture_source.cpp)
 add_library(lsre::hal_camera ALIAS lsre_hal_camera)
 target_include_directories(lsre_hal_camera PUBLIC include)
 target_link_libraries(lsre_hal_camera PUBLIC lsre::rt

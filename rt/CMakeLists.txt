@@ -1,6 +1,7 @@
 # rt/: real-time primitives (DESIGN.md section 2). std only.
 add_library(lsre_rt
   src/fixed_arena.cpp
+  src/interruptible_sleep.cpp
   src/latency_histogram.cpp
   src/monotonic_clock.cpp
   src/periodic_task.cpp

@@ -17,6 +17,8 @@ packages=(
   # SocketCAN user-space tools (candump logs, cansend) for tests, and what
   # the SocketCAN VM test boots with (tests/hal/vm/)
   can-utils qemu-system-x86 busybox-static xz-utils
+  # GStreamer elements (videotestsrc, appsink) for the live-camera tests
+  gstreamer1.0-plugins-base
   # training: libtorch, and an optimised BLAS so that its matrix products do
   # not fall back to the reference BLAS (about 30 times slower)
   libtorch-dev libopenblas0-pthread

@@ -1,10 +1,8 @@
 // CanReceiver (see can_receiver.hpp).
 #include "lsre/hal/can_receiver.hpp"
 
-#include <algorithm>
-#include <ctime>
-
 #include "lsre/hal/can_error_frame.hpp"
+#include "lsre/rt/interruptible_sleep.hpp"
 
 namespace lsre::hal {
 
@@ -20,7 +18,7 @@ void CanReceiver::run() noexcept {
   CanFrame frame;
   while (!stop_.load(std::memory_order_relaxed)) {
     if (socket_ == nullptr && !reopen()) {
-      pause(backoff_.next_delay_ns());
+      rt::sleep_unless_stopped(backoff_.next_delay_ns(), stop_, options_.stop_poll_ns);
       continue;
     }
     const CanReceiveStatus status = socket_->receive(frame, options_.stop_poll_ns);
@@ -32,7 +30,7 @@ void CanReceiver::run() noexcept {
       health_.connected.store(false, std::memory_order_relaxed);
       dropped_before_ += socket_->dropped_frames();
       socket_.reset();  // reopened below, after the first back-off delay
-      pause(backoff_.next_delay_ns());
+      rt::sleep_unless_stopped(backoff_.next_delay_ns(), stop_, options_.stop_poll_ns);
     }
   }
 }
@@ -71,16 +69,6 @@ void CanReceiver::handle(const CanFrame& frame) noexcept {
     }
   }
   on_frame_(frame);
-}
-
-void CanReceiver::pause(std::int64_t duration_ns) const noexcept {
-  // In steps, so that request_stop() is honoured during a long back-off.
-  while (duration_ns > 0 && !stop_.load(std::memory_order_relaxed)) {
-    const std::int64_t step = std::min(duration_ns, options_.stop_poll_ns);
-    const timespec pause{static_cast<time_t>(step / 1'000'000'000), static_cast<long>(step % 1'000'000'000)};
-    nanosleep(&pause, nullptr);
-    duration_ns -= step;
-  }
 }
 
 }  // namespace lsre::hal

@@ -58,7 +58,6 @@ class CanReceiver {
  private:
   void handle(const CanFrame& frame) noexcept;
   bool reopen() noexcept;
-  void pause(std::int64_t duration_ns) const noexcept;
 
   CanReceiverOptions options_;
   FrameHandler on_frame_;

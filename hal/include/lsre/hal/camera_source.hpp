@@ -1,0 +1,41 @@
+// CameraSource: what every camera is to the daemon, live or replayed. A
+// CameraThread calls capture() in a loop; each frame lands in the source's
+// TripleBuffer, whose reader (the tick) never blocks and never allocates.
+// The three frames are sized once, at construction, to the configured size;
+// a camera that delivers another size publishes frames flagged wrong_size.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+
+#include "lsre/hal/camera_frame.hpp"
+#include "lsre/rt/triple_buffer.hpp"
+
+namespace lsre::hal {
+
+enum class CaptureStatus : std::uint8_t {
+  frame,          ///< a new frame was published
+  reconnecting,   ///< the device is gone or failed; it is being reopened with back-off
+  end_of_stream,  ///< a replay reached its last frame
+  stopped,        ///< `stop` was set during a wait
+};
+
+class CameraSource {
+ public:
+  CameraSource(int width, int height) : frames_(width, height) {}
+  virtual ~CameraSource() = default;
+  CameraSource(const CameraSource&) = delete;
+  CameraSource& operator=(const CameraSource&) = delete;
+
+  /// Waits for the next frame and publishes it (camera thread only). A wait
+  /// (pacing, back-off) ends early when `stop` is set.
+  virtual CaptureStatus capture(const std::atomic<bool>& stop) = 0;
+
+  /// The tick's side: update() then read_buffer().
+  [[nodiscard]] rt::TripleBuffer<CameraFrame>& frames() noexcept { return frames_; }
+
+ protected:
+  rt::TripleBuffer<CameraFrame> frames_;
+};
+
+}  // namespace lsre::hal

@@ -1,0 +1,41 @@
+// publish_image (see publish_image.hpp).
+#include "publish_image.hpp"
+
+#include <opencv2/imgproc.hpp>
+
+namespace lsre::hal {
+namespace {
+
+int conversion_to_rgb(const cv::Mat& image) {
+  if (image.depth() != CV_8U) return -1;
+  switch (image.channels()) {
+    case 1:
+      return cv::COLOR_GRAY2RGB;
+    case 3:
+      return cv::COLOR_BGR2RGB;
+    case 4:
+      return cv::COLOR_BGRA2RGB;
+    default:
+      return -1;
+  }
+}
+
+}  // namespace
+
+bool publish_image(const cv::Mat& image, std::int64_t capture_ns, std::uint64_t sequence,
+                   rt::TripleBuffer<CameraFrame>& frames) {
+  CameraFrame& frame = frames.write_buffer();
+  const int conversion = image.empty() ? -1 : conversion_to_rgb(image);
+  frame.wrong_size = conversion < 0 || image.cols != frame.width || image.rows != frame.height;
+  if (!frame.wrong_size) {
+    cv::Mat rgb(frame.height, frame.width, CV_8UC3, frame.pixels.data());  // writes into the frame's own buffer
+    cv::cvtColor(image, rgb, conversion);
+  }
+  frame.capture_ns = capture_ns;
+  frame.sequence = sequence;
+  frame.summarise();
+  frames.publish();
+  return !frame.wrong_size;
+}
+
+}  // namespace lsre::hal
