@@ -9,6 +9,7 @@ add_library(lsre_hal_can
   src/can_error_frame.cpp
   src/can_receiver.cpp
   src/candump_log.cpp
+  src/candump_replay.cpp
   src/dbc_codec.cpp
   src/dbc_parser.cpp
   src/ego_state.cpp

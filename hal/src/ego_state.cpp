@@ -14,6 +14,31 @@ std::vector<EgoSignalMapping> default_ego_mapping() {
           {EgoQuantity::steering_command, "EgoCommand", "SteeringCommand"}};
 }
 
+namespace {
+constexpr std::array<std::string_view, kEgoQuantityCount> kQuantityNames = {
+    "speed", "accel", "yaw_rate", "steering", "accel_command", "steering_command"};
+}  // namespace
+
+std::string_view ego_quantity_name(EgoQuantity quantity) noexcept {
+  return kQuantityNames[static_cast<std::size_t>(quantity)];
+}
+
+EgoSignalMapping parse_ego_signal(std::string_view quantity, std::string_view message_and_signal) {
+  const auto* name = std::find(kQuantityNames.begin(), kQuantityNames.end(), quantity);
+  if (name == kQuantityNames.end()) {
+    throw DbcError("ego mapping: unknown quantity '" + std::string(quantity) +
+                   "' (expected speed, accel, yaw_rate, steering, accel_command or steering_command)");
+  }
+  const std::size_t dot = message_and_signal.find('.');
+  if (dot == std::string_view::npos || dot == 0 || dot + 1 == message_and_signal.size() ||
+      message_and_signal.find('.', dot + 1) != std::string_view::npos) {
+    throw DbcError("ego mapping: " + std::string(quantity) + " = '" + std::string(message_and_signal) +
+                   "' is not \"Message.Signal\"");
+  }
+  return {static_cast<EgoQuantity>(name - kQuantityNames.begin()), std::string(message_and_signal.substr(0, dot)),
+          std::string(message_and_signal.substr(dot + 1))};
+}
+
 EgoCheck check_ego_state(const EgoState& state, std::int64_t now_ns, std::int64_t timeout_ns) noexcept {
   EgoCheck check;
   for (std::size_t i = 0; i < kEgoQuantityCount; ++i) {

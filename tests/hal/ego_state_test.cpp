@@ -141,5 +141,38 @@ TEST_F(EgoStateTest, ABadMappingIsRefusedNamingWhatIsMissing) {
   EXPECT_NE(refusal(mapping).find("mapped twice"), std::string::npos);
 }
 
+TEST(EgoMapping, ConfigEntriesBecomeTheDefaultMappingForEgoDbc) {
+  const std::vector<std::pair<std::string, std::string>> config = {{"speed", "EgoMotion.Speed"},
+                                                                   {"accel", "EgoMotion.LongitudinalAcceleration"},
+                                                                   {"yaw_rate", "EgoMotion.YawRate"},
+                                                                   {"steering", "EgoSteering.SteeringAngle"},
+                                                                   {"accel_command", "EgoCommand.AccelerationCommand"},
+                                                                   {"steering_command", "EgoCommand.SteeringCommand"}};
+  const std::vector<EgoSignalMapping> defaults = default_ego_mapping();
+  ASSERT_EQ(defaults.size(), config.size());
+  for (std::size_t i = 0; i < config.size(); ++i) {
+    const EgoSignalMapping parsed = parse_ego_signal(config[i].first, config[i].second);
+    EXPECT_EQ(parsed.quantity, defaults[i].quantity) << config[i].first;
+    EXPECT_EQ(parsed.message, defaults[i].message);
+    EXPECT_EQ(parsed.signal, defaults[i].signal);
+    EXPECT_EQ(ego_quantity_name(parsed.quantity), config[i].first);
+  }
+}
+
+TEST(EgoMapping, ABadEntryIsRefusedNamingIt) {
+  auto refusal = [](std::string_view quantity, std::string_view value) -> std::string {
+    try {
+      (void)parse_ego_signal(quantity, value);
+    } catch (const DbcError& error) {
+      return error.what();
+    }
+    return "(accepted)";
+  };
+  EXPECT_NE(refusal("velocity", "EgoMotion.Speed").find("unknown quantity 'velocity'"), std::string::npos);
+  for (const char* value : {"EgoMotionSpeed", ".Speed", "EgoMotion.", "Ego.Motion.Speed", ""}) {
+    EXPECT_NE(refusal("speed", value).find("speed = '" + std::string(value) + "' is not"), std::string::npos) << value;
+  }
+}
+
 }  // namespace
 }  // namespace lsre::hal

@@ -9,6 +9,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "lsre/hal/can_frame.hpp"
@@ -36,6 +37,16 @@ struct EgoSignalMapping {
 
 /// The mapping for config/ego.dbc.
 std::vector<EgoSignalMapping> default_ego_mapping();
+
+/// The quantity's name in the config: speed, accel, yaw_rate, steering,
+/// accel_command, steering_command.
+[[nodiscard]] std::string_view ego_quantity_name(EgoQuantity quantity) noexcept;
+
+/// One config entry, `quantity = "Message.Signal"` (lsred.toml's [can.ego]
+/// table), as a mapping. Throws DbcError naming the entry when the quantity
+/// is unknown or the value is not Message.Signal. Whether the DBC has that
+/// message and signal is checked when the EgoStateDecoder is built.
+[[nodiscard]] EgoSignalMapping parse_ego_signal(std::string_view quantity, std::string_view message_and_signal);
 
 /// The latest value of every quantity with its receive time (0: never received).
 struct EgoState {
