@@ -29,6 +29,7 @@ enable_testing()
 add_subdirectory(rt)
 add_subdirectory(hal)
 add_subdirectory(models)
+add_subdirectory(daemon)
 add_subdirectory(tools)
 add_subdirectory(tests)
 

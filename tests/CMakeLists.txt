@@ -105,3 +105,9 @@ add_test(NAME lsre.bench_model.prints_the_stage_table
   COMMAND lsre bench model --ticks 20 --plans 1 --no-torch)
 set_tests_properties(lsre.bench_model.prints_the_stage_table PROPERTIES
   LABELS tools PASS_REGULAR_EXPRESSION "lsre cpu \\| whole step")
+
+add_executable(daemon_tests daemon/risk_frame_test.cpp)
+target_link_libraries(daemon_tests PRIVATE lsre::daemon_core lsre_allocation_counter GTest::gtest_main
+  lsre::project_flags)
+target_compile_definitions(daemon_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+gtest_discover_tests(daemon_tests PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)

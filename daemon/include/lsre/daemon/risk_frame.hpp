@@ -1,0 +1,65 @@
+// The CAN frame lsred sends every tick (DESIGN.md section 7), protected as
+// AUTOSAR E2E profile 1 protects a frame: a 4-bit alive counter (0..14, then
+// 0 again) and a CRC-8 SAE J1850 over the 16-bit data id (low byte, then
+// high byte) and data bytes 1..7. config/lsre_output.dbc describes it:
+//   byte 0      Crc
+//   byte 1      AliveCounter (bits 8-11), State (12-13), RolloutCutShort (14), DeadlineMissed (15)
+//   bytes 2-3   Margin, signed, 0.001 per bit; -32768: not available
+//   bytes 4-5   Value, signed, 0.001 per bit; -32768: not available
+//   byte 6      Risk, 0.004 per bit, 0..250; 255: not available
+//   byte 7      FaultSummary (fault_flags.hpp)
+#pragma once
+
+#include <cstdint>
+
+#include "lsre/hal/can_frame.hpp"
+#include "lsre/models/monitor.hpp"
+
+namespace lsre::daemon {
+
+inline constexpr std::uint32_t kDefaultRiskFrameId = 0x3A0;
+inline constexpr std::int16_t kNotAvailable16 = -32768;
+inline constexpr std::uint8_t kRiskNotAvailable = 255;
+
+struct RiskFrameContent {
+  models::RiskState state = models::RiskState::fault;
+  float margin = 0.0F;
+  float value = 0.0F;
+  float risk = 1.0F;
+  std::uint32_t faults = 0;  ///< DaemonFault and MonitorFault bits; summarised into one byte
+  bool rollout_cut_short = false;
+  bool deadline_missed = false;
+};
+
+class RiskFrameEncoder {
+ public:
+  RiskFrameEncoder(std::uint32_t can_id, std::uint16_t data_id) noexcept : can_id_(can_id), data_id_(data_id) {}
+
+  /// The next frame; each call advances the alive counter. No allocation.
+  [[nodiscard]] hal::CanFrame encode(const RiskFrameContent& content) noexcept;
+
+ private:
+  std::uint32_t can_id_;
+  std::uint16_t data_id_;
+  std::uint8_t counter_ = 0;
+};
+
+/// What a receiver reads back (tests, `lsre monitor`); NaN where not available.
+struct DecodedRiskFrame {
+  bool crc_ok = false;
+  std::uint8_t counter = 0;
+  models::RiskState state = models::RiskState::fault;
+  bool rollout_cut_short = false;
+  bool deadline_missed = false;
+  float margin = 0.0F;
+  float value = 0.0F;
+  float risk = 0.0F;
+  std::uint8_t fault_summary = 0;
+};
+
+[[nodiscard]] DecodedRiskFrame decode_risk_frame(const hal::CanFrame& frame, std::uint16_t data_id) noexcept;
+
+/// The E2E CRC of an 8-byte risk frame's bytes 1..7 under `data_id`.
+[[nodiscard]] std::uint8_t risk_frame_crc(const std::uint8_t* data, std::uint16_t data_id) noexcept;
+
+}  // namespace lsre::daemon

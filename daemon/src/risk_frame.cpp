@@ -1,0 +1,84 @@
+// The risk CAN frame (see risk_frame.hpp).
+#include "lsre/daemon/risk_frame.hpp"
+
+#include <array>
+#include <cmath>
+#include <limits>
+
+#include "lsre/daemon/crc8_sae_j1850.hpp"
+#include "lsre/daemon/fault_flags.hpp"
+
+namespace lsre::daemon {
+namespace {
+
+constexpr std::uint8_t kCounterLimit = 15;  // E2E profile 1: 0..14; 15 is never sent
+
+std::int16_t quantise_milli(float value) noexcept {
+  if (!std::isfinite(value)) return kNotAvailable16;
+  const float scaled = std::round(value * 1000.0F);
+  if (scaled > 32767.0F) return 32767;  // saturates: a margin beyond ±32.767 says the same
+  if (scaled < -32767.0F) return -32767;
+  return static_cast<std::int16_t>(scaled);
+}
+
+std::uint8_t quantise_risk(float risk) noexcept {
+  if (!std::isfinite(risk)) return kRiskNotAvailable;
+  const float scaled = std::round(risk * 250.0F);
+  return static_cast<std::uint8_t>(scaled < 0.0F ? 0.0F : scaled > 250.0F ? 250.0F : scaled);
+}
+
+float milli_value(std::uint8_t low, std::uint8_t high) noexcept {
+  const auto raw = static_cast<std::int16_t>(static_cast<std::uint16_t>(low | (high << 8)));
+  return raw == kNotAvailable16 ? std::numeric_limits<float>::quiet_NaN() : static_cast<float>(raw) / 1000.0F;
+}
+
+}  // namespace
+
+std::uint8_t risk_frame_crc(const std::uint8_t* data, std::uint16_t data_id) noexcept {
+  const std::array<std::uint8_t, 2> id_bytes = {static_cast<std::uint8_t>(data_id & 0xFFU),
+                                                static_cast<std::uint8_t>(data_id >> 8)};
+  std::uint8_t crc = crc8_sae_j1850_update(kCrc8Initial, id_bytes);
+  crc = crc8_sae_j1850_update(crc, std::span<const std::uint8_t>(data + 1, 7));
+  return crc ^ kCrc8FinalXor;
+}
+
+hal::CanFrame RiskFrameEncoder::encode(const RiskFrameContent& content) noexcept {
+  hal::CanFrame frame;
+  frame.id = can_id_;
+  frame.extended = can_id_ > 0x7FF;
+  frame.length = 8;
+  auto& data = frame.data;
+  data[1] =
+      static_cast<std::uint8_t>(counter_ | (static_cast<std::uint8_t>(content.state) << 4) |
+                                (content.rollout_cut_short ? 0x40U : 0U) | (content.deadline_missed ? 0x80U : 0U));
+  const auto margin = static_cast<std::uint16_t>(quantise_milli(content.margin));
+  const auto value = static_cast<std::uint16_t>(quantise_milli(content.value));
+  data[2] = static_cast<std::uint8_t>(margin & 0xFFU);
+  data[3] = static_cast<std::uint8_t>(margin >> 8);
+  data[4] = static_cast<std::uint8_t>(value & 0xFFU);
+  data[5] = static_cast<std::uint8_t>(value >> 8);
+  data[6] = quantise_risk(content.risk);
+  data[7] = summarise_faults(content.faults);
+  data[0] = risk_frame_crc(data.data(), data_id_);
+  counter_ = static_cast<std::uint8_t>((counter_ + 1) % kCounterLimit);
+  return frame;
+}
+
+DecodedRiskFrame decode_risk_frame(const hal::CanFrame& frame, std::uint16_t data_id) noexcept {
+  DecodedRiskFrame decoded;
+  if (frame.length != 8 || frame.remote || frame.error) return decoded;
+  const auto& data = frame.data;
+  decoded.crc_ok = data[0] == risk_frame_crc(data.data(), data_id);
+  decoded.counter = data[1] & 0x0FU;
+  decoded.state = static_cast<models::RiskState>((data[1] >> 4) & 0x3U);
+  decoded.rollout_cut_short = (data[1] & 0x40U) != 0;
+  decoded.deadline_missed = (data[1] & 0x80U) != 0;
+  decoded.margin = milli_value(data[2], data[3]);
+  decoded.value = milli_value(data[4], data[5]);
+  decoded.risk =
+      data[6] == kRiskNotAvailable ? std::numeric_limits<float>::quiet_NaN() : static_cast<float>(data[6]) * 0.004F;
+  decoded.fault_summary = data[7];
+  return decoded;
+}
+
+}  // namespace lsre::daemon

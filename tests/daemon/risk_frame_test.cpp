@@ -1,0 +1,99 @@
+// The risk CAN frame: the CRC is CRC-8 SAE J1850, the alive counter runs
+// 0..14 as E2E profile 1 wants, every field decodes with
+// config/lsre_output.dbc through the DBC decoder (so the file and the code
+// agree), and values out of range or not finite saturate or say "not
+// available" instead of wrapping.
+#include "lsre/daemon/risk_frame.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string_view>
+
+#include "lsre/daemon/crc8_sae_j1850.hpp"
+#include "lsre/daemon/fault_flags.hpp"
+#include "lsre/hal/dbc.hpp"
+
+namespace lsre::daemon {
+namespace {
+
+constexpr std::uint16_t kDataId = 0x1A0;
+
+TEST(Crc8SaeJ1850, MatchesTheCatalogueCheckValue) {
+  constexpr std::string_view check = "123456789";
+  const auto* bytes = reinterpret_cast<const std::uint8_t*>(check.data());
+  EXPECT_EQ(crc8_sae_j1850({bytes, check.size()}), 0x4B);
+  const std::uint8_t zeros[4] = {0, 0, 0, 0};
+  EXPECT_NE(crc8_sae_j1850(zeros), crc8_sae_j1850({zeros, 3})) << "length matters";
+}
+
+TEST(RiskFrame, EveryFieldDecodesWithTheOutputDbc) {
+  const hal::DbcDatabase database = hal::load_dbc(LSRE_CONFIG_DIR "/lsre_output.dbc");
+  const hal::DbcMessage* message = database.message(kDefaultRiskFrameId);
+  ASSERT_NE(message, nullptr);
+  RiskFrameEncoder encoder(kDefaultRiskFrameId, kDataId);
+  const hal::CanFrame frame = encoder.encode({models::RiskState::unsafe, -1.234F, -0.5F, 0.8F,
+                                              kFaultEgoStale | kFaultCameraLeft | kFaultCameraStale, true, false});
+  EXPECT_EQ(frame.id, kDefaultRiskFrameId);
+  EXPECT_EQ(frame.length, 8);
+  const std::span<const std::uint8_t> data(frame.data.data(), 8);
+  auto signal = [&](const char* name) { return hal::decode(*message->signal(name), data); };
+  EXPECT_EQ(signal("State"), 2.0);
+  EXPECT_NEAR(signal("Margin"), -1.234, 1e-9);
+  EXPECT_NEAR(signal("Value"), -0.5, 1e-9);
+  EXPECT_NEAR(signal("Risk"), 0.8, 1e-9);
+  EXPECT_EQ(signal("RolloutCutShort"), 1.0);
+  EXPECT_EQ(signal("DeadlineMissed"), 0.0);
+  EXPECT_EQ(signal("FaultSummary"), kSummaryCamera | kSummaryEgoStale);
+  EXPECT_EQ(signal("AliveCounter"), 0.0);
+  EXPECT_EQ(signal("Crc"), risk_frame_crc(frame.data.data(), kDataId));
+  EXPECT_EQ(message->signal("State")->value_names.size(), 4U);
+}
+
+TEST(RiskFrame, TheAliveCounterRunsZeroToFourteenAndEveryCrcChecks) {
+  RiskFrameEncoder encoder(kDefaultRiskFrameId, kDataId);
+  for (int i = 0; i < 40; ++i) {
+    const DecodedRiskFrame decoded = decode_risk_frame(encoder.encode({}), kDataId);
+    EXPECT_TRUE(decoded.crc_ok) << i;
+    EXPECT_EQ(decoded.counter, i % 15) << i;
+  }
+}
+
+TEST(RiskFrame, ACorruptedByteOrAnotherDataIdFailsTheCrc) {
+  RiskFrameEncoder encoder(kDefaultRiskFrameId, kDataId);
+  const hal::CanFrame frame = encoder.encode({models::RiskState::safe, 2.0F, 1.5F, 0.0F, 0, false, false});
+  EXPECT_FALSE(decode_risk_frame(frame, kDataId + 1).crc_ok) << "the data id is part of the CRC";
+  for (std::size_t byte = 0; byte < 8; ++byte) {
+    for (int bit = 0; bit < 8; ++bit) {
+      hal::CanFrame corrupted = frame;
+      corrupted.data[byte] ^= static_cast<std::uint8_t>(1U << bit);
+      EXPECT_FALSE(decode_risk_frame(corrupted, kDataId).crc_ok) << "byte " << byte << " bit " << bit;
+    }
+  }
+}
+
+TEST(RiskFrame, ValuesSaturateAndNonFiniteOnesAreNotAvailable) {
+  RiskFrameEncoder encoder(kDefaultRiskFrameId, kDataId);
+  DecodedRiskFrame decoded =
+      decode_risk_frame(encoder.encode({models::RiskState::safe, 100.0F, -100.0F, 7.0F, 0, false, true}), kDataId);
+  EXPECT_FLOAT_EQ(decoded.margin, 32.767F);
+  EXPECT_FLOAT_EQ(decoded.value, -32.767F);
+  EXPECT_FLOAT_EQ(decoded.risk, 1.0F);
+  EXPECT_TRUE(decoded.deadline_missed);
+  const float nan = std::nanf("");
+  decoded = decode_risk_frame(
+      encoder.encode({models::RiskState::fault, nan, INFINITY, nan, kFaultTickStalled, false, false}), kDataId);
+  EXPECT_TRUE(std::isnan(decoded.margin));
+  EXPECT_TRUE(std::isnan(decoded.value));
+  EXPECT_TRUE(std::isnan(decoded.risk));
+  EXPECT_EQ(decoded.state, models::RiskState::fault);
+  EXPECT_EQ(decoded.fault_summary, kSummaryTickStalled);
+}
+
+TEST(RiskFrame, AnExtendedIdIsSentAsExtended) {
+  RiskFrameEncoder encoder(0x18FF1234, kDataId);
+  EXPECT_TRUE(encoder.encode({}).extended);
+}
+
+}  // namespace
+}  // namespace lsre::daemon
