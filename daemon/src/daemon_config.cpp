@@ -1,0 +1,212 @@
+// Loading lsred.toml (see daemon_config.hpp).
+#include "lsre/daemon/daemon_config.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "lsre/daemon/config_error.hpp"
+#include "toml_table_reader.hpp"
+
+namespace lsre::daemon {
+namespace {
+
+constexpr std::int64_t kMillisecond = 1'000'000;
+const std::vector<std::string> kViews = {"front", "left", "right", "rear"};
+const char* const kReplayPrefix = "replay:";
+
+std::int64_t milliseconds(TomlTableReader& table, const std::string& key, std::int64_t minimum, std::int64_t maximum,
+                          std::int64_t fallback_ns) {
+  return table.integer(key, minimum, maximum, fallback_ns / kMillisecond) * kMillisecond;
+}
+
+void read_model(TomlTableReader table, DaemonConfig::Model& model) {
+  model.path = table.required_string("path");
+  model.sha256 = table.string("sha256", "");
+  const bool hex = std::all_of(model.sha256.begin(), model.sha256.end(),
+                               [](char c) { return std::isxdigit(static_cast<unsigned char>(c)) != 0; });
+  if (!model.sha256.empty() && (model.sha256.size() != 64 || !hex)) {
+    throw ConfigError(table.where("sha256") + ": expected 64 hex digits (sha256sum's output), got \"" + model.sha256 +
+                      "\"");
+  }
+  std::transform(model.sha256.begin(), model.sha256.end(), model.sha256.begin(),
+                 [](char c) { return static_cast<char>(std::tolower(static_cast<unsigned char>(c))); });
+  model.engine = table.choice("engine", {"auto", "cpu", "cuda"}, model.engine);
+  table.finish();
+}
+
+void read_cameras(TomlTableReader table, DaemonConfig& config) {
+  hal::CameraHealthLimits& limits = config.camera_health;
+  limits.stale_after_ns = milliseconds(table, "stale_after_ms", 1, 10'000, limits.stale_after_ns);
+  limits.frozen_after_frames =
+      static_cast<int>(table.integer("frozen_after_frames", 2, 1000, limits.frozen_after_frames));
+  limits.black_below = static_cast<float>(table.number("black_below", 0.0, 255.0, limits.black_below));
+  limits.saturated_above = static_cast<float>(table.number("saturated_above", 0.0, 255.0, limits.saturated_above));
+  const std::vector<std::string> limit_keys = {"stale_after_ms", "frozen_after_frames", "black_below",
+                                               "saturated_above"};
+  for (const std::string& view : table.keys()) {
+    if (std::find(limit_keys.begin(), limit_keys.end(), view) != limit_keys.end()) continue;
+    if (std::find(kViews.begin(), kViews.end(), view) == kViews.end()) {
+      throw ConfigError(table.where(view) + ": unknown key (expected a view: front, left, right, rear; or " +
+                        "stale_after_ms, frozen_after_frames, black_below, saturated_above)");
+    }
+    TomlTableReader camera = table.table(view);
+    CameraConfig entry;
+    entry.view = view;
+    entry.source = camera.required_string("source");
+    entry.width = static_cast<int>(camera.integer("width", 1, 8192, 0));
+    entry.height = static_cast<int>(camera.integer("height", 1, 8192, 0));
+    if (entry.width == 0 || entry.height == 0) {
+      throw ConfigError(camera.where(entry.width == 0 ? "width" : "height") + ": is required (an integer in 1..8192)");
+    }
+    entry.frames_per_second = camera.number("fps", 0.1, 1000.0, entry.frames_per_second);
+    camera.finish();
+    config.cameras.push_back(entry);
+  }
+  table.finish();
+}
+
+void read_can(TomlTableReader table, DaemonConfig::Can& can) {
+  can.interface = table.string("interface", can.interface);
+  if (can.interface.empty()) throw ConfigError(table.where("interface") + ": must not be empty");
+  can.dbc = table.required_string("dbc");
+  can.timeout_ns = milliseconds(table, "timeout_ms", 1, 10'000, can.timeout_ns);
+  TomlTableReader ego = table.table("ego");
+  for (const std::string& quantity : ego.keys()) {
+    const std::string signal = ego.required_string(quantity);
+    try {
+      can.ego.push_back(hal::parse_ego_signal(quantity, signal));
+    } catch (const std::exception& error) {
+      throw ConfigError(ego.where(quantity) + ": " + error.what());
+    }
+  }
+  if (ego.keys().empty()) can.ego = hal::default_ego_mapping();  // config/ego.dbc's signals
+  ego.finish();
+  table.finish();
+}
+
+void read_can_output(TomlTableReader table, DaemonConfig::CanOutput& output) {
+  output.enabled = table.boolean("enabled", output.enabled);
+  output.interface = table.string("interface", output.interface);
+  output.id = static_cast<std::uint32_t>(table.integer("id", 0, 0x1FFFFFFF, output.id));
+  output.data_id = static_cast<std::uint16_t>(table.integer("data_id", 0, 0xFFFF, output.data_id));
+  output.send_timeout_ns = table.integer("send_timeout_us", 0, 50'000, output.send_timeout_ns / 1000) * 1000;
+  table.finish();
+}
+
+void read_tick(TomlTableReader table, DaemonConfig::Tick& tick) {
+  tick.period_ns = milliseconds(table, "period_ms", 10, 10'000, tick.period_ns);
+  tick.budget_ns = milliseconds(table, "budget_ms", 1, 10'000, tick.budget_ns);
+  if (tick.budget_ns > tick.period_ns) {
+    throw ConfigError(table.where("budget_ms") + ": must not exceed tick.period_ms (" +
+                      std::to_string(tick.period_ns / kMillisecond) + ")");
+  }
+  table.finish();
+}
+
+void read_realtime(TomlTableReader table, DaemonConfig::Realtime& realtime) {
+  realtime.require = table.boolean("require", realtime.require);
+  realtime.lock_memory = table.boolean("lock_memory", realtime.lock_memory);
+  realtime.tick_priority = static_cast<int>(table.integer("tick_priority", 0, 99, realtime.tick_priority));
+  realtime.tick_cpu = static_cast<int>(table.integer("tick_cpu", -1, 1023, realtime.tick_cpu));
+  realtime.heap_reserve_bytes =
+      static_cast<std::size_t>(
+          table.integer("heap_reserve_mb", 0, 16384, static_cast<std::int64_t>(realtime.heap_reserve_bytes >> 20)))
+      << 20;
+  table.finish();
+}
+
+void read_hysteresis(TomlTableReader table, DaemonConfig::Hysteresis& hysteresis) {
+  if (auto low = table.optional_number("theta_low", -100.0, 100.0)) hysteresis.theta_low = static_cast<float>(*low);
+  if (auto high = table.optional_number("theta_high", -100.0, 100.0)) hysteresis.theta_high = static_cast<float>(*high);
+  if (hysteresis.theta_low && hysteresis.theta_high && *hysteresis.theta_low > *hysteresis.theta_high) {
+    throw ConfigError(table.where("theta_low") + ": must not exceed hysteresis.theta_high");
+  }
+  if (table.has("signal")) hysteresis.signal = table.choice("signal", {"value", "margin"}, "");
+  table.finish();
+}
+
+void read_dds(TomlTableReader table, DaemonConfig::Dds& dds) {
+  dds.domain = static_cast<std::uint32_t>(table.integer("domain", 0, 232, dds.domain));  // DDSI's domain id range
+  dds.risk_topic = table.string("risk_topic", dds.risk_topic);
+  dds.health_topic = table.string("health_topic", dds.health_topic);
+  for (const char* key : {"risk_topic", "health_topic"}) {
+    const std::string& topic = std::string(key) == "risk_topic" ? dds.risk_topic : dds.health_topic;
+    if (topic.empty() || topic.find_first_of(" \t#") != std::string::npos) {
+      throw ConfigError(table.where(key) + ": not a topic name");
+    }
+  }
+  dds.cyclonedds_config = table.string("cyclonedds_config", dds.cyclonedds_config);
+  table.finish();
+}
+
+void read_watchdog(TomlTableReader table, DaemonConfig::Watchdog& watchdog, std::int64_t period_ns) {
+  watchdog.stall_after_ns = milliseconds(table, "stall_after_ms", 1, 60'000, watchdog.stall_after_ns);
+  if (watchdog.stall_after_ns <= period_ns) {
+    throw ConfigError(table.where("stall_after_ms") + ": must exceed tick.period_ms, or every tick would stall");
+  }
+  watchdog.systemd = table.boolean("systemd", watchdog.systemd);
+  table.finish();
+}
+
+/// Relative paths in the config are relative to the config file's folder.
+void resolve(std::string& path, const std::filesystem::path& base) {
+  const bool replay = path.rfind(kReplayPrefix, 0) == 0;
+  std::string file = replay ? path.substr(std::string(kReplayPrefix).size()) : path;
+  if (file.empty() || std::filesystem::path(file).is_absolute()) return;
+  if (!replay && (file.find('!') != std::string::npos || file.find("://") != std::string::npos)) return;
+  if (!replay &&
+      std::all_of(file.begin(), file.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); })) {
+    return;  // a V4L2 device index
+  }
+  path = (replay ? kReplayPrefix : "") + (base / file).lexically_normal().string();
+}
+
+}  // namespace
+
+DaemonConfig parse_daemon_config(std::string_view text, const std::string& file) {
+  toml::table root;
+  try {
+    root = toml::parse(text, file);
+  } catch (const toml::parse_error& error) {
+    const auto& where = error.source().begin;
+    throw ConfigError(file + ":" + std::to_string(where.line) + ":" + std::to_string(where.column) + ": " +
+                      std::string(error.description()));
+  }
+  DaemonConfig config;
+  config.file = file;
+  TomlTableReader reader(root, "", file);
+  read_model(reader.table("model"), config.model);
+  read_cameras(reader.table("cameras"), config);
+  read_can(reader.table("can"), config.can);
+  read_can_output(reader.table("can_output"), config.can_output);
+  read_tick(reader.table("tick"), config.tick);
+  read_realtime(reader.table("realtime"), config.realtime);
+  read_hysteresis(reader.table("hysteresis"), config.hysteresis);
+  read_dds(reader.table("dds"), config.dds);
+  read_watchdog(reader.table("watchdog"), config.watchdog, config.tick.period_ns);
+  TomlTableReader logging = reader.table("logging");
+  config.logging.level = logging.choice("level", {"debug", "info", "warning", "error"}, config.logging.level);
+  logging.finish();
+  reader.finish();
+  if (config.cameras.empty()) throw ConfigError(file + ": cameras: no camera configured (front, left, right, rear)");
+  return config;
+}
+
+DaemonConfig load_daemon_config(const std::string& path) {
+  std::ifstream stream(path, std::ios::binary);
+  if (!stream) throw ConfigError(path + ": cannot open the config file");
+  std::ostringstream text;
+  text << stream.rdbuf();
+  DaemonConfig config = parse_daemon_config(text.str(), path);
+  const std::filesystem::path base = std::filesystem::path(path).parent_path();
+  resolve(config.model.path, base);
+  resolve(config.can.dbc, base);
+  if (config.can.interface.rfind(kReplayPrefix, 0) == 0) resolve(config.can.interface, base);
+  for (CameraConfig& camera : config.cameras) resolve(camera.source, base);
+  return config;
+}
+
+}  // namespace lsre::daemon

@@ -1,0 +1,118 @@
+// lsred.toml: the shipped file parses to what it documents, and every kind of
+// mistake (unknown key, wrong type, out of range, inconsistent values, bad
+// TOML) stops with the file, line, column and key.
+#include "lsre/daemon/daemon_config.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "lsre/daemon/config_error.hpp"
+
+namespace lsre::daemon {
+namespace {
+
+constexpr const char* kMinimal = R"(
+[model]
+path = "model.safetensors"
+[cameras.front]
+source = "replay:clip/cam/front"
+width = 64
+height = 64
+[can]
+dbc = "ego.dbc"
+)";
+
+std::string refusal(const std::string& text) {
+  try {
+    (void)parse_daemon_config(text, "test.toml");
+  } catch (const ConfigError& error) {
+    return error.what();
+  }
+  return "(accepted)";
+}
+
+TEST(DaemonConfig, TheShippedConfigParsesToItsDocumentedDefaults) {
+  const DaemonConfig config = load_daemon_config(LSRE_CONFIG_DIR "/lsred.toml");
+  EXPECT_EQ(config.model.path, "/var/lib/lsre/model.safetensors");
+  EXPECT_EQ(config.model.engine, "auto");
+  ASSERT_EQ(config.cameras.size(), 4U);
+  EXPECT_EQ(config.cameras[0].view, "front");
+  EXPECT_EQ(config.cameras[3].view, "rear");
+  EXPECT_EQ(config.cameras[2].source, "/dev/video2");
+  EXPECT_EQ(config.cameras[1].width, 640);
+  EXPECT_EQ(config.camera_health.stale_after_ns, 250'000'000);
+  EXPECT_EQ(config.can.interface, "can0");
+  EXPECT_EQ(config.can.timeout_ns, 200'000'000);
+  ASSERT_EQ(config.can.ego.size(), 6U);
+  EXPECT_EQ(config.can.ego[2].signal, "YawRate");
+  EXPECT_EQ(config.can_output.id, 0x3A0U);
+  EXPECT_EQ(config.can_output.data_id, 0x1A0);
+  EXPECT_EQ(config.can_output.send_timeout_ns, 2'000'000);
+  EXPECT_EQ(config.tick.period_ns, 100'000'000);
+  EXPECT_EQ(config.tick.budget_ns, 20'000'000);
+  EXPECT_EQ(config.realtime.tick_priority, 50);
+  EXPECT_FALSE(config.hysteresis.theta_low.has_value());
+  EXPECT_EQ(config.dds.risk_topic, "rt/lsre/semantic_risk");
+  EXPECT_EQ(config.watchdog.stall_after_ns, 300'000'000);
+  EXPECT_EQ(config.logging.level, "info");
+}
+
+TEST(DaemonConfig, RelativePathsAreRelativeToTheConfigFile) {
+  const std::string path = testing::TempDir() + "/lsre_relative.toml";
+  {
+    std::FILE* file = std::fopen(path.c_str(), "w");
+    std::fputs(kMinimal, file);
+    std::fputs("interface = \"replay:clip/can.log\"\n", file);
+    std::fclose(file);
+  }
+  const DaemonConfig config = load_daemon_config(path);
+  const std::string folder = std::filesystem::path(path).parent_path().string();
+  EXPECT_EQ(config.model.path, folder + "/model.safetensors");
+  EXPECT_EQ(config.cameras[0].source, "replay:" + folder + "/clip/cam/front");
+  EXPECT_EQ(config.can.dbc, folder + "/ego.dbc");
+  EXPECT_EQ(config.can.interface, "replay:" + folder + "/clip/can.log");
+  EXPECT_EQ(config.can.ego.size(), 6U) << "no [can.ego]: config/ego.dbc's mapping";
+  std::remove(path.c_str());
+}
+
+TEST(DaemonConfig, EveryMistakeNamesItsPlaceAndWhatWasExpected) {
+  struct Case {
+    std::string text;
+    std::string expected;
+  };
+  const std::string base = kMinimal;
+  const Case cases[] = {
+      {base + "[tick]\nperiod_ms = 100\nbudjet_ms = 5\n", "test.toml:12:13: tick.budjet_ms: unknown key"},
+      {base + "[tick]\nbudget_ms = \"5\"\n", "tick.budget_ms: expected an integer, got a string"},
+      {base + "[tick]\nbudget_ms = 250\n", "tick.budget_ms: must not exceed tick.period_ms (100)"},
+      {base + "[tick]\nperiod_ms = 0\n", "tick.period_ms: must be in 10..10000, got 0"},
+      {base + "[model.extra]\n", "model.extra: unknown key"},
+      {base + "[cameras.top]\nsource = \"0\"\n", "cameras.top: unknown key (expected a view"},
+      {base + "[cameras.rear]\nsource = \"0\"\nwidth = 64\n", "cameras.rear.height: is required"},
+      {base + "[can.ego]\nvelocity = \"EgoMotion.Speed\"\n", "can.ego.velocity: ego mapping: unknown quantity"},
+      {base + "[can.ego]\nspeed = \"EgoMotionSpeed\"\n", "can.ego.speed: ego mapping: speed = 'EgoMotionSpeed'"},
+      {base + "[dds]\ndomain = 300\n", "dds.domain: must be in 0..232, got 300"},
+      {base + "[hysteresis]\ntheta_low = 0.5\ntheta_high = 0.1\n", "hysteresis.theta_low: must not exceed"},
+      {base + "[hysteresis]\nsignal = \"risk\"\n", "hysteresis.signal: expected one of \"value\", \"margin\""},
+      {base + "[watchdog]\nstall_after_ms = 50\n", "watchdog.stall_after_ms: must exceed tick.period_ms"},
+      {base + "[logging]\nlevel = \"verbose\"\n", "logging.level: expected one of"},
+      {base + "[realtime]\nlock_memory = 1\n", "realtime.lock_memory: expected true or false, got an integer"},
+      {base + "[can_output]\nid = 0x20000000\n", "can_output.id: must be in 0..536870911"},
+      {base + "[model]\n", "test.toml:10:1: Error while parsing table header: cannot redefine existing table 'model'"},
+      {base + "wat\n", "test.toml:10:4: Error while parsing key-value pair"},
+      {"[can]\ndbc = \"x\"\n[cameras.front]\nsource = \"0\"\nwidth = 1\nheight = 1\n", "model.path: is required"},
+      {"[model]\npath = \"m\"\n[can]\ndbc = \"x\"\n", "cameras: no camera configured"},
+      {"[model]\npath = \"m\"\nsha256 = \"abc\"\n", "test.toml:3:10: model.sha256: expected 64 hex digits"},
+      {"[model]\npath = \"m\"\nengine = \"gpu\"\n", "model.engine: expected one of \"auto\", \"cpu\", \"cuda\""},
+  };
+  for (const Case& item : cases) {
+    const std::string message = refusal(item.text);
+    EXPECT_NE(message.find(item.expected), std::string::npos) << "expected '" << item.expected << "' in: " << message;
+  }
+}
+
+}  // namespace
+}  // namespace lsre::daemon
