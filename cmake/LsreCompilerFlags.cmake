@@ -20,7 +20,7 @@ endif()
 add_library(lsre_project_flags INTERFACE)
 add_library(lsre::project_flags ALIAS lsre_project_flags)
 target_compile_options(lsre_project_flags INTERFACE
-  -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Werror)
+  -Wall -Wextra -Wpedantic -Wshadow -Werror $<$<COMPILE_LANGUAGE:CXX>:-Wnon-virtual-dtor -Wold-style-cast>)
 
 if(LSRE_SANITIZE)
   set(sanitizer_flags -fsanitize=${LSRE_SANITIZE} -fno-omit-frame-pointer)

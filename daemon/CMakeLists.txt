@@ -10,3 +10,20 @@ add_library(lsre_daemon_core
 add_library(lsre::daemon_core ALIAS lsre_daemon_core)
 target_include_directories(lsre_daemon_core PUBLIC include)
 target_link_libraries(lsre_daemon_core PUBLIC lsre::rt lsre::hal lsre::models PRIVATE tomlplusplus::tomlplusplus lsre::project_flags)
+
+# DDS: the generated C types (compiled without the project's C++ warnings) and
+# the publisher/subscriber on Cyclone DDS's C API.
+find_package(CycloneDDS 0.10 REQUIRED)
+idlc_generate(TARGET lsre_dds_idl
+  FILES idl/Time.idl idl/SemanticRisk.idl idl/Health.idl
+  INCLUDES ${CMAKE_CURRENT_SOURCE_DIR}/idl
+  DEFAULT_EXTENSIBILITY final)
+# Private: the generated sources are compiled here once, not in every user.
+add_library(lsre_dds_messages STATIC)
+target_link_libraries(lsre_dds_messages PRIVATE lsre_dds_idl PUBLIC CycloneDDS::ddsc)
+target_include_directories(lsre_dds_messages PUBLIC $<TARGET_PROPERTY:lsre_dds_idl,INTERFACE_INCLUDE_DIRECTORIES>)
+
+add_library(lsre_daemon_dds src/dds_link.cpp)
+add_library(lsre::daemon_dds ALIAS lsre_daemon_dds)
+target_include_directories(lsre_daemon_dds PUBLIC include)
+target_link_libraries(lsre_daemon_dds PUBLIC lsre::models PRIVATE lsre_dds_messages lsre::project_flags)

@@ -111,3 +111,8 @@ target_link_libraries(daemon_tests PRIVATE lsre::daemon_core lsre_allocation_cou
   lsre::project_flags)
 target_compile_definitions(daemon_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 gtest_discover_tests(daemon_tests PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
+
+add_executable(daemon_dds_tests daemon/dds_link_test.cpp)
+target_link_libraries(daemon_dds_tests PRIVATE lsre::daemon_dds GTest::gtest_main lsre::project_flags)
+target_compile_definitions(daemon_dds_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+gtest_discover_tests(daemon_dds_tests PROPERTIES LABELS "daemon;dds" DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,58 @@
+// TickReport and HealthReport: what the tick and the health collector hand to
+// the publishers, in lsre's own types. The DDS messages (idl/) and the CAN
+// frame are filled from these on the publisher thread, so the tick never
+// sees a middleware type. TickReport is trivially copyable: it crosses
+// threads through an SpscRing.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "lsre/models/monitor.hpp"
+
+namespace lsre::daemon {
+
+inline constexpr std::size_t kViewCount = 4;
+
+struct TickReport {
+  std::int64_t stamp_ns = 0;  ///< CLOCK_REALTIME when the tick took its inputs
+  std::uint64_t tick = 0;
+  float margin = 0.0F;
+  float value = 0.0F;
+  float risk = 1.0F;
+  models::RiskState state = models::RiskState::fault;
+  std::uint32_t faults = 0;  ///< DaemonFault and MonitorFault bits
+  std::uint16_t rollout_steps = 0;
+  bool rollout_cut_short = false;
+  std::uint8_t counterfactual_count = 0;
+  std::array<float, models::kMaxCounterfactualPlans> counterfactual_values{};
+  std::uint32_t latency_us = 0;  ///< tick start to report ready
+  std::uint64_t deadline_misses = 0;
+  bool deadline_missed = false;  ///< the previous tick missed its deadline
+};
+
+struct HealthReport {
+  std::int64_t stamp_ns = 0;  ///< CLOCK_REALTIME
+  std::uint64_t ticks = 0;
+  std::uint64_t deadline_misses = 0;
+  std::uint64_t overruns = 0;
+  std::uint64_t rollouts_cut_short = 0;
+  float latency_median_ms = 0.0F;
+  float latency_p99_ms = 0.0F;
+  float latency_max_ms = 0.0F;
+  std::array<float, kViewCount> camera_age_ms{-1.0F, -1.0F, -1.0F, -1.0F};
+  std::array<std::uint32_t, kViewCount> camera_faults{};
+  float ego_age_ms = -1.0F;
+  std::uint32_t fault_flags = 0;
+  std::uint64_t can_frames = 0;
+  std::uint64_t can_error_frames = 0;
+  std::uint64_t can_bus_off_events = 0;
+  std::uint64_t can_dropped_frames = 0;
+  std::uint64_t can_reconnects = 0;
+  bool watchdog_tripped = false;
+  std::string model_id;
+  std::string engine;
+};
+
+}  // namespace lsre::daemon
