@@ -48,8 +48,13 @@ else
   exit 1
 fi
 
+# The SocketCAN VM test needs it; CI must run that test, so a failure here is
+# an error, with what failed, not a test that silently skips.
 prepare_kernel() {
-  "${as_root[@]}" "$(dirname "$0")/../tests/hal/vm/prepare-kernel.sh" "$can_vm_dir"
+  if ! "${as_root[@]}" "$(dirname "$0")/../tests/hal/vm/prepare-kernel.sh" "$can_vm_dir"; then
+    echo "install-dependencies: could not prepare the VM kernel for the SocketCAN test in $can_vm_dir" >&2
+    exit 1
+  fi
 }
 
 if [[ ${#missing[@]} -eq 0 ]]; then

@@ -30,13 +30,17 @@ std::size_t CandumpReplay::advance_to(std::int64_t log_time_ns) {
 }
 
 bool CandumpReplay::run(const std::atomic<bool>& stop, double speed) {
-  if (!(speed > 0.0) || !std::isfinite(speed)) throw std::invalid_argument("candump replay: speed must be above 0");
+  if (!(speed >= 1e-3 && speed <= 1e6)) throw std::invalid_argument("candump replay: speed must be in 0.001..10^6");
   const std::int64_t start_ns = rt::monotonic_now_ns();
   const std::int64_t log_start_ns = has_pending_ ? pending_.frame.timestamp_ns : 0;
+  std::int64_t previous_due_ns = start_ns;
   while (has_pending_) {
-    const auto offset = static_cast<std::int64_t>(
-        std::llround(static_cast<double>(pending_.frame.timestamp_ns - log_start_ns) / speed));
-    const std::int64_t due_ns = start_ns + std::max<std::int64_t>(offset, 0);  // a log may step back in time
+    constexpr double kLongestOffsetNs = 1e17;  // about three years: far inside int64
+    const double offset = static_cast<double>(pending_.frame.timestamp_ns - log_start_ns) / speed;
+    // A log may step back in time: its frames then follow at once, never earlier than the one before.
+    const std::int64_t due_ns =
+        std::max(previous_due_ns, start_ns + static_cast<std::int64_t>(std::clamp(offset, 0.0, kLongestOffsetNs)));
+    previous_due_ns = due_ns;
     if (!rt::sleep_unless_stopped(due_ns - rt::monotonic_now_ns(), stop)) return false;
     CanFrame frame = pending_.frame;
     frame.timestamp_ns = due_ns;

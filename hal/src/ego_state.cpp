@@ -20,7 +20,8 @@ constexpr std::array<std::string_view, kEgoQuantityCount> kQuantityNames = {
 }  // namespace
 
 std::string_view ego_quantity_name(EgoQuantity quantity) noexcept {
-  return kQuantityNames[static_cast<std::size_t>(quantity)];
+  const auto index = static_cast<std::size_t>(quantity);
+  return index < kQuantityNames.size() ? kQuantityNames[index] : std::string_view("unknown");
 }
 
 EgoSignalMapping parse_ego_signal(std::string_view quantity, std::string_view message_and_signal) {
@@ -98,12 +99,16 @@ void EgoStateDecoder::on_frame(const CanFrame& frame) noexcept {
   if (changed) published_.store(working_);
 }
 
-std::vector<std::uint32_t> EgoStateDecoder::ids() const {
-  std::vector<std::uint32_t> ids;
+std::vector<CanIdFilter> EgoStateDecoder::filters() const {
+  std::vector<CanIdFilter> filters;
   for (const Route& route : routes_) {
-    if (std::find(ids.begin(), ids.end(), route.message->id) == ids.end()) ids.push_back(route.message->id);
+    const CanIdFilter filter{route.message->id, route.message->extended};
+    const bool known = std::any_of(filters.begin(), filters.end(), [&](const CanIdFilter& other) {
+      return other.id == filter.id && other.extended == filter.extended;
+    });
+    if (!known) filters.push_back(filter);
   }
-  return ids;
+  return filters;
 }
 
 }  // namespace lsre::hal

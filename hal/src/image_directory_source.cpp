@@ -28,7 +28,7 @@ ImageDirectorySource::ImageDirectorySource(const std::filesystem::path& director
 bool ImageDirectorySource::next(std::int64_t capture_ns) {
   if (position_ == images_.size()) return false;
   const cv::Mat image = cv::imread(images_[position_++].string(), cv::IMREAD_COLOR);
-  if (image.empty()) ++unreadable_;
+  if (image.empty()) unreadable_.fetch_add(1, std::memory_order_relaxed);
   publish_image(image, capture_ns, ++sequence_, frames_);
   return true;
 }
@@ -50,9 +50,11 @@ void ImageDirectorySource::pace_by(const std::vector<double>& frame_times_s) {
   std::vector<std::int64_t> offsets(frame_times_s.size());
   for (std::size_t i = 0; i < offsets.size(); ++i) {
     const double relative = frame_times_s[i] - frame_times_s.front();
-    if (!std::isfinite(relative) || (i > 0 && frame_times_s[i] < frame_times_s[i - 1])) {
+    constexpr double kLongestClipSeconds = 1e6;  // keeps the nanoseconds far inside int64
+    if (!std::isfinite(relative) || relative > kLongestClipSeconds ||
+        (i > 0 && frame_times_s[i] < frame_times_s[i - 1])) {
       throw std::invalid_argument(directory_.string() + ": frame time " + std::to_string(i) +
-                                  " is not finite or goes backwards");
+                                  " is not finite, goes backwards or is over 10^6 s after the first");
     }
     offsets[i] = std::llround(relative * 1e9);
   }

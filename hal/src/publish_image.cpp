@@ -2,6 +2,10 @@
 #include "publish_image.hpp"
 
 #include <opencv2/imgproc.hpp>
+#include <stdexcept>
+#include <string>
+
+#include "lsre/hal/camera_source.hpp"
 
 namespace lsre::hal {
 namespace {
@@ -21,6 +25,14 @@ int conversion_to_rgb(const cv::Mat& image) {
 }
 
 }  // namespace
+
+int checked_frame_width(int width, int height, const char* what) {
+  if (width < 1 || height < 1 || width > kMaxFrameSide || height > kMaxFrameSide) {
+    throw std::invalid_argument(std::string(what) + ": frame size " + std::to_string(width) + "x" +
+                                std::to_string(height) + " is outside 1.." + std::to_string(kMaxFrameSide));
+  }
+  return width;
+}
 
 bool publish_image(const cv::Mat& image, std::int64_t capture_ns, std::uint64_t sequence,
                    rt::TripleBuffer<CameraFrame>& frames) {

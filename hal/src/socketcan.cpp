@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <ctime>
 
@@ -21,6 +22,7 @@ namespace lsre::hal {
 namespace {
 
 constexpr std::int64_t kNanosecondsPerSecond = 1'000'000'000;
+constexpr std::int64_t kLongestWait = 3600 * kNanosecondsPerSecond;  // longer waits are clamped to this
 
 std::int64_t to_nanoseconds(const timespec& time) noexcept {
   return static_cast<std::int64_t>(time.tv_sec) * kNanosecondsPerSecond + time.tv_nsec;
@@ -40,9 +42,21 @@ std::int64_t clock_ns(clockid_t clock) noexcept {
 
 /// The kernel stamps received frames with CLOCK_REALTIME; the tick compares
 /// ages on CLOCK_MONOTONIC, which never jumps when the vehicle's time syncs.
+/// The frame's age is taken from the realtime clock and carried over; if the
+/// clock was stepped between the stamp and this read, the age makes no sense
+/// (negative, or longer than a frame can wait in a socket) and the read time
+/// is used instead, so a stamp never lands in the future.
 std::int64_t realtime_to_monotonic(std::int64_t realtime_ns) noexcept {
-  return realtime_ns - (clock_ns(CLOCK_REALTIME) - clock_ns(CLOCK_MONOTONIC));
+  constexpr std::int64_t kLongestPlausibleWait = kNanosecondsPerSecond;
+  const std::int64_t monotonic_now = clock_ns(CLOCK_MONOTONIC);
+  const std::int64_t age = clock_ns(CLOCK_REALTIME) - realtime_ns;
+  if (age < 0 || age > kLongestPlausibleWait) return monotonic_now;
+  return monotonic_now - age;
 }
+
+/// The largest id a frame or filter may carry: 11 or 29 bits. Bit 29 and up
+/// are flags to the kernel (error, remote, extended; in a filter, inversion).
+canid_t id_mask(bool extended) noexcept { return extended ? CAN_EFF_MASK : CAN_SFF_MASK; }
 
 /// ENETDOWN: the interface is down. ENODEV: it was removed. ENXIO: it was
 /// removed earlier and the socket, unbound by the kernel, has none left.
@@ -60,9 +74,15 @@ void set_option(int socket, int level, int name, const void* value, socklen_t si
   if (setsockopt(socket, level, name, value, size) != 0) fail(interface, what);
 }
 
-std::vector<can_filter> kernel_filters(const std::vector<CanIdFilter>& filters) {
+std::vector<can_filter> kernel_filters(const std::vector<CanIdFilter>& filters, const std::string& interface) {
   std::vector<can_filter> result;
   for (const CanIdFilter& filter : filters) {
+    if (filter.id > id_mask(filter.extended)) {
+      char id[16];
+      std::snprintf(id, sizeof(id), "0x%X", filter.id);
+      throw CanSocketError(
+          interface + ": filter id " + id + " does not fit " + (filter.extended ? "29" : "11") + " bits", EINVAL);
+    }
     // The mask includes the EFF flag so that 0x123 does not also pass 0x00000123 extended.
     const canid_t id_mask = filter.extended ? CAN_EFF_MASK : CAN_SFF_MASK;
     result.push_back({filter.id | (filter.extended ? CAN_EFF_FLAG : 0U), id_mask | CAN_EFF_FLAG});
@@ -110,7 +130,7 @@ SocketCan::SocketCan(const SocketCanOptions& options) : interface_(options.inter
     interface_index_ = static_cast<int>(if_nametoindex(interface_.c_str()));
     if (interface_index_ == 0) fail(interface_, "if_nametoindex (no such interface)");
 
-    const std::vector<can_filter> filters = kernel_filters(options.filters);
+    const std::vector<can_filter> filters = kernel_filters(options.filters, interface_);
     if (!filters.empty()) {
       set_option(socket_, SOL_CAN_RAW, CAN_RAW_FILTER, filters.data(),
                  static_cast<socklen_t>(filters.size() * sizeof(can_filter)), interface_, "setsockopt(CAN_RAW_FILTER)");
@@ -135,6 +155,14 @@ SocketCan::SocketCan(const SocketCanOptions& options) : interface_(options.inter
     address.can_family = AF_CAN;
     address.can_ifindex = interface_index_;
     if (bind(socket_, reinterpret_cast<const sockaddr*>(&address), sizeof(address)) != 0) fail(interface_, "bind");
+
+    // A bind while the interface was down left an ENETDOWN pending; if it is
+    // up by now that report is stale and would make the first receive fail.
+    if (interface_up()) {
+      int pending = 0;
+      socklen_t size = sizeof(pending);
+      getsockopt(socket_, SOL_SOCKET, SO_ERROR, &pending, &size);
+    }
 
     epoll_ = epoll_create1(EPOLL_CLOEXEC);
     if (epoll_ < 0) fail(interface_, "epoll_create1");
@@ -161,10 +189,13 @@ bool SocketCan::interface_up() const noexcept {
 }
 
 bool SocketCan::wait_readable(std::int64_t timeout_ns) noexcept {
+  timeout_ns = std::clamp<std::int64_t>(timeout_ns, 0, kLongestWait);
   epoll_event event{};
   const timespec timeout = to_timespec(timeout_ns);
   int ready = epoll_pwait2(epoll_, &event, 1, &timeout, nullptr);
-  if (ready < 0 && errno == ENOSYS) {  // kernels before 5.11: millisecond resolution, rounded up
+  // Kernels before 5.11 (ENOSYS), or a seccomp filter that does not know the
+  // call (EPERM): epoll_wait, at millisecond resolution, rounded up.
+  if (ready < 0 && (errno == ENOSYS || errno == EPERM)) {
     ready = epoll_wait(epoll_, &event, 1, static_cast<int>((timeout_ns + 999'999) / 1'000'000));
   }
   return ready > 0;  // EPOLLERR counts too: the next recvmsg reports the error
@@ -179,12 +210,22 @@ CanReceiveStatus SocketCan::receive(CanFrame& frame, std::int64_t timeout_ns) no
   message.msg_iovlen = 1;
 
   ssize_t bytes = -1;
-  for (int attempt = 0; attempt < 2; ++attempt) {
+  bool waited = false;
+  bool retried_stale_error = false;
+  for (;;) {
     message.msg_control = control;
     message.msg_controllen = sizeof(control);
     bytes = recvmsg(socket_, &message, MSG_DONTWAIT);
-    if (bytes >= 0 || errno != EAGAIN || attempt == 1) break;
+    if (bytes >= 0) break;
+    // The kernel reports an ENETDOWN once, on the next call, even when the
+    // interface is up again by then; the binding survives, so read on.
+    if (errno == ENETDOWN && !retried_stale_error && interface_up()) {
+      retried_stale_error = true;
+      continue;
+    }
+    if (errno != EAGAIN || waited) break;
     if (!wait_readable(timeout_ns)) return CanReceiveStatus::timeout;
+    waited = true;
   }
   if (bytes < 0) {
     error_number_ = errno;
@@ -219,10 +260,13 @@ CanReceiveStatus SocketCan::receive(CanFrame& frame, std::int64_t timeout_ns) no
 }
 
 CanSendStatus SocketCan::send(const CanFrame& frame, std::int64_t max_wait_ns) noexcept {
-  if (frame.length > (frame.fd ? CANFD_MAX_DLEN : CAN_MAX_DLEN) || (frame.fd && !fd_frames_)) {
+  const bool id_fits = frame.error ? frame.id <= CAN_ERR_MASK : frame.id <= id_mask(frame.extended);
+  if (!id_fits || frame.length > (frame.fd ? CANFD_MAX_DLEN : CAN_MAX_DLEN) || (frame.fd && !fd_frames_) ||
+      (frame.fd && frame.remote)) {
     error_number_ = EINVAL;
     return CanSendStatus::failed;
   }
+  max_wait_ns = std::clamp<std::int64_t>(max_wait_ns, 0, kLongestWait);
   const canfd_frame raw = to_kernel(frame);
   const std::size_t size = frame.fd ? CANFD_MTU : CAN_MTU;  // a classic frame is the first CAN_MTU bytes
   const std::int64_t deadline = clock_ns(CLOCK_MONOTONIC) + max_wait_ns;

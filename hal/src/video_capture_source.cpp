@@ -11,6 +11,10 @@
 #include "publish_image.hpp"
 
 namespace lsre::hal {
+namespace {
+constexpr int kOpenTimeoutMs = 5000;
+constexpr int kReadTimeoutMs = 2000;
+}  // namespace
 
 struct VideoCaptureSource::Device {
   cv::VideoCapture capture;
@@ -27,14 +31,12 @@ VideoBackend backend_for(const std::string& device) noexcept {
 }
 
 VideoCaptureSource::VideoCaptureSource(VideoCaptureOptions options)
-    : CameraSource(options.width, options.height),
+    : CameraSource(checked_frame_width(options.width, options.height, ("camera '" + options.device + "'").c_str()),
+                   options.height),
       options_(std::move(options)),
       device_(std::make_unique<Device>()),
       backoff_(options_.first_retry_ns, options_.max_retry_ns) {
   if (options_.device.empty()) throw std::invalid_argument("camera: the device string is empty");
-  if (options_.width <= 0 || options_.height <= 0) {
-    throw std::invalid_argument("camera '" + options_.device + "': width and height must be positive");
-  }
   if (backend_for(options_.device) == VideoBackend::v4l2 && options_.device.rfind("/dev/", 0) != 0) {
     if (options_.device.size() > 4) throw std::invalid_argument("camera '" + options_.device + "': not a device index");
     device_index_ = std::stoi(options_.device);
@@ -50,7 +52,9 @@ bool VideoCaptureSource::open() {
       capture.open(options_.device, cv::CAP_GSTREAMER);
       break;
     case VideoBackend::ffmpeg:
-      capture.open(options_.device, cv::CAP_FFMPEG);
+      // Bounded, so that a stream that hangs is a lost device, not a camera thread stuck for ever.
+      capture.open(options_.device, cv::CAP_FFMPEG,
+                   {cv::CAP_PROP_OPEN_TIMEOUT_MSEC, kOpenTimeoutMs, cv::CAP_PROP_READ_TIMEOUT_MSEC, kReadTimeoutMs});
       break;
     case VideoBackend::v4l2: {
       if (device_index_ >= 0) {
@@ -62,6 +66,7 @@ bool VideoCaptureSource::open() {
         capture.set(cv::CAP_PROP_FRAME_WIDTH, options_.width);
         capture.set(cv::CAP_PROP_FRAME_HEIGHT, options_.height);
         capture.set(cv::CAP_PROP_FPS, options_.frames_per_second);
+        capture.set(cv::CAP_PROP_BUFFERSIZE, 1);  // the newest frame, not one queued frames ago
       }
       break;
     }
@@ -73,7 +78,13 @@ CaptureStatus VideoCaptureSource::capture(const std::atomic<bool>& stop) {
   if (!counters_.open.load(std::memory_order_relaxed)) {
     const bool retry = ever_opened_or_failed_;
     ever_opened_or_failed_ = true;
-    if (!open()) {
+    bool opened = false;
+    try {
+      opened = open();
+    } catch (const std::exception&) {  // OpenCV throws for some devices; a failed open like any other
+      opened = false;
+    }
+    if (!opened) {
       counters_.failed_opens.fetch_add(1, std::memory_order_relaxed);
       return rt::sleep_unless_stopped(backoff_.next_delay_ns(), stop) ? CaptureStatus::reconnecting
                                                                       : CaptureStatus::stopped;

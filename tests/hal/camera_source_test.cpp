@@ -67,25 +67,32 @@ TEST_F(CameraSourceTest, PacedReplayPublishesEachFrameAtItsClipTime) {
   }
   ImageDirectorySource source(directory_, 8, 8);
   source.pace_by({12.0, 12.05, 12.09, 12.19});  // uneven, and not starting at 0
-  std::vector<std::int64_t> capture_times;
-  std::vector<std::int64_t> seen_at;
+  // The reader polls a latest-value buffer, so under load it may miss a
+  // frame; what it does see must be in order and stamped at its clip time.
+  const std::int64_t expected_offsets[] = {0, 50 * kMillisecond, 90 * kMillisecond, 190 * kMillisecond};
+  std::int64_t first_capture_ns = 0;
+  std::uint64_t last_sequence = 0;
   CameraThread thread(source);
   const std::int64_t give_up = rt::monotonic_now_ns() + 5'000 * kMillisecond;
-  while (capture_times.size() < 4 && rt::monotonic_now_ns() < give_up) {
-    if (source.frames().update()) {
-      const CameraFrame& frame = source.frames().read_buffer();
-      seen_at.push_back(rt::monotonic_now_ns());
-      capture_times.push_back(frame.capture_ns);
-      EXPECT_EQ(frame.sequence, capture_times.size());
-      EXPECT_EQ(frame.pixels[0], 40 * (capture_times.size() - 1) + 20) << "frame in order";
+  while (last_sequence < 4 && rt::monotonic_now_ns() < give_up) {
+    if (!source.frames().update()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      continue;
     }
+    const std::int64_t seen_at = rt::monotonic_now_ns();
+    const CameraFrame& frame = source.frames().read_buffer();
+    ASSERT_GT(frame.sequence, last_sequence);
+    ASSERT_LE(frame.sequence, 4U);
+    last_sequence = frame.sequence;
+    const std::size_t index = frame.sequence - 1;
+    EXPECT_EQ(frame.pixels[0], 40 * index + 20) << "frame " << index << " has its own image";
+    if (index == 0) first_capture_ns = frame.capture_ns;
+    if (first_capture_ns != 0) {
+      EXPECT_EQ(frame.capture_ns - first_capture_ns, expected_offsets[index]) << "frame " << index << " stamp";
+    }
+    EXPECT_GE(seen_at, frame.capture_ns) << "frame " << index << " published before its time";
   }
-  ASSERT_EQ(capture_times.size(), 4U);
-  const std::vector<std::int64_t> expected_offsets = {0, 50 * kMillisecond, 90 * kMillisecond, 190 * kMillisecond};
-  for (std::size_t i = 0; i < 4; ++i) {
-    EXPECT_EQ(capture_times[i] - capture_times[0], expected_offsets[i]) << "frame " << i << " stamped at its clip time";
-    EXPECT_GE(seen_at[i], capture_times[i]) << "frame " << i << " published before its time";
-  }
+  EXPECT_EQ(last_sequence, 4U) << "the last frame stays in the buffer";
   for (int i = 0; i < 200 && !thread.finished(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   EXPECT_TRUE(thread.finished()) << "the thread ends with the clip";
 }

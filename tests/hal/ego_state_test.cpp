@@ -108,7 +108,12 @@ TEST_F(EgoStateTest, IgnoresOtherIdsRemoteAndErrorFrames) {
   decoder_.on_frame(error);
   EXPECT_EQ(decoder_.state().version(), version) << "nothing was published";
   EXPECT_NEAR(value(decoder_.state().load(), EgoQuantity::speed), 12.5, 0.005);
-  EXPECT_EQ(decoder_.ids(), (std::vector<std::uint32_t>{256, 257, 258}));
+  const std::vector<CanIdFilter> filters = decoder_.filters();
+  ASSERT_EQ(filters.size(), 3U);
+  for (std::size_t i = 0; i < filters.size(); ++i) {
+    EXPECT_EQ(filters[i].id, 256U + i);
+    EXPECT_FALSE(filters[i].extended);
+  }
 }
 
 TEST_F(EgoStateTest, DecodingAFrameAllocatesNothing) {

@@ -14,6 +14,7 @@
 #include <cstring>
 #include <fstream>
 #include <mutex>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -109,8 +110,10 @@ TEST(SocketCan, ExchangesClassicExtendedRemoteAndFdFramesWithTheirReceiveTimes) 
 
   const std::int64_t before = rt::monotonic_now_ns();
   for (const CanFrame& frame : sent) ASSERT_EQ(sender.send(frame, kSecond / 10), CanSendStatus::sent);
+  const std::int64_t sent_by = rt::monotonic_now_ns();
+  // Read late: the stamps must be the kernel's receive time, not the time we read.
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
   const std::vector<CanFrame> received = drain(receiver);
-  const std::int64_t after = rt::monotonic_now_ns();
 
   ASSERT_EQ(received.size(), sent.size());
   for (std::size_t i = 0; i < sent.size(); ++i) {
@@ -125,8 +128,22 @@ TEST(SocketCan, ExchangesClassicExtendedRemoteAndFdFramesWithTheirReceiveTimes) 
       EXPECT_EQ(received[i].data, sent[i].data);
     }
     EXPECT_GE(received[i].timestamp_ns, before - kSecond / 100);  // the kernel's stamp, on the monotonic clock
-    EXPECT_LE(received[i].timestamp_ns, after);
+    EXPECT_LE(received[i].timestamp_ns, sent_by + kSecond / 100);
   }
+}
+
+TEST(SocketCan, AClockStepBetweenStampAndReadNeverPutsAStampInTheFuture) {
+  SocketCan sender = open_socket();
+  SocketCan receiver = open_socket();
+  ASSERT_EQ(sender.send(classic_frame(0x124, {1}), kSecond / 10), CanSendStatus::sent);
+  run_shell("date -s @$(( $(date +%s) - 3600 )) > /dev/null");  // time sync steps the clock back an hour
+  CanFrame frame;
+  const CanReceiveStatus status = receiver.receive(frame, kSecond);
+  const std::int64_t now = rt::monotonic_now_ns();
+  run_shell("date -s @$(( $(date +%s) + 3600 )) > /dev/null");
+  ASSERT_EQ(status, CanReceiveStatus::frame);
+  EXPECT_LE(frame.timestamp_ns, now) << "a stamp in the future would keep a silent bus from ever going stale";
+  EXPECT_GT(frame.timestamp_ns, now - kSecond);
 }
 
 TEST(SocketCan, KernelFiltersPassOnlyTheConfiguredIds) {
@@ -185,6 +202,21 @@ TEST(SocketCan, CountsEveryFrameTheKernelDroppedForAFullQueue) {
   EXPECT_EQ(last.data[0], 0xFF);
   EXPECT_GT(receiver.dropped_frames(), 0U);
   EXPECT_EQ(received.size() + receiver.dropped_frames(), static_cast<std::size_t>(kSent));
+}
+
+TEST(SocketCan, RefusesIdsThatDoNotFitTheirBits) {
+  // 0x800 would go out as 0x000; bit 29 would make it an error frame, or a filter inverted.
+  EXPECT_THROW(open_socket({{0x800, false}}), CanSocketError);
+  EXPECT_THROW(open_socket({{0x20000123, true}}), CanSocketError);
+  SocketCan sender = open_socket();
+  SocketCan receiver = open_socket();
+  EXPECT_EQ(sender.send(classic_frame(0x800, {1}), kSecond / 10), CanSendStatus::failed);
+  EXPECT_EQ(sender.send(classic_frame(0x20000123, {1}, true), kSecond / 10), CanSendStatus::failed);
+  CanFrame remote_fd = classic_frame(0x10, {});
+  remote_fd.fd = true;
+  remote_fd.remote = true;
+  EXPECT_EQ(sender.send(remote_fd, kSecond / 10), CanSendStatus::failed);
+  EXPECT_TRUE(drain(receiver).empty()) << "nothing went out";
 }
 
 TEST(SocketCan, RefusesAFdFrameLongerThan64BytesAndAClassicOneLongerThan8) {
@@ -272,6 +304,38 @@ TEST(CanReceiver, ReconnectsWhenTheInterfaceGoesDownAndWhenItIsRecreated) {
   EXPECT_EQ(frames[2].data[0], 4);
 }
 
+TEST(CanReceiver, LosesNoFrameSentRightAfterTheInterfaceComesBackUp) {
+  RunningReceiver receiver;
+  SocketCan sender = open_socket();
+  run_shell("ip link set vcan0 down");
+  ASSERT_TRUE(eventually([&] { return !receiver.health().connected.load(); }));
+  run_shell("ip link set vcan0 up");
+  // No waiting for the receiver: the socket's binding survived, so nothing sent now may be lost.
+  for (std::uint8_t i = 0; i < 10; ++i)
+    ASSERT_EQ(sender.send(classic_frame(0x301, {i}), kSecond / 10), CanSendStatus::sent);
+  ASSERT_TRUE(receiver.wait_for_frames(10));
+  EXPECT_EQ(receiver.frames().size(), 10U);
+}
+
+TEST(CanReceiver, AHandlerThatThrowsCostsTheFrameNotTheThread) {
+  std::atomic<int> calls{0};
+  CanReceiver receiver({{kInterface, {}, true, true}, 20'000'000, 200'000'000, 10'000'000}, [&](const CanFrame& frame) {
+    calls.fetch_add(1);
+    if (frame.data[0] == 1) throw std::runtime_error("disk full");
+  });
+  std::thread thread([&] { receiver.run(); });
+  SocketCan sender = open_socket();
+  ASSERT_EQ(sender.send(classic_frame(0x302, {1}), kSecond / 10), CanSendStatus::sent);
+  ASSERT_EQ(sender.send(classic_frame(0x302, {2}), kSecond / 10), CanSendStatus::sent);
+  const bool both = eventually([&] { return calls.load() == 2; });
+  receiver.request_stop();
+  thread.join();
+  EXPECT_TRUE(both);
+  EXPECT_EQ(receiver.health().handler_failures.load(), 1U);
+  EXPECT_EQ(receiver.health().frames.load(), 2U);
+  EXPECT_THROW(CanReceiver({{kInterface, {}, true, true}}, nullptr), std::invalid_argument);
+}
+
 TEST(CanReceiver, TracksBusOffUntilTheControllerRestarts) {
   RunningReceiver receiver;
   SocketCan sender = open_socket();
@@ -287,6 +351,15 @@ TEST(CanReceiver, TracksBusOffUntilTheControllerRestarts) {
   EXPECT_EQ(receiver.health().controller_restarts.load(), 1U);
   EXPECT_EQ(receiver.health().error_frames.load(), 2U);
   EXPECT_EQ(receiver.health().frames.load(), 0U);
+
+  // Taking the interface down and up restarts a real controller without a restart frame.
+  ASSERT_EQ(sender.send(bus_off, kSecond / 10), CanSendStatus::sent);
+  ASSERT_TRUE(eventually([&] { return receiver.health().bus_off.load(); }));
+  run_shell("ip link set vcan0 down");
+  ASSERT_TRUE(eventually([&] { return !receiver.health().connected.load(); }));
+  run_shell("ip link set vcan0 up");
+  ASSERT_TRUE(eventually([&] { return receiver.health().connected.load(); }));
+  EXPECT_FALSE(receiver.health().bus_off.load());
 }
 
 // ---- can-utils against our code ----
@@ -341,9 +414,7 @@ TEST(CanUtils, CandumpLogsOurFramesAndOurLogReaderReadsThemBack) {
 TEST(CanUtils, EgoStateDecodesWhatCansendPutsOnTheBus) {
   const DbcDatabase database = load_dbc(LSRE_CONFIG_DIR "/ego.dbc");
   EgoStateDecoder decoder(database, default_ego_mapping());
-  std::vector<CanIdFilter> filters;
-  for (std::uint32_t id : decoder.ids()) filters.push_back({id, false});
-  RunningReceiver receiver(filters);
+  RunningReceiver receiver(decoder.filters());
   // Frames written by our encoder, sent by cansend, decoded by our receiver.
   const DbcMessage& motion = *database.message("EgoMotion");
   std::array<std::uint8_t, 8> data{};

@@ -9,7 +9,9 @@
 set -euo pipefail
 dir=${1:?usage: prepare-kernel.sh DIR}
 
-kernel_package() { apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/ {print $2; exit}'; }
+kernel_package() {
+  { apt-cache depends linux-image-amd64 2>/dev/null || true; } | awk '/Depends: linux-image-[0-9]/ {print $2; exit}'
+}
 package=$(kernel_package)
 if [[ -z "$package" ]]; then  # a machine whose package lists were never fetched
   apt-get update -qq >/dev/null 2>&1 || true
@@ -30,7 +32,11 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 echo "prepare-kernel: downloading $package (not installing it)"
 # As root, apt warns that its _apt sandbox user cannot write here; harmless.
-(cd "$work" && apt-get download -qq "$package" 2>/dev/null)
+if ! (cd "$work" && apt-get download -qq "$package" >"$work/download.log" 2>&1); then
+  grep -v '_apt' "$work/download.log" >&2 || true
+  echo "prepare-kernel: apt-get download $package failed" >&2
+  exit 1
+fi
 members=("./boot/vmlinuz-$version")
 for module in "${modules[@]}"; do members+=("./lib/modules/$version/kernel/$module"); done
 dpkg-deb --fsys-tarfile "$work"/"$package"_*.deb | tar -x -C "$work" "${members[@]}"
@@ -42,7 +48,8 @@ offset=$(LC_ALL=C grep -aboP '\xfd7zXZ\x00' "$dir/$version/vmlinuz" | head -1 | 
 if [[ -n "$offset" ]]; then
   { tail -c +$((offset + 1)) "$dir/$version/vmlinuz" || true; } | xz -dc --single-stream >"$dir/$version/vmlinux" 2>/dev/null || true
   # Only a vmlinux with a PVH note (type 0x12) can be booted without its bzImage wrapper.
-  readelf -n "$dir/$version/vmlinux" 2>/dev/null | grep -q 'note type: (0x00000012)' || rm -f "$dir/$version/vmlinux"
+  notes=$(readelf -n "$dir/$version/vmlinux" 2>/dev/null || true)
+  [[ "$notes" == *'note type: (0x00000012)'* ]] || rm -f "$dir/$version/vmlinux"
 fi
 echo "$version" >"$dir/current"
 touch "$dir/$version/ready"

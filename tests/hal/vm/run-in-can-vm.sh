@@ -24,7 +24,7 @@ while [[ $# -gt 0 ]]; do
   esac
 done
 [[ $# -ge 1 ]] || { echo "run-in-can-vm: no program given" >&2; exit 2; }
-program=$(readlink -e "$1")
+program=$(readlink -e "$1") || { echo "run-in-can-vm: no program '$1'" >&2; exit 2; }
 shift
 
 skip() { echo "SKIPPED: $*"; exit 77; }
@@ -65,7 +65,8 @@ for copy in "${copies[@]}"; do
   cp "${copy%%:*}" "$root/${copy#*:}"
 done
 
-quoted_arguments=$(printf ' %q' "$@")
+quoted_arguments=
+[[ $# -eq 0 ]] || quoted_arguments=$(printf ' %q' "$@")
 cat >"$root/init" <<INIT
 #!/bin/busybox sh
 /bin/busybox --install -s /bin

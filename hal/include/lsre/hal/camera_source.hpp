@@ -20,9 +20,17 @@ enum class CaptureStatus : std::uint8_t {
   stopped,        ///< `stop` was set during a wait
 };
 
+/// Largest frame side a camera may be configured with.
+inline constexpr int kMaxFrameSide = 8192;
+
+/// `width` when width x height is a frame size lsre accepts (1..kMaxFrameSide
+/// each); throws std::invalid_argument naming `what` otherwise.
+int checked_frame_width(int width, int height, const char* what);
+
 class CameraSource {
  public:
-  CameraSource(int width, int height) : frames_(width, height) {}
+  /// Throws std::invalid_argument for a size outside 1..kMaxFrameSide, before allocating.
+  CameraSource(int width, int height) : frames_(checked_frame_width(width, height, "camera"), height) {}
   virtual ~CameraSource() = default;
   CameraSource(const CameraSource&) = delete;
   CameraSource& operator=(const CameraSource&) = delete;

@@ -1,8 +1,9 @@
 // CanReceiver: the body of the CAN thread. It owns a SocketCan, hands every
 // received frame to a handler (the EgoStateDecoder, a recorder), keeps the
-// bus-health counters the daemon publishes, and when the interface goes down
-// or disappears it closes the socket and reopens it with back-off until the
-// interface is back. Nothing it does touches the tick; the tick reads the
+// bus-health counters the daemon publishes. When the interface goes down it
+// waits, with back-off, until it is up again (the binding survives); when
+// the interface disappears it closes the socket and reopens it, with
+// back-off, until the interface is back. Nothing it does touches the tick; the tick reads the
 // decoder's Seqlock and these counters.
 #pragma once
 
@@ -25,11 +26,12 @@ struct CanBusHealth {
   std::atomic<std::uint64_t> bus_off_events{0};
   std::atomic<std::uint64_t> error_passive_events{0};
   std::atomic<std::uint64_t> controller_restarts{0};
-  std::atomic<std::uint64_t> dropped_frames{0};  ///< by the kernel, socket queue full (SO_RXQ_OVFL)
-  std::atomic<std::uint64_t> reconnects{0};      ///< successful reopens after the interface went away
-  std::atomic<bool> connected{false};            ///< socket open and interface up
-  std::atomic<bool> bus_off{false};              ///< since a bus-off frame, until a restart
-  std::atomic<int> last_error_number{0};         ///< errno of the last failure
+  std::atomic<std::uint64_t> dropped_frames{0};    ///< by the kernel, socket queue full (SO_RXQ_OVFL)
+  std::atomic<std::uint64_t> reconnects{0};        ///< successful reopens after the interface went away
+  std::atomic<std::uint64_t> handler_failures{0};  ///< frames whose handler threw (the frame is lost to it)
+  std::atomic<bool> connected{false};              ///< socket open and interface up
+  std::atomic<bool> bus_off{false};  ///< since a bus-off frame, until a restart frame or the interface comes back up
+  std::atomic<int> last_error_number{0};  ///< errno of the last failure
 };
 
 struct CanReceiverOptions {
@@ -44,7 +46,8 @@ class CanReceiver {
   using FrameHandler = std::function<void(const CanFrame&)>;
 
   /// Opens the socket once, so that a wrong interface name fails at start-up:
-  /// throws CanSocketError naming the interface and the call.
+  /// throws CanSocketError naming the interface and the call. Throws
+  /// std::invalid_argument for an empty handler or non-positive times.
   CanReceiver(CanReceiverOptions options, FrameHandler on_frame);
 
   /// Receives until request_stop(); reconnects with back-off on its own. Call on the CAN thread.
@@ -58,6 +61,8 @@ class CanReceiver {
  private:
   void handle(const CanFrame& frame) noexcept;
   bool reopen() noexcept;
+  void mark_connected() noexcept;
+  void wait_before_retry() noexcept;
 
   CanReceiverOptions options_;
   FrameHandler on_frame_;

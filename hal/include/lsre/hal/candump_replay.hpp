@@ -4,7 +4,8 @@
 //    for deterministic evaluation in step with the camera frames;
 //  - paced: run() hands each frame over at its logged time after the start,
 //    on a thread, restamped on CLOCK_MONOTONIC as a live socket would stamp it.
-// Lines the reader cannot parse are skipped and listed, never fatal.
+// Lines the reader cannot parse are skipped and listed, never fatal. One
+// thread uses a CandumpReplay: run() and the accessors are not for sharing.
 #pragma once
 
 #include <atomic>
@@ -30,7 +31,8 @@ class CandumpReplay {
 
   /// Paced: hands every remaining frame over at (its log time − the first
   /// frame's) / speed after the call, until the log ends or `stop` is set.
-  /// Returns false when stopped early.
+  /// Returns false when stopped early. Throws std::invalid_argument for a
+  /// speed outside 0.001..10^6. Frames of a log that steps back in time follow at once.
   bool run(const std::atomic<bool>& stop, double speed = 1.0);
 
   /// Log time of the first frame (0 for an empty log).

@@ -14,6 +14,7 @@
 
 #include "lsre/hal/can_frame.hpp"
 #include "lsre/hal/dbc.hpp"
+#include "lsre/hal/socketcan.hpp"
 #include "lsre/rt/seqlock.hpp"
 
 namespace lsre::hal {
@@ -81,8 +82,8 @@ class EgoStateDecoder {
   /// The state for readers (the tick reads it with try_load).
   [[nodiscard]] const rt::Seqlock<EgoState>& state() const noexcept { return published_; }
 
-  /// CAN ids this decoder needs: the kernel filter list.
-  [[nodiscard]] std::vector<std::uint32_t> ids() const;
+  /// The ids this decoder needs, standard or extended: the kernel filter list for SocketCan.
+  [[nodiscard]] std::vector<CanIdFilter> filters() const;
 
  private:
   struct Route {

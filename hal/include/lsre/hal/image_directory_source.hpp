@@ -7,6 +7,7 @@
 // Decoding allocates (OpenCV), so it runs on the camera's thread, never on the tick.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -28,7 +29,8 @@ class ImageDirectorySource : public CameraSource {
   /// published with wrong_size set (and counted), so the tick sees the fault.
   bool next(std::int64_t capture_ns);
 
-  /// Paced: frame i at i / fps seconds. Throws std::invalid_argument unless fps > 0.
+  /// Paced: frame i at i / fps seconds. Throws std::invalid_argument unless
+  /// fps > 0. Set the pace before a CameraThread starts capturing.
   void pace_at(double frames_per_second);
   /// Paced: frame i at frame_times_s[i] seconds (a clip's labels.csv t_s).
   /// Throws std::invalid_argument naming the folder when there is not one
@@ -40,7 +42,8 @@ class ImageDirectorySource : public CameraSource {
   CaptureStatus capture(const std::atomic<bool>& stop) override;
 
   [[nodiscard]] std::size_t image_count() const noexcept { return images_.size(); }
-  [[nodiscard]] std::size_t unreadable_images() const noexcept { return unreadable_; }
+  /// Any thread.
+  [[nodiscard]] std::size_t unreadable_images() const noexcept { return unreadable_.load(std::memory_order_relaxed); }
 
  private:
   std::filesystem::path directory_;
@@ -48,7 +51,7 @@ class ImageDirectorySource : public CameraSource {
   std::vector<std::int64_t> frame_offsets_ns_;  // from the first paced capture
   std::int64_t paced_start_ns_ = 0;
   std::size_t position_ = 0;
-  std::size_t unreadable_ = 0;
+  std::atomic<std::size_t> unreadable_{0};
   std::uint64_t sequence_ = 0;
 };
 

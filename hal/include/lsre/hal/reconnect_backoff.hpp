@@ -11,13 +11,16 @@ namespace lsre::hal {
 
 class ReconnectBackoff {
  public:
+  /// Delays below 1 ns are taken as 1 ns.
   constexpr ReconnectBackoff(std::int64_t first_delay_ns, std::int64_t max_delay_ns) noexcept
-      : first_ns_(first_delay_ns), max_ns_(std::max(first_delay_ns, max_delay_ns)), next_ns_(first_delay_ns) {}
+      : first_ns_(std::max<std::int64_t>(first_delay_ns, 1)),
+        max_ns_(std::max(first_ns_, max_delay_ns)),
+        next_ns_(first_ns_) {}
 
   /// The delay before the next attempt; each call doubles the one after it.
   constexpr std::int64_t next_delay_ns() noexcept {
     const std::int64_t delay = next_ns_;
-    next_ns_ = std::min(max_ns_, next_ns_ * 2);
+    next_ns_ = next_ns_ > max_ns_ / 2 ? max_ns_ : std::min(max_ns_, next_ns_ * 2);  // no overflow near the ceiling
     ++failures_;
     return delay;
   }

@@ -59,21 +59,24 @@ class SocketCan {
  public:
   /// Opens and binds the socket. Throws CanSocketError naming the interface
   /// and the failing call (no such interface, no CAN support in the kernel,
-  /// ...). The interface may be down: receive() then says interface_down.
+  /// ...) or the filter id that does not fit 11 or 29 bits. The interface may
+  /// be down: receive() then says interface_down.
   explicit SocketCan(const SocketCanOptions& options);
   ~SocketCan();
   SocketCan(const SocketCan&) = delete;
   SocketCan& operator=(const SocketCan&) = delete;
 
-  /// Waits at most `timeout_ns` for a frame. No allocation, no exception.
+  /// Waits at most `timeout_ns` (at most an hour) for a frame. No allocation, no exception.
   /// frame.timestamp_ns is the kernel's receive stamp mapped onto
   /// CLOCK_MONOTONIC (the clock the tick compares against);
   /// frame.hardware_timestamp_ns the controller's own stamp, 0 when none.
   CanReceiveStatus receive(CanFrame& frame, std::int64_t timeout_ns) noexcept;
 
-  /// Sends `frame`, waiting at most `max_wait_ns` for room. No allocation, no
-  /// exception. An error left pending by an interface that went down and came
-  /// back up is cleared, and the frame sent.
+  /// Sends `frame`, waiting at most `max_wait_ns` (at most an hour) for room.
+  /// No allocation, no exception. An error left pending by an interface that
+  /// went down and came back up is cleared, and the frame sent. An id that
+  /// does not fit its 11 or 29 bits, a remote FD frame or a length beyond 8
+  /// (64 for FD) is refused (failed, EINVAL): it would go out as another frame.
   CanSendStatus send(const CanFrame& frame, std::int64_t max_wait_ns) noexcept;
 
   /// Whether the interface is up now (SIOCGIFFLAGS).

@@ -1,6 +1,10 @@
 // VideoCaptureSource: a live camera through OpenCV's VideoCapture: a V4L2
 // device ("/dev/video0" or "0"), a GStreamer pipeline ending in appsink (any
 // string with a '!'), or anything else FFmpeg opens (a file, an RTSP URL).
+// Frames are stamped when read, so the device should not queue them: V4L2
+// is asked for one buffer, and a GStreamer pipeline should end in
+// `appsink drop=true max-buffers=1`. Streams opened through FFmpeg time out
+// (5 s to open, 2 s per frame) rather than block the camera thread.
 // When the device cannot be opened, or stops delivering, it is released and
 // reopened with back-off, for as long as the daemon runs: a camera that comes
 // back is picked up, and meanwhile the tick sees no new frames (stale, FAULT).
@@ -42,7 +46,7 @@ class VideoCaptureSource : public CameraSource {
  public:
   /// Does not open the device yet: the first capture() does, so that a camera
   /// still booting does not stop the daemon. Throws std::invalid_argument for
-  /// an empty device string, a device index above 9999 or a size that is not positive.
+  /// an empty device string, a device index above 9999 or a size outside 1..8192.
   explicit VideoCaptureSource(VideoCaptureOptions options);
   ~VideoCaptureSource() override;
 

@@ -7,8 +7,8 @@
 
 namespace lsre::rt {
 
-/// Sleeps `duration_ns` in steps of at most `step_ns`, returning early once
-/// `stop` is set. Returns false when it was stopped.
+/// Sleeps `duration_ns` in steps of at most `step_ns` (at least 1 ms),
+/// returning early once `stop` is set. Returns false when it was stopped.
 bool sleep_unless_stopped(std::int64_t duration_ns, const std::atomic<bool>& stop,
                           std::int64_t step_ns = 20'000'000) noexcept;
 
