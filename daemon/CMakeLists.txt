@@ -5,7 +5,10 @@ find_package(tomlplusplus 3 REQUIRED)
 
 add_library(lsre_daemon_core
   src/daemon_config.cpp
+  src/monitor_tick.cpp
   src/risk_frame.cpp
+  src/sensor_inputs.cpp
+  src/sha256.cpp
   src/toml_table_reader.cpp)
 add_library(lsre::daemon_core ALIAS lsre_daemon_core)
 target_include_directories(lsre_daemon_core PUBLIC include)

@@ -106,7 +106,7 @@ add_test(NAME lsre.bench_model.prints_the_stage_table
 set_tests_properties(lsre.bench_model.prints_the_stage_table PROPERTIES
   LABELS tools PASS_REGULAR_EXPRESSION "lsre cpu \\| whole step")
 
-add_executable(daemon_tests daemon/daemon_config_test.cpp daemon/risk_frame_test.cpp)
+add_executable(daemon_tests daemon/daemon_config_test.cpp daemon/risk_frame_test.cpp daemon/sha256_test.cpp)
 target_link_libraries(daemon_tests PRIVATE lsre::daemon_core lsre_allocation_counter GTest::gtest_main
   lsre::project_flags)
 target_compile_definitions(daemon_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")

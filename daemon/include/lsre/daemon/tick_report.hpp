@@ -30,6 +30,10 @@ struct TickReport {
   std::uint32_t latency_us = 0;  ///< tick start to report ready
   std::uint64_t deadline_misses = 0;
   bool deadline_missed = false;  ///< the previous tick missed its deadline
+  // what the tick found about its inputs, for the health topic
+  std::array<float, kViewCount> camera_age_ms{-1.0F, -1.0F, -1.0F, -1.0F};  ///< -1: no frame yet
+  std::array<std::uint32_t, kViewCount> camera_faults{};                    ///< hal::CameraFault bits
+  float ego_age_ms = -1.0F;  ///< the oldest ego quantity's age; -1: one was never received
 };
 
 struct HealthReport {
