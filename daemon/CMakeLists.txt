@@ -5,6 +5,7 @@ find_package(tomlplusplus 3 REQUIRED)
 
 add_library(lsre_daemon_core
   src/daemon_config.cpp
+  src/log.cpp
   src/monitor_tick.cpp
   src/risk_frame.cpp
   src/sensor_inputs.cpp
@@ -30,3 +31,14 @@ add_library(lsre_daemon_dds src/dds_link.cpp)
 add_library(lsre::daemon_dds ALIAS lsre_daemon_dds)
 target_include_directories(lsre_daemon_dds PUBLIC include)
 target_link_libraries(lsre_daemon_dds PUBLIC lsre::models PRIVATE lsre_dds_messages lsre::project_flags)
+
+# The node: the publisher thread and the wiring, on top of the core and DDS.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+add_library(lsre_daemon src/daemon.cpp src/report_publisher.cpp)
+add_library(lsre::daemon ALIAS lsre_daemon)
+target_link_libraries(lsre_daemon PUBLIC lsre::daemon_core lsre::daemon_dds PRIVATE PkgConfig::SYSTEMD lsre::project_flags)
+
+add_executable(lsred src/main.cpp)
+target_link_libraries(lsred PRIVATE lsre::daemon CLI11::CLI11 lsre::project_flags)
+install(TARGETS lsred RUNTIME DESTINATION sbin)

@@ -116,3 +116,17 @@ add_executable(daemon_dds_tests daemon/dds_link_test.cpp)
 target_link_libraries(daemon_dds_tests PRIVATE lsre::daemon_dds GTest::gtest_main lsre::project_flags)
 target_compile_definitions(daemon_dds_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 gtest_discover_tests(daemon_dds_tests PROPERTIES LABELS "daemon;dds" DISCOVERY_TIMEOUT 60)
+
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs imgproc)
+add_library(lsre_daemon_test_clip STATIC daemon/test_clip.cpp)
+target_include_directories(lsre_daemon_test_clip PUBLIC daemon)
+target_include_directories(lsre_daemon_test_clip SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(lsre_daemon_test_clip PUBLIC lsre::hal lsre::models GTest::gtest opencv_core opencv_imgcodecs
+  opencv_imgproc PRIVATE lsre::project_flags)
+target_compile_definitions(lsre_daemon_test_clip PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+
+add_executable(daemon_wiring_tests daemon/daemon_test.cpp)
+target_link_libraries(daemon_wiring_tests PRIVATE lsre::daemon lsre_daemon_test_clip lsre_allocation_counter
+  GTest::gtest_main lsre::project_flags)
+target_compile_definitions(daemon_wiring_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+gtest_discover_tests(daemon_wiring_tests PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)

@@ -25,6 +25,7 @@ enum DaemonFault : std::uint32_t {
   kFaultCanDisconnected = 1U << 16,  ///< the CAN interface is down or gone
   kFaultTickStalled = 1U << 17,      ///< published by the watchdog thread, not by the tick
   kFaultSensorSnapshot = 1U << 18,   ///< the ego state could not be read consistently this tick
+  kFaultNotRunning = 1U << 19,       ///< lsred is starting or stopping: no assessment
 };
 
 inline constexpr std::uint32_t kMonitorFaultBits = 0xFU;
@@ -49,7 +50,7 @@ enum FaultSummary : std::uint8_t {
   if ((faults & kFaultEgoOutOfRange) != 0) summary |= kSummaryEgoOutOfRange;
   if ((faults & (kFaultCanBusOff | kFaultCanDisconnected)) != 0) summary |= kSummaryCanBus;
   if ((faults & kFaultTickStalled) != 0) summary |= kSummaryTickStalled;
-  if ((faults & kFaultSensorSnapshot) != 0) summary |= kSummaryOther;
+  if ((faults & (kFaultSensorSnapshot | kFaultNotRunning)) != 0) summary |= kSummaryOther;
   return summary;
 }
 

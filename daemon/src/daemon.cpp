@@ -1,0 +1,459 @@
+// Daemon (see daemon.hpp).
+#include "lsre/daemon/daemon.hpp"
+
+#include <systemd/sd-daemon.h>
+
+#include <algorithm>
+#include <cmath>
+#include <ctime>
+#include <limits>
+#include <optional>
+
+#include "lsre/daemon/config_error.hpp"
+#include "lsre/daemon/dds_link.hpp"
+#include "lsre/daemon/fault_flags.hpp"
+#include "lsre/daemon/log.hpp"
+#include "lsre/daemon/monitor_tick.hpp"
+#include "lsre/daemon/report_publisher.hpp"
+#include "lsre/daemon/sensor_inputs.hpp"
+#include "lsre/daemon/sha256.hpp"
+#include "lsre/hal/camera_thread.hpp"
+#include "lsre/hal/can_receiver.hpp"
+#include "lsre/hal/candump_replay.hpp"
+#include "lsre/hal/dbc.hpp"
+#include "lsre/hal/ego_state.hpp"
+#include "lsre/hal/image_directory_source.hpp"
+#include "lsre/hal/video_capture_source.hpp"
+#include "lsre/models/model_file.hpp"
+#include "lsre/rt/process_setup.hpp"
+#include "lsre/rt/watchdog.hpp"
+
+namespace lsre::daemon {
+namespace {
+
+constexpr const char* kReplayPrefix = "replay:";
+constexpr std::int64_t kPublisherStallNs = 2'000'000'000;
+
+bool is_replay(const std::string& source) { return source.rfind(kReplayPrefix, 0) == 0; }
+std::string replay_path(const std::string& source) { return source.substr(std::string(kReplayPrefix).size()); }
+
+std::int64_t realtime_now_ns() noexcept {
+  timespec now{};
+  clock_gettime(CLOCK_REALTIME, &now);
+  return static_cast<std::int64_t>(now.tv_sec) * rt::kNanosecondsPerSecond + now.tv_nsec;
+}
+
+/// Loads the model, checks its SHA-256 when the config gives one, applies the hysteresis overrides.
+models::Model load_checked_model(const DaemonConfig& config, std::string& model_id) {
+  const std::string hash = sha256_of_file(config.model.path);
+  if (!config.model.sha256.empty() && hash != config.model.sha256) {
+    throw ConfigError(config.model.path + ": SHA-256 is " + hash + ", but model.sha256 in " + config.file + " is " +
+                      config.model.sha256);
+  }
+  models::Model model = models::load_model(config.model.path);
+  models::ModelMetadata& metadata = model.metadata;
+  if (config.hysteresis.theta_low) metadata.theta_low = *config.hysteresis.theta_low;
+  if (config.hysteresis.theta_high) metadata.theta_high = *config.hysteresis.theta_high;
+  if (metadata.theta_low > metadata.theta_high) {
+    throw ConfigError(config.file + ": hysteresis: theta_low " + std::to_string(metadata.theta_low) +
+                      " exceeds theta_high " + std::to_string(metadata.theta_high) + " (with the model's values)");
+  }
+  if (config.hysteresis.signal == "value") metadata.signal = models::HysteresisSignal::value;
+  if (config.hysteresis.signal == "margin") metadata.signal = models::HysteresisSignal::margin;
+  model_id = metadata.name + " sha256:" + hash.substr(0, 16);
+  return model;
+}
+
+/// The config's cameras in the model's view order; every model view needs one, and no other is allowed.
+std::vector<CameraConfig> cameras_in_model_order(const DaemonConfig& config, const models::Model& model) {
+  const std::vector<std::string>& views = model.metadata.architecture.views;
+  std::vector<CameraConfig> ordered;
+  for (const std::string& view : views) {
+    const auto camera = std::find_if(config.cameras.begin(), config.cameras.end(),
+                                     [&](const CameraConfig& entry) { return entry.view == view; });
+    if (camera == config.cameras.end()) {
+      throw ConfigError(config.file + ": cameras." + view + ": missing, and the model " + config.model.path +
+                        " needs this view");
+    }
+    ordered.push_back(*camera);
+  }
+  for (const CameraConfig& camera : config.cameras) {
+    if (std::find(views.begin(), views.end(), camera.view) == views.end()) {
+      throw ConfigError(config.file + ": cameras." + camera.view + ": the model " + config.model.path +
+                        " has no such view");
+    }
+  }
+  if (ordered.size() > kViewCount) throw ConfigError(config.model.path + ": more than four views");
+  return ordered;
+}
+
+}  // namespace
+
+struct Daemon::Parts {
+  DaemonConfig config;
+  DaemonOptions options;
+  std::string model_id;
+  models::Model model;
+  std::unique_ptr<models::Monitor> monitor;
+
+  std::vector<std::unique_ptr<hal::CameraSource>> cameras;  // model view order
+  std::vector<hal::ImageDirectorySource*> lockstep_cameras;
+  std::vector<std::unique_ptr<hal::CameraThread>> camera_threads;
+
+  std::unique_ptr<hal::EgoStateDecoder> ego;
+  std::unique_ptr<hal::CanReceiver> can_receiver;
+  std::unique_ptr<hal::CandumpReplay> can_replay;
+  std::thread can_thread;
+  std::atomic<bool> can_replay_stop{false};
+
+  std::unique_ptr<hal::SocketCan> can_output;
+  std::unique_ptr<DdsPublisher> dds;
+  std::unique_ptr<ReportPublisher> publisher;
+  std::thread publisher_thread;
+  std::atomic<bool> publisher_stop{false};
+
+  std::unique_ptr<SensorInputs> inputs;
+  std::unique_ptr<MonitorTick> monitor_tick;
+  std::unique_ptr<rt::PeriodicTask> task;
+  std::unique_ptr<rt::Watchdog> watchdog;
+  rt::Heartbeat* tick_heartbeat = nullptr;
+  rt::Heartbeat* publisher_heartbeat = nullptr;
+  std::int64_t last_keep_alive_ns = 0;
+  std::int64_t keep_alive_interval_ns = 0;  // 0: systemd's watchdog is off
+
+  std::uint64_t last_deadline_misses = 0;
+  std::uint64_t last_tick = 0;
+  std::atomic<std::uint64_t> dropped_reports{0};
+  std::int64_t lockstep_start_ns = 0;
+  bool started = false;
+
+  void open_cameras();
+  void open_can();
+  void open_outputs();
+  HealthReport health(const TickReport& last) const;
+};
+
+void Daemon::Parts::open_cameras() {
+  const std::vector<CameraConfig> ordered = cameras_in_model_order(config, model);
+  for (const CameraConfig& camera : ordered) {
+    if (is_replay(camera.source)) {
+      auto source =
+          std::make_unique<hal::ImageDirectorySource>(replay_path(camera.source), camera.width, camera.height);
+      source->pace_at(camera.frames_per_second);
+      lockstep_cameras.push_back(source.get());
+      cameras.push_back(std::move(source));
+    } else {
+      if (options.lockstep) {
+        throw ConfigError(config.file + ": cameras." + camera.view + ": lockstep replay needs \"replay:<folder>\"");
+      }
+      hal::VideoCaptureOptions capture;
+      capture.device = camera.source;
+      capture.width = camera.width;
+      capture.height = camera.height;
+      capture.frames_per_second = camera.frames_per_second;
+      cameras.push_back(std::make_unique<hal::VideoCaptureSource>(capture));
+    }
+  }
+  models::MonitorConfig monitor_config;
+  for (const CameraConfig& camera : ordered) monitor_config.camera_sizes.push_back({camera.width, camera.height});
+  const int side = model.metadata.architecture.image_size;
+  const bool all_model_size = std::all_of(ordered.begin(), ordered.end(), [&](const CameraConfig& camera) {
+    return camera.width == side && camera.height == side;
+  });
+  if (all_model_size) monitor_config.camera_sizes.clear();  // no resizing needed
+  monitor = std::make_unique<models::Monitor>(model, monitor_config);
+}
+
+void Daemon::Parts::open_can() {
+  const hal::DbcDatabase database = hal::load_dbc(config.can.dbc);
+  try {
+    ego = std::make_unique<hal::EgoStateDecoder>(database, config.can.ego);
+  } catch (const hal::DbcError& error) {
+    throw ConfigError(config.file + ": can.ego (with " + config.can.dbc + "): " + error.what());
+  }
+  if (is_replay(config.can.interface)) {
+    can_replay = std::make_unique<hal::CandumpReplay>(replay_path(config.can.interface),
+                                                      [this](const hal::CanFrame& frame) { ego->on_frame(frame); });
+  } else {
+    if (options.lockstep) throw ConfigError(config.file + ": can.interface: lockstep replay needs \"replay:<log>\"");
+    hal::CanReceiverOptions receiver;
+    receiver.socket = {config.can.interface, ego->filters(), true, true};
+    can_receiver =
+        std::make_unique<hal::CanReceiver>(receiver, [this](const hal::CanFrame& frame) { ego->on_frame(frame); });
+  }
+}
+
+void Daemon::Parts::open_outputs() {
+  if (options.publish_can && config.can_output.enabled) {
+    std::string interface = config.can_output.interface;
+    if (interface.empty() && !is_replay(config.can.interface)) interface = config.can.interface;
+    if (interface.empty()) {
+      log(LogLevel::info, "CAN output off: the CAN input is a replay and can_output.interface is empty");
+    } else {
+      can_output = std::make_unique<hal::SocketCan>(hal::SocketCanOptions{interface, {}, false, false});
+    }
+  }
+  if (options.publish_dds) {
+    DdsSettings settings;
+    settings.domain = config.dds.domain;
+    settings.risk_topic = config.dds.risk_topic;
+    settings.health_topic = config.dds.health_topic;
+    settings.cyclonedds_config = config.dds.cyclonedds_config;
+    settings.risk_deadline_ns = config.tick.period_ns * 3 / 2;
+    settings.risk_lease_ns = config.tick.period_ns * 3;
+    dds = std::make_unique<DdsPublisher>(settings);
+  }
+  PublisherOutputs outputs;
+  outputs.dds = dds.get();
+  outputs.can = can_output.get();
+  outputs.can_id = config.can_output.id;
+  outputs.can_data_id = config.can_output.data_id;
+  outputs.can_send_timeout_ns = config.can_output.send_timeout_ns;
+  outputs.on_report = options.on_report;
+  publisher = std::make_unique<ReportPublisher>(outputs, config.tick.period_ns,
+                                                [this](const TickReport& last) { return health(last); });
+}
+
+HealthReport Daemon::Parts::health(const TickReport& last) const {
+  HealthReport report;
+  report.stamp_ns = realtime_now_ns();
+  const rt::PeriodicTaskCounters counters = task->counters();
+  report.ticks = counters.ticks;
+  report.deadline_misses = counters.deadline_misses;
+  report.overruns = counters.overruns;
+  const rt::LatencySummary compute = task->compute_time().summary();
+  report.latency_median_ms = static_cast<float>(compute.median_ns) / 1e6F;
+  report.latency_p99_ms = static_cast<float>(compute.p99_ns) / 1e6F;
+  report.latency_max_ms = static_cast<float>(compute.max_ns) / 1e6F;
+  report.camera_age_ms = last.camera_age_ms;
+  report.camera_faults = last.camera_faults;
+  report.ego_age_ms = last.ego_age_ms;
+  report.fault_flags = last.faults;
+  if (can_receiver) {
+    const hal::CanBusHealth& bus = can_receiver->health();
+    report.can_frames = bus.frames.load(std::memory_order_relaxed);
+    report.can_error_frames = bus.error_frames.load(std::memory_order_relaxed);
+    report.can_bus_off_events = bus.bus_off_events.load(std::memory_order_relaxed);
+    report.can_dropped_frames = bus.dropped_frames.load(std::memory_order_relaxed);
+    report.can_reconnects = bus.reconnects.load(std::memory_order_relaxed);
+  }
+  report.watchdog_tripped = watchdog != nullptr && watchdog->any_stalled();
+  report.model_id = model_id;
+  report.engine = "cpu";
+  return report;
+}
+
+Daemon::Daemon(const DaemonConfig& config, DaemonOptions options) : parts_(std::make_unique<Parts>()) {
+  Parts& parts = *parts_;
+  parts.config = config;
+  parts.options = std::move(options);
+  set_log_level(log_level_named(config.logging.level));
+  if (config.model.engine == "cuda") {
+    throw ConfigError(config.file +
+                      ": model.engine = \"cuda\": this build has no CUDA engine; use \"cpu\" or \"auto\"");
+  }
+  parts.model = load_checked_model(config, parts.model_id);
+  parts.open_cameras();
+  parts.open_can();
+  parts.open_outputs();
+
+  SensorSources sources;
+  for (auto& camera : parts.cameras) sources.cameras.push_back(&camera->frames());
+  sources.ego = &parts.ego->state();
+  sources.can_bus = parts.can_receiver ? &parts.can_receiver->health() : nullptr;
+  parts.inputs = std::make_unique<SensorInputs>(sources, config.camera_health, config.can.timeout_ns);
+  parts.monitor_tick = std::make_unique<MonitorTick>(*parts.monitor, *parts.inputs);
+  parts.task = std::make_unique<rt::PeriodicTask>(rt::PeriodicTaskConfig{config.tick.period_ns, config.tick.budget_ns});
+  if (parts.can_replay) parts.lockstep_start_ns = parts.can_replay->first_log_time_ns();
+  if (config.model.engine == "auto")
+    log(LogLevel::info, "engine auto: this build has no CUDA engine, using the CPU engine");
+  log(LogLevel::info, "model " + parts.model_id + ", " + std::to_string(parts.cameras.size()) + " cameras, CAN " +
+                          config.can.interface);
+}
+
+Daemon::~Daemon() {
+  try {
+    stop();
+  } catch (...) {  // a destructor must not throw; stop() logs what failed
+  }
+}
+
+void Daemon::request_stop() noexcept {
+  stop_requested_.store(true, std::memory_order_relaxed);
+  if (parts_->task) parts_->task->request_stop();
+}
+
+void Daemon::start() {
+  Parts& parts = *parts_;
+  // Warm-up: the first DDS writes allocate; they happen here, not on the tick.
+  TickReport starting;
+  starting.stamp_ns = realtime_now_ns();
+  starting.faults = kFaultNotRunning;
+  starting.margin = starting.value = std::numeric_limits<float>::quiet_NaN();
+  parts.publisher->publish(starting);
+  parts.publisher->publish_health();
+
+  const bool watchdog_systemd = parts.config.watchdog.systemd && !parts.options.lockstep;
+  std::uint64_t watchdog_usec = 0;
+  if (watchdog_systemd && sd_watchdog_enabled(0, &watchdog_usec) > 0) {
+    parts.keep_alive_interval_ns = static_cast<std::int64_t>(watchdog_usec) * 1000 / 3;  // three pings a period
+  }
+  parts.watchdog = std::make_unique<rt::Watchdog>(
+      rt::WatchdogConfig{},
+      [this](std::string_view task, rt::WatchdogEvent event) {
+        const bool stalled = event == rt::WatchdogEvent::stalled;
+        if (task == "tick") parts_->publisher->set_tick_stalled(stalled);
+        log(stalled ? LogLevel::error : LogLevel::warning,
+            std::string("watchdog: the ") + std::string(task) + (stalled ? " thread has stalled" : " thread is back"));
+      },
+      [this] {
+        Parts& p = *parts_;
+        if (p.keep_alive_interval_ns == 0) return;
+        const std::int64_t now = rt::monotonic_now_ns();
+        if (now - p.last_keep_alive_ns < p.keep_alive_interval_ns) return;
+        sd_notify(0, "WATCHDOG=1");
+        p.last_keep_alive_ns = now;
+      });
+  // Lockstep runs as fast as it can: no tick deadline to watch.
+  const std::int64_t tick_timeout = parts.options.lockstep ? 3'600'000'000'000 : parts.config.watchdog.stall_after_ns;
+  parts.tick_heartbeat = &parts.watchdog->register_task("tick", tick_timeout);
+  parts.publisher_heartbeat = &parts.watchdog->register_task("publisher", kPublisherStallNs);
+
+  if (!parts.options.lockstep) {
+    for (auto& camera : parts.cameras) parts.camera_threads.push_back(std::make_unique<hal::CameraThread>(*camera));
+    if (parts.can_receiver) {
+      parts.can_thread = std::thread([&parts] { parts.can_receiver->run(); });
+    } else {
+      parts.can_thread = std::thread([&parts] { parts.can_replay->run(parts.can_replay_stop); });
+    }
+  }
+  parts.publisher_thread = std::thread([this] {
+    parts_->publisher->run(parts_->publisher_stop, parts_->publisher_heartbeat, [this] {
+      if (reopen_log_requested_.exchange(false, std::memory_order_relaxed)) reopen_log();
+    });
+  });
+  parts.tick_heartbeat->beat();
+  parts.watchdog->start();
+  parts.started = true;
+}
+
+void Daemon::tick(const rt::Tick& tick, std::int64_t sensor_now_ns) noexcept {
+  Parts& parts = *parts_;
+  parts.tick_heartbeat->beat();
+  if (parts.options.inject_tick_stall_at != 0 && tick.index == parts.options.inject_tick_stall_at) {
+    rt::sleep_until_ns(rt::monotonic_now_ns() + parts.config.watchdog.stall_after_ns * 2);  // fault injection
+  }
+  const std::int64_t deadline = parts.options.lockstep ? 0 : tick.budget_end_ns;
+  TickReport report = parts.monitor_tick->run(tick.index, sensor_now_ns, deadline);
+  report.stamp_ns = realtime_now_ns();
+  report.latency_us =
+      static_cast<std::uint32_t>(std::max<std::int64_t>(0, rt::monotonic_now_ns() - tick.start_ns) / 1000);
+  const std::uint64_t misses = parts.task->counters().deadline_misses;
+  report.deadline_misses = misses;
+  report.deadline_missed = misses != parts.last_deadline_misses;
+  parts.last_deadline_misses = misses;
+  parts.last_tick = tick.index;
+  if (!parts.publisher->ring().try_push(report)) parts.dropped_reports.fetch_add(1, std::memory_order_relaxed);
+  parts.tick_heartbeat->beat();
+}
+
+std::int64_t Daemon::lockstep_time_ns(std::uint64_t frame) const noexcept {
+  const double fps = parts_->config.cameras.empty() ? 10.0 : parts_->config.cameras.front().frames_per_second;
+  return parts_->lockstep_start_ns + static_cast<std::int64_t>(std::llround(static_cast<double>(frame) * 1e9 / fps));
+}
+
+bool Daemon::step_sources(std::uint64_t frame) {
+  Parts& parts = *parts_;
+  const std::int64_t time = lockstep_time_ns(frame);
+  for (hal::ImageDirectorySource* camera : parts.lockstep_cameras) {
+    if (!camera->next(time)) return false;
+  }
+  parts.can_replay->advance_to(time);
+  return true;
+}
+
+std::uint64_t Daemon::run_lockstep() {
+  start();
+  std::uint64_t frame = 0;
+  for (; !stop_requested_.load(std::memory_order_relaxed) && step_sources(frame); ++frame) {
+    // Lockstep hands over every report: wait for room rather than drop one.
+    while (parts_->publisher->ring().size_approx() >= ReportPublisher::Ring::capacity()) {
+      rt::sleep_until_ns(rt::monotonic_now_ns() + 200'000);
+    }
+    rt::Tick lockstep_tick;
+    lockstep_tick.index = frame;
+    lockstep_tick.start_ns = rt::monotonic_now_ns();
+    lockstep_tick.release_ns = lockstep_tick.start_ns;
+    tick(lockstep_tick, lockstep_time_ns(frame));
+  }
+  stop();
+  return frame;
+}
+
+int Daemon::run() {
+  Parts& parts = *parts_;
+  start();
+  rt::setup::ProcessSetupConfig process;
+  process.lock_memory = parts.config.realtime.lock_memory;
+  process.heap_reserve_bytes = parts.config.realtime.heap_reserve_bytes;
+  std::vector<rt::setup::SetupStep> steps = rt::setup::prepare_process(process);
+  rt::setup::ThreadSetupConfig thread;
+  thread.fifo_priority = parts.config.realtime.tick_priority;
+  if (parts.config.realtime.tick_cpu >= 0) thread.cpus = {parts.config.realtime.tick_cpu};
+  for (rt::setup::SetupStep& step : rt::setup::configure_current_thread(thread)) steps.push_back(std::move(step));
+  bool all_ok = true;
+  for (const rt::setup::SetupStep& step : steps) {
+    if (step.ok) continue;
+    all_ok = false;
+    log(parts.config.realtime.require ? LogLevel::error : LogLevel::warning, step.name + ": " + step.detail);
+  }
+  if (!all_ok && parts.config.realtime.require) {
+    log(LogLevel::error, "realtime.require = true in " + parts.config.file + ": stopping");
+    stop();
+    return 3;
+  }
+  sd_notify(0, "READY=1\nSTATUS=monitoring");
+  log(LogLevel::info, "ready: " + std::to_string(parts.config.tick.period_ns / 1'000'000) + " ms period, " +
+                          std::to_string(parts.config.tick.budget_ns / 1'000'000) + " ms budget");
+  if (!stop_requested_.load(std::memory_order_relaxed)) {
+    parts.task->run([this](const rt::Tick& tick) noexcept { this->tick(tick, tick.start_ns); });
+  }
+  sd_notify(0, "STOPPING=1");
+  stop();
+  const rt::PeriodicTaskCounters counters = parts.task->counters();
+  log(LogLevel::info, "stopped after " + std::to_string(counters.ticks) + " ticks, " +
+                          std::to_string(counters.deadline_misses) + " deadline misses, " +
+                          std::to_string(counters.overruns) + " overruns");
+  return 0;
+}
+
+void Daemon::stop() {
+  Parts& parts = *parts_;
+  if (!parts.started) return;
+  parts.started = false;
+  if (parts.watchdog) parts.watchdog->stop();
+  for (auto& thread : parts.camera_threads) thread->stop();
+  parts.camera_threads.clear();
+  if (parts.can_receiver) parts.can_receiver->request_stop();
+  parts.can_replay_stop.store(true, std::memory_order_relaxed);
+  if (parts.can_thread.joinable()) parts.can_thread.join();
+  parts.publisher_stop.store(true, std::memory_order_relaxed);
+  if (parts.publisher_thread.joinable()) parts.publisher_thread.join();
+  // The last word: nobody should read the last SAFE as current once lsred is gone.
+  TickReport stopping;
+  stopping.stamp_ns = realtime_now_ns();
+  stopping.tick = parts.last_tick + 1;
+  stopping.faults = kFaultNotRunning;
+  stopping.margin = stopping.value = std::numeric_limits<float>::quiet_NaN();
+  parts.publisher->publish(stopping);
+}
+
+const rt::PeriodicTask& Daemon::task() const noexcept { return *parts_->task; }
+std::uint64_t Daemon::reports_published() const noexcept {
+  return parts_->publisher->counters().reports.load(std::memory_order_relaxed);
+}
+std::uint64_t Daemon::reports_dropped() const noexcept {
+  return parts_->dropped_reports.load(std::memory_order_relaxed);
+}
+
+}  // namespace lsre::daemon

@@ -1,0 +1,209 @@
+// The daemon's real wiring in lockstep, in this process: replay sources
+// (image folders, a candump log), Monitor, the publisher thread with DDS on
+// loopback. Its reports equal Monitor run directly on the clip, bit for bit;
+// its tick allocates nothing over 1000 ticks; broken inputs give FAULT with
+// their reason; bad files stop start-up naming the file.
+#include "lsre/daemon/daemon.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "allocation_counter.hpp"
+#include "lsre/daemon/config_error.hpp"
+#include "lsre/daemon/daemon_config.hpp"
+#include "lsre/daemon/fault_flags.hpp"
+#include "lsre/hal/candump_replay.hpp"
+#include "lsre/hal/dbc.hpp"
+#include "lsre/hal/ego_state.hpp"
+#include "lsre/models/model_file.hpp"
+#include "lsre/models/monitor.hpp"
+#include "test_clip.hpp"
+
+namespace lsre::daemon {
+namespace {
+
+std::uint32_t test_domain(std::uint32_t offset) {
+  return 150 + (static_cast<std::uint32_t>(getpid()) % 15) * 5 + offset;
+}
+
+class DaemonLockstep : public ::testing::Test {
+ protected:
+  void prepare(const test::TestClipOptions& clip_options, const std::string& extra = "", bool dds = false) {
+    folder_ = test::fresh_test_folder(::testing::UnitTest::GetInstance()->current_test_info()->name());
+    clip_ = folder_ + "/clip";
+    model_ = folder_ + "/model.safetensors";
+    test::write_test_clip(clip_, clip_options);
+    test::write_test_model(model_);
+    test::write_test_config(folder_ + "/lsred.toml", clip_, model_, extra, test_domain(0));
+    config_ = load_daemon_config(folder_ + "/lsred.toml");
+    options_.lockstep = true;
+    options_.publish_dds = dds;
+    options_.on_report = [this](const TickReport& report) {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      reports_.push_back(report);
+    };
+  }
+  void TearDown() override { std::filesystem::remove_all(folder_); }
+
+  /// The reports of ticks (not the start-up and stopping ones).
+  std::vector<TickReport> tick_reports() {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<TickReport> ticks;
+    for (const TickReport& report : reports_) {
+      if ((report.faults & kFaultNotRunning) == 0) ticks.push_back(report);
+    }
+    return ticks;
+  }
+
+  std::string folder_, clip_, model_;
+  DaemonConfig config_;
+  DaemonOptions options_;
+  std::mutex mutex_;
+  std::vector<TickReport> reports_;
+};
+
+TEST_F(DaemonLockstep, ReportsEqualMonitorRunDirectlyOnTheClipBitForBit) {
+  prepare({.frames = 30});
+  Daemon daemon(config_, options_);
+  EXPECT_EQ(daemon.run_lockstep(), 30U);
+  const std::vector<TickReport> reports = tick_reports();
+  ASSERT_EQ(reports.size(), 30U);
+
+  // Monitor by hand: the same images and ego frames, no daemon.
+  models::Monitor monitor(models::load_model(model_));
+  const hal::DbcDatabase database = hal::load_dbc(LSRE_CONFIG_DIR "/ego.dbc");
+  hal::EgoStateDecoder ego(database, hal::default_ego_mapping());
+  hal::CandumpReplay can(clip_ + "/can.log", [&](const hal::CanFrame& frame) { ego.on_frame(frame); });
+  const char* views[] = {"front", "left", "right", "rear"};
+  for (int frame = 0; frame < 30; ++frame) {
+    SCOPED_TRACE(frame);
+    can.advance_to(can.first_log_time_ns() + frame * 100'000'000LL);
+    std::vector<cv::Mat> images;
+    std::vector<const std::uint8_t*> pointers;
+    for (const char* view : views) {
+      char name[16];
+      std::snprintf(name, sizeof(name), "%06d.png", frame);
+      cv::Mat rgb;
+      cv::cvtColor(cv::imread(clip_ + "/cam/" + view + "/" + name), rgb, cv::COLOR_BGR2RGB);
+      images.push_back(rgb);
+      pointers.push_back(images.back().data);
+    }
+    const hal::EgoState state = ego.state().load();
+    const float ego_values[4] = {static_cast<float>(state.values[0]), static_cast<float>(state.values[1]),
+                                 static_cast<float>(state.values[2]), static_cast<float>(state.values[3])};
+    const float action[2] = {static_cast<float>(state.values[4]), static_cast<float>(state.values[5])};
+    models::Observation observation;
+    observation.views = pointers;
+    observation.ego = ego_values;
+    observation.action = action;
+    const models::RiskReport expected = monitor.step(observation);
+    const TickReport& got = reports[static_cast<std::size_t>(frame)];
+    EXPECT_EQ(got.tick, static_cast<std::uint64_t>(frame));
+    EXPECT_EQ(got.faults, 0U);
+    EXPECT_EQ(std::memcmp(&got.margin, &expected.margin, sizeof(float)), 0) << got.margin << " vs " << expected.margin;
+    EXPECT_EQ(std::memcmp(&got.value, &expected.value, sizeof(float)), 0) << got.value << " vs " << expected.value;
+    EXPECT_EQ(std::memcmp(&got.risk, &expected.risk, sizeof(float)), 0);
+    EXPECT_EQ(got.state, expected.state);
+    EXPECT_EQ(got.rollout_steps, expected.steps);
+    EXPECT_FALSE(got.rollout_cut_short);
+  }
+}
+
+TEST_F(DaemonLockstep, TheTickAllocatesNothingOver1000TicksOfTheRealWiring) {
+  prepare({.frames = 1000}, "", /*dds=*/true);
+  Daemon daemon(config_, options_);
+  daemon.start();
+  std::uint64_t allocations = 0;
+  std::uint64_t ticks = 0;
+  for (std::uint64_t frame = 0; daemon.step_sources(frame); ++frame) {  // decoding images allocates: not counted
+    rt::Tick tick;
+    tick.index = frame;
+    tick.start_ns = rt::monotonic_now_ns();
+    const test::AllocationCounter counter;
+    daemon.tick(tick, daemon.lockstep_time_ns(frame));
+    allocations += counter.allocations_on_this_thread();
+    ++ticks;
+    // Leave the publisher time to drain the ring, as 100 ms periods would.
+    while (daemon.reports_published() + 8 < ticks + 1) std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  daemon.stop();
+  EXPECT_EQ(ticks, 1000U);
+  EXPECT_EQ(allocations, 0U) << "the tick allocated";
+  EXPECT_EQ(daemon.reports_dropped(), 0U);
+  const std::vector<TickReport> reports = tick_reports();
+  ASSERT_EQ(reports.size(), 1000U);
+  EXPECT_TRUE(std::all_of(reports.begin(), reports.end(), [](const TickReport& r) { return r.faults == 0; }))
+      << "every tick ran the model on sound inputs";
+}
+
+TEST_F(DaemonLockstep, AFrozenCameraIsAFaultWithItsReason) {
+  prepare({.frames = 20, .frozen_from = 5});
+  Daemon daemon(config_, options_);
+  daemon.run_lockstep();
+  const std::vector<TickReport> reports = tick_reports();
+  ASSERT_EQ(reports.size(), 20U);
+  EXPECT_EQ(reports[4].faults, 0U);
+  // Frames 5.. repeat frame 5: the fifth identical frame in a row is frozen.
+  const TickReport& frozen = reports[10];
+  EXPECT_EQ(frozen.state, models::RiskState::fault);
+  EXPECT_EQ(frozen.faults, kFaultCameraFront | kFaultCameraFrozen);
+  EXPECT_EQ(frozen.camera_faults[0], hal::kCameraFrozen);
+  EXPECT_TRUE(std::isnan(frozen.margin)) << "no assessment on a broken input";
+}
+
+TEST_F(DaemonLockstep, CanSilenceIsAnEgoStaleFaultNeverSafe) {
+  prepare({.frames = 20, .can_seconds = 0.5});
+  Daemon daemon(config_, options_);
+  daemon.run_lockstep();
+  const std::vector<TickReport> reports = tick_reports();
+  ASSERT_EQ(reports.size(), 20U);
+  EXPECT_EQ(reports[5].faults, 0U) << "at 0.5 s the last CAN frames are fresh";
+  for (std::size_t frame = 8; frame < 20; ++frame) {  // beyond 0.5 s + the 200 ms timeout
+    EXPECT_EQ(reports[frame].state, models::RiskState::fault) << frame;
+    EXPECT_EQ(reports[frame].faults, kFaultEgoStale) << frame;
+    EXPECT_GT(reports[frame].ego_age_ms, 200.0F);
+  }
+}
+
+TEST_F(DaemonLockstep, ACorruptModelOrAWrongChecksumStopsStartUpNamingTheFile) {
+  prepare({.frames = 2});
+  {
+    std::fstream file(model_, std::ios::in | std::ios::out | std::ios::binary);
+    file.seekp(3);
+    file.put('\x7f');  // the header length now points past the end
+  }
+  try {
+    Daemon daemon(config_, options_);
+    FAIL() << "started with a corrupt model";
+  } catch (const std::exception& error) {
+    EXPECT_NE(std::string(error.what()).find(model_), std::string::npos) << error.what();
+  }
+  config_.model.sha256 = std::string(64, 'a');
+  try {
+    Daemon daemon(config_, options_);
+    FAIL() << "started with a model whose SHA-256 does not match";
+  } catch (const ConfigError& error) {
+    EXPECT_NE(std::string(error.what()).find("SHA-256 is"), std::string::npos) << error.what();
+  }
+}
+
+TEST_F(DaemonLockstep, EveryModelViewNeedsACamera) {
+  prepare({.frames = 2});
+  config_.cameras.pop_back();
+  try {
+    Daemon daemon(config_, options_);
+    FAIL();
+  } catch (const ConfigError& error) {
+    EXPECT_NE(std::string(error.what()).find("cameras.rear: missing"), std::string::npos) << error.what();
+  }
+}
+
+}  // namespace
+}  // namespace lsre::daemon
