@@ -130,3 +130,11 @@ target_link_libraries(daemon_wiring_tests PRIVATE lsre::daemon lsre_daemon_test_
   GTest::gtest_main lsre::project_flags)
 target_compile_definitions(daemon_wiring_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 gtest_discover_tests(daemon_wiring_tests PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
+
+add_executable(lsred_process_tests daemon/lsred_process_test.cpp)
+target_link_libraries(lsred_process_tests PRIVATE lsre::daemon_dds lsre_daemon_test_clip GTest::gtest_main
+  lsre::project_flags)
+target_compile_definitions(lsred_process_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config"
+  LSRE_LSRED="$<TARGET_FILE:lsred>")
+add_dependencies(lsred_process_tests lsred)
+gtest_discover_tests(lsred_process_tests PROPERTIES LABELS "daemon;process" DISCOVERY_TIMEOUT 60)

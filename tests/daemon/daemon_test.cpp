@@ -29,10 +29,6 @@
 namespace lsre::daemon {
 namespace {
 
-std::uint32_t test_domain(std::uint32_t offset) {
-  return 150 + (static_cast<std::uint32_t>(getpid()) % 15) * 5 + offset;
-}
-
 class DaemonLockstep : public ::testing::Test {
  protected:
   void prepare(const test::TestClipOptions& clip_options, const std::string& extra = "", bool dds = false) {
@@ -41,7 +37,7 @@ class DaemonLockstep : public ::testing::Test {
     model_ = folder_ + "/model.safetensors";
     test::write_test_clip(clip_, clip_options);
     test::write_test_model(model_);
-    test::write_test_config(folder_ + "/lsred.toml", clip_, model_, extra, test_domain(0));
+    test::write_test_config(folder_ + "/lsred.toml", clip_, model_, extra, test::test_dds_domain(60, 40));
     config_ = load_daemon_config(folder_ + "/lsred.toml");
     options_.lockstep = true;
     options_.publish_dds = dds;

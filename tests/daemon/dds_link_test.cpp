@@ -18,8 +18,8 @@ using std::chrono::seconds;
 
 DdsSettings settings_for_test(std::uint32_t domain_offset) {
   DdsSettings settings;
-  // Unique per test and per process, so parallel test runs do not meet.
-  settings.domain = 100 + (static_cast<std::uint32_t>(getpid()) % 20) * 6 + domain_offset;
+  // Unique per test and per process (domains 0..59), so parallel test runs do not meet.
+  settings.domain = (static_cast<std::uint32_t>(getpid()) % 15) * 4 + domain_offset;
   settings.cyclonedds_config = "file://" LSRE_CONFIG_DIR "/cyclonedds.xml";
   return settings;
 }

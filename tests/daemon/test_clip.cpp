@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <opencv2/imgcodecs.hpp>
 
 #include "lsre/hal/candump_log.hpp"
@@ -106,6 +107,12 @@ std::string fresh_test_folder(const std::string& name) {
   std::filesystem::remove_all(folder);
   std::filesystem::create_directories(folder);
   return folder;
+}
+
+std::uint32_t test_dds_domain(std::uint32_t first, std::uint32_t count) {
+  const std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  const std::size_t mix = std::hash<std::string>{}(name) ^ (static_cast<std::size_t>(getpid()) * 2654435761U);
+  return first + static_cast<std::uint32_t>(mix % count);
 }
 
 }  // namespace lsre::test

@@ -31,4 +31,9 @@ void write_test_config(const std::string& path, const std::string& clip, const s
 /// A fresh folder under the test temp dir, unique to this process and test.
 std::string fresh_test_folder(const std::string& name);
 
+/// A DDS domain in [first, first + count) from this process and test, so
+/// that tests running side by side (ctest -j) do not hear each other. Each
+/// test binary uses a range of its own.
+std::uint32_t test_dds_domain(std::uint32_t first, std::uint32_t count);
+
 }  // namespace lsre::test

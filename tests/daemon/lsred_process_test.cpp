@@ -1,0 +1,250 @@
+// lsred as a process, watched from this one as a DDS subscriber would watch
+// it (Cyclone DDS on loopback, each test its own domain): reports every
+// period, SIGSTOP seen as a missed deadline and lost liveliness, a stalled
+// tick published as FAULT by the watchdog, a stalled camera and a tick over
+// budget, a clean SIGTERM with a final report, and start-up refusals.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "lsre/daemon/dds_link.hpp"
+#include "lsre/daemon/fault_flags.hpp"
+#include "lsre/hal/camera_health.hpp"
+#include "test_clip.hpp"
+
+extern char** environ;
+
+namespace lsre::daemon {
+namespace {
+
+using std::chrono::milliseconds;
+using std::chrono::seconds;
+
+/// lsred started with posix_spawn; stderr goes to a file the test can read.
+class LsredProcess {
+ public:
+  LsredProcess(const std::vector<std::string>& arguments, const std::string& log_path) : log_path_(log_path) {
+    std::vector<std::string> all = {LSRE_LSRED};
+    all.insert(all.end(), arguments.begin(), arguments.end());
+    std::vector<char*> argv;
+    for (std::string& argument : all) argv.push_back(argument.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+    EXPECT_EQ(posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), environ), 0);
+    posix_spawn_file_actions_destroy(&actions);
+  }
+  ~LsredProcess() {
+    if (pid_ > 0 && !exited_) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+    }
+  }
+  void signal(int number) const { kill(pid_, number); }
+  /// The exit code, or -1 when it has not exited within `timeout`.
+  int wait_for_exit(std::chrono::milliseconds timeout) {
+    const auto give_up = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < give_up) {
+      int status = 0;
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        exited_ = true;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      }
+      std::this_thread::sleep_for(milliseconds(10));
+    }
+    return -1;
+  }
+  [[nodiscard]] std::string log() const {
+    std::ifstream file(log_path_);
+    std::stringstream text;
+    text << file.rdbuf();
+    return text.str();
+  }
+
+ private:
+  pid_t pid_ = 0;
+  bool exited_ = false;
+  std::string log_path_;
+};
+
+class LsredProcessTest : public ::testing::Test {
+ protected:
+  /// A clip, a model and a config replaying them in real time on a domain of this test's own.
+  void prepare(const test::TestClipOptions& clip, const std::string& extra = "") {
+    folder_ = test::fresh_test_folder(::testing::UnitTest::GetInstance()->current_test_info()->name());
+    test::write_test_clip(folder_ + "/clip", clip);
+    test::write_test_model(folder_ + "/model.safetensors");
+    settings_.domain = test::test_dds_domain(100, 130);
+    settings_.cyclonedds_config = "file://" LSRE_CONFIG_DIR "/cyclonedds.xml";
+    test::write_test_config(folder_ + "/lsred.toml", folder_ + "/clip", folder_ + "/model.safetensors", extra,
+                            settings_.domain);
+  }
+  void TearDown() override { std::filesystem::remove_all(folder_); }
+
+  std::unique_ptr<LsredProcess> start(std::vector<std::string> extra_arguments = {}) {
+    std::vector<std::string> arguments = {"--config", folder_ + "/lsred.toml"};
+    arguments.insert(arguments.end(), extra_arguments.begin(), extra_arguments.end());
+    return std::make_unique<LsredProcess>(arguments, folder_ + "/lsred.log");
+  }
+
+  /// Reports until `predicate` holds for one, or `timeout`; returns that report.
+  template <typename Predicate>
+  std::optional<TickReport> wait_for(DdsSubscriber& subscriber, Predicate predicate, std::chrono::seconds timeout) {
+    const auto give_up = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < give_up) {
+      const std::optional<TickReport> report = subscriber.next_report(milliseconds(200));
+      if (report && predicate(*report)) return report;
+    }
+    return std::nullopt;
+  }
+
+  std::string folder_;
+  DdsSettings settings_;
+};
+
+TEST_F(LsredProcessTest, PublishesEveryPeriodAndStopsCleanlyOnSigtermWithAFinalReport) {
+  prepare({.frames = 100});
+  DdsSubscriber subscriber(settings_);
+  auto lsred = start();
+  std::vector<TickReport> reports;
+  const auto give_up = std::chrono::steady_clock::now() + seconds(20);
+  while (reports.size() < 15 && std::chrono::steady_clock::now() < give_up) {
+    const std::optional<TickReport> report = subscriber.next_report(milliseconds(500));
+    if (report && (report->faults & kFaultNotRunning) == 0) reports.push_back(*report);
+  }
+  ASSERT_EQ(reports.size(), 15U) << lsred->log();
+  std::size_t assessed = 0;
+  for (std::size_t i = 1; i < reports.size(); ++i) {
+    EXPECT_GT(reports[i].tick, reports[i - 1].tick);
+    EXPECT_NEAR(static_cast<double>(reports[i].stamp_ns - reports[i - 1].stamp_ns) / 1e6,
+                100.0 * static_cast<double>(reports[i].tick - reports[i - 1].tick), 60.0)
+        << "one report per 100 ms period";
+    if (reports[i].state != models::RiskState::fault) ++assessed;
+  }
+  EXPECT_GE(assessed, 12U) << "the replayed inputs are sound: the model assesses them";
+  const std::optional<HealthReport> health = subscriber.next_health(seconds(3));
+  ASSERT_TRUE(health.has_value());
+  EXPECT_NE(health->model_id.find("lsre-v1 sha256:"), std::string::npos);
+  EXPECT_EQ(health->engine, "cpu");
+  EXPECT_GT(health->ticks, 0U);
+
+  const auto stop_sent = std::chrono::steady_clock::now();
+  lsred->signal(SIGTERM);
+  EXPECT_EQ(lsred->wait_for_exit(seconds(5)), 0) << lsred->log();
+  EXPECT_LT(std::chrono::steady_clock::now() - stop_sent, milliseconds(1000)) << "stops within a period or so";
+  const std::optional<TickReport> last = wait_for(
+      subscriber, [](const TickReport& r) { return (r.faults & kFaultNotRunning) != 0; }, seconds(3));
+  ASSERT_TRUE(last.has_value()) << "a final report";
+  EXPECT_EQ(last->state, models::RiskState::fault);
+}
+
+TEST_F(LsredProcessTest, SigstopIsSeenAsAMissedDeadlineAndLostLiveliness) {
+  prepare({.frames = 100});
+  DdsSubscriber subscriber(settings_);
+  auto lsred = start();
+  ASSERT_TRUE(wait_for(
+      subscriber, [](const TickReport& r) { return r.tick >= 3; }, seconds(20)))
+      << lsred->log();
+  const std::uint32_t missed_before = subscriber.risk_status().deadline_missed_total;
+  lsred->signal(SIGSTOP);
+  bool missed = false;
+  bool lost = false;
+  for (int i = 0; i < 300 && !(missed && lost); ++i) {
+    std::this_thread::sleep_for(milliseconds(10));
+    const DdsReaderStatus status = subscriber.risk_status();
+    missed = missed || status.deadline_missed_total > missed_before;
+    lost = lost || status.not_alive_writers > 0;
+  }
+  lsred->signal(SIGCONT);
+  EXPECT_TRUE(missed) << "requested deadline (150 ms) missed";
+  EXPECT_TRUE(lost) << "liveliness (300 ms lease) lost";
+  EXPECT_TRUE(wait_for(
+      subscriber, [](const TickReport&) { return true; }, seconds(5)))
+      << "reports resume";
+  lsred->signal(SIGTERM);
+  EXPECT_EQ(lsred->wait_for_exit(seconds(5)), 0) << lsred->log();
+}
+
+TEST_F(LsredProcessTest, AStalledTickIsPublishedAsFaultByTheWatchdog) {
+  prepare({.frames = 100});
+  DdsSubscriber subscriber(settings_);
+  auto lsred = start({"--inject-tick-stall-at", "5"});
+  const std::optional<TickReport> stalled = wait_for(
+      subscriber, [](const TickReport& r) { return (r.faults & kFaultTickStalled) != 0; }, seconds(20));
+  ASSERT_TRUE(stalled.has_value()) << lsred->log();
+  EXPECT_EQ(stalled->state, models::RiskState::fault);
+  EXPECT_TRUE(wait_for(
+      subscriber, [](const TickReport& r) { return r.tick > 6 && (r.faults & kFaultTickStalled) == 0; }, seconds(10)))
+      << "the tick comes back";
+  lsred->signal(SIGTERM);
+  EXPECT_EQ(lsred->wait_for_exit(seconds(5)), 0);
+  EXPECT_NE(lsred->log().find("watchdog: the tick thread has stalled"), std::string::npos) << lsred->log();
+}
+
+TEST_F(LsredProcessTest, ACameraThatStopsIsAStaleFault) {
+  prepare({.frames = 100, .front_frames = 10});
+  DdsSubscriber subscriber(settings_);
+  auto lsred = start();
+  const std::optional<TickReport> stale = wait_for(
+      subscriber, [](const TickReport& r) { return (r.faults & kFaultCameraStale) != 0; }, seconds(20));
+  ASSERT_TRUE(stale.has_value()) << lsred->log();
+  EXPECT_EQ(stale->state, models::RiskState::fault);
+  EXPECT_EQ(stale->faults & (kFaultCameraFront | kFaultCameraLeft | kFaultCameraRight | kFaultCameraRear),
+            kFaultCameraFront);
+  // The health topic says which camera and how old its newest frame is.
+  std::optional<HealthReport> health;
+  for (int i = 0; i < 5 && !(health && health->camera_faults[0] != 0); ++i) health = subscriber.next_health(seconds(2));
+  ASSERT_TRUE(health.has_value());
+  EXPECT_EQ(health->camera_faults[0] & hal::kCameraStale, hal::kCameraStale);
+  EXPECT_GT(health->camera_age_ms[0], 250.0F);
+  EXPECT_EQ(health->camera_faults[1], 0U);
+  lsred->signal(SIGTERM);
+  EXPECT_EQ(lsred->wait_for_exit(seconds(5)), 0);
+}
+
+TEST_F(LsredProcessTest, ATickOverItsBudgetCutsTheRolloutShortAndSaysSo) {
+  prepare({.frames = 100}, "[tick]\nbudget_ms = 1\n");
+  DdsSubscriber subscriber(settings_);
+  auto lsred = start();
+  const std::optional<TickReport> cut = wait_for(
+      subscriber, [](const TickReport& r) { return r.state != models::RiskState::fault && r.rollout_cut_short; },
+      seconds(20));
+  ASSERT_TRUE(cut.has_value()) << lsred->log();
+  EXPECT_LT(cut->rollout_steps, 50);
+  lsred->signal(SIGTERM);
+  EXPECT_EQ(lsred->wait_for_exit(seconds(5)), 0);
+}
+
+TEST_F(LsredProcessTest, StartUpRefusalsExitNonZeroNamingTheProblem) {
+  prepare({.frames = 2});
+  {
+    auto check = start({"--check-config", "--no-dds"});
+    EXPECT_EQ(check->wait_for_exit(seconds(20)), 0) << check->log();
+  }
+  std::ofstream(folder_ + "/model.safetensors", std::ios::trunc) << "not a model";
+  {
+    auto corrupt = start({"--no-dds"});
+    EXPECT_EQ(corrupt->wait_for_exit(seconds(20)), 1);
+    EXPECT_NE(corrupt->log().find(folder_ + "/model.safetensors"), std::string::npos) << corrupt->log();
+  }
+  std::ofstream(folder_ + "/lsred.toml", std::ios::app) << "[tick]\nperiod_ms = 5\n";
+  {
+    auto bad = start({"--check-config"});
+    EXPECT_EQ(bad->wait_for_exit(seconds(20)), 2);
+    EXPECT_NE(bad->log().find("tick.period_ms: must be in 10..10000, got 5"), std::string::npos) << bad->log();
+  }
+}
+
+}  // namespace
+}  // namespace lsre::daemon
