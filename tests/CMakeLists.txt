@@ -39,14 +39,21 @@ function(lsre_sources_of target result)
   list(TRANSFORM files PREPEND "${directory}/")
   set(${result} ${files} PARENT_SCOPE)
 endfunction()
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 lsre_sources_of(lsre_rt rt_sources)
 lsre_sources_of(lsre_hal_can hal_can_sources)
-add_executable(hal_socketcan_tests hal/socketcan_test.cpp ${rt_sources} ${hal_can_sources})
+# It also holds the daemon's CAN output (its frame code, not lsred: OpenCV and
+# Cyclone DDS would not fit the initramfs).
+add_executable(hal_socketcan_tests hal/socketcan_test.cpp daemon/can_output_vm_test.cpp
+  ${PROJECT_SOURCE_DIR}/daemon/src/risk_frame.cpp ${rt_sources} ${hal_can_sources})
 target_include_directories(hal_socketcan_tests PRIVATE
   $<TARGET_PROPERTY:lsre_rt,INTERFACE_INCLUDE_DIRECTORIES>
-  $<TARGET_PROPERTY:lsre_hal_can,INTERFACE_INCLUDE_DIRECTORIES>)
+  $<TARGET_PROPERTY:lsre_hal_can,INTERFACE_INCLUDE_DIRECTORIES>
+  ${PROJECT_SOURCE_DIR}/daemon/include ${PROJECT_SOURCE_DIR}/models/include)
+target_include_directories(hal_socketcan_tests SYSTEM PRIVATE $<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>)
 target_compile_options(hal_socketcan_tests PRIVATE -march=x86-64 -mtune=generic)
 target_compile_definitions(hal_socketcan_tests PRIVATE LSRE_CONFIG_DIR="/config")
+target_include_directories(hal_socketcan_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/hal)
 target_link_libraries(hal_socketcan_tests PRIVATE Threads::Threads GTest::gtest_main lsre::project_flags)
 set(LSRE_CAN_VM_DIR "/var/cache/lsre/can-vm" CACHE PATH
   "Kernel and CAN modules for the SocketCAN VM test (tests/hal/vm/prepare-kernel.sh fills it)")

@@ -26,6 +26,7 @@
 #include "lsre/hal/ego_state.hpp"
 #include "lsre/hal/socketcan.hpp"
 #include "lsre/rt/monotonic_clock.hpp"
+#include "vm/candump_in_background.hpp"
 
 namespace lsre::hal {
 namespace {
@@ -55,44 +56,6 @@ std::vector<CanFrame> drain(SocketCan& socket, std::int64_t wait_ns = kSecond / 
 }
 
 void run_shell(const std::string& command) { ASSERT_EQ(std::system(command.c_str()), 0) << command; }
-
-/// Receivers registered on vcan0 (/proc/net/can/rcvlist_all): how a test
-/// knows that candump, started in the background, has bound its socket.
-int receivers_on_interface() {
-  std::ifstream list("/proc/net/can/rcvlist_all");
-  int count = 0;
-  for (std::string line; std::getline(list, line);) {
-    // Rows look like "   vcan0     000    00000000  ...  raw"; "(vcan0: no entry)" is not one.
-    if (line.find(std::string(kInterface) + " ") != std::string::npos) ++count;
-  }
-  return count;
-}
-
-bool wait_for_receivers(int at_least) {
-  for (int i = 0; i < 500; ++i) {
-    if (receivers_on_interface() >= at_least) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  return false;
-}
-
-/// Starts candump in the background writing log-format lines to `path`.
-void start_candump(const std::string& arguments, const std::string& path) {
-  const int before = receivers_on_interface();
-  run_shell("candump -L " + arguments + " > " + path + " 2>&1 &");
-  ASSERT_TRUE(wait_for_receivers(before + 1)) << "candump did not bind to " << kInterface;
-}
-
-std::vector<CandumpRecord> read_log_when_complete(const std::string& path, std::size_t expected) {
-  std::vector<CandumpRecord> records;
-  for (int i = 0; i < 500 && records.size() < expected; ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    records.clear();
-    CandumpLogReader reader(path);
-    for (CandumpRecord record; reader.next(record);) records.push_back(record);
-  }
-  return records;
-}
 
 TEST(SocketCan, ExchangesClassicExtendedRemoteAndFdFramesWithTheirReceiveTimes) {
   SocketCan sender = open_socket();
@@ -386,7 +349,7 @@ TEST(CanUtils, CansendFramesReachOurSocket) {
 
 TEST(CanUtils, CandumpLogsOurFramesAndOurLogReaderReadsThemBack) {
   const std::string path = "/tmp/candump-ours.log";
-  start_candump("-n 3 vcan0,0:0,#FFFFFFFF", path);
+  ASSERT_TRUE(test::start_candump("-n 3 vcan0,0:0,#FFFFFFFF", path)) << "candump did not bind to vcan0";
   SocketCan sender = open_socket();
   CanFrame fd = classic_frame(0x7FF, {});
   fd.fd = true;
@@ -398,7 +361,7 @@ TEST(CanUtils, CandumpLogsOurFramesAndOurLogReaderReadsThemBack) {
   const std::vector<CanFrame> sent = {classic_frame(0x0C4, {0x01, 0x02, 0x03}), fd, error};
   for (const CanFrame& frame : sent) ASSERT_EQ(sender.send(frame, kSecond / 10), CanSendStatus::sent);
 
-  const std::vector<CandumpRecord> logged = read_log_when_complete(path, sent.size());
+  const std::vector<CandumpRecord> logged = test::read_log_when_complete(path, sent.size());
   ASSERT_EQ(logged.size(), sent.size()) << "candump wrote:\n" << std::ifstream(path).rdbuf();
   for (std::size_t i = 0; i < sent.size(); ++i) {
     SCOPED_TRACE(i);
