@@ -14,6 +14,7 @@ endif()
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(LsreCompilerFlags)
 include(LsreOptionalDependencies)
+include(GNUInstallDirs)
 
 find_package(Threads REQUIRED)
 find_package(GTest REQUIRED)
@@ -34,3 +35,9 @@ add_subdirectory(tools)
 add_subdirectory(tests)
 
 lsre_print_summary()
+add_subdirectory(systemd)
+
+# The configuration lsred.service points at, and the files it names.
+install(FILES config/lsred.toml config/ego.dbc config/lsre_output.dbc config/cyclonedds.xml
+  DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/lsre)
+install(FILES README.md DESTINATION share/doc/lsre)

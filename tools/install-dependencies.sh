@@ -17,6 +17,8 @@ packages=(
   # SocketCAN user-space tools (candump logs, cansend) for tests, and what
   # the SocketCAN VM test boots with (tests/hal/vm/)
   can-utils qemu-system-x86 busybox-static xz-utils
+  # systemd-analyze, for the lsred.service checks
+  systemd
   # GStreamer elements (videotestsrc, appsink) for the live-camera tests
   gstreamer1.0-plugins-base
   # training: libtorch, and an optimised BLAS so that its matrix products do
