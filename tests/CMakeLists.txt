@@ -142,8 +142,8 @@ add_executable(lsred_process_tests daemon/lsred_process_test.cpp)
 target_link_libraries(lsred_process_tests PRIVATE lsre::daemon_dds lsre_daemon_test_clip GTest::gtest_main
   lsre::project_flags)
 target_compile_definitions(lsred_process_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config"
-  LSRE_LSRED="$<TARGET_FILE:lsred>")
-add_dependencies(lsred_process_tests lsred)
+  LSRE_LSRED="$<TARGET_FILE:lsred>" LSRE_LSRE="$<TARGET_FILE:lsre>")
+add_dependencies(lsred_process_tests lsred lsre)
 gtest_discover_tests(lsred_process_tests PROPERTIES LABELS "daemon;process" DISCOVERY_TIMEOUT 60)
 
 # systemd/lsred.service as systemd reads it: verify, and an exposure of at most 3.0.

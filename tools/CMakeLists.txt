@@ -4,9 +4,11 @@ add_executable(lsre
   lsre/main.cpp
   lsre/bench_model.cpp
   lsre/bench_scheduler.cpp
+  lsre/monitor.cpp
   lsre/progress_line.cpp)
 target_include_directories(lsre PRIVATE lsre)
-target_link_libraries(lsre PRIVATE lsre::rt lsre::models CLI11::CLI11 lsre::project_flags)
+# lsre monitor subscribes through the daemon's DDS link: only daemon/ code knows Cyclone DDS.
+target_link_libraries(lsre PRIVATE lsre::rt lsre::models lsre::daemon_dds CLI11::CLI11 lsre::project_flags)
 if(LSRE_WITH_TORCH)
   target_compile_definitions(lsre PRIVATE LSRE_BENCH_WITH_TORCH=1)
   target_link_libraries(lsre PRIVATE lsre::torch_models)

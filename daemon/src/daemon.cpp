@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <ctime>
 #include <limits>
 #include <optional>
@@ -332,9 +333,13 @@ void Daemon::start() {
       if (reopen_log_requested_.exchange(false, std::memory_order_relaxed)) reopen_log();
     });
   });
-  parts.tick_heartbeat->beat();
-  parts.watchdog->start();
   parts.started = true;
+}
+
+void Daemon::start_watchdog() {
+  // Only now: start-up (memory locking, pre-faulting) takes longer than a tick may.
+  parts_->tick_heartbeat->beat();
+  parts_->watchdog->start();
 }
 
 void Daemon::tick(const rt::Tick& tick, std::int64_t sensor_now_ns) noexcept {
@@ -374,6 +379,7 @@ bool Daemon::step_sources(std::uint64_t frame) {
 
 std::uint64_t Daemon::run_lockstep() {
   start();
+  start_watchdog();
   std::uint64_t frame = 0;
   for (; !stop_requested_.load(std::memory_order_relaxed) && step_sources(frame); ++frame) {
     // Lockstep hands over every report: wait for room rather than drop one.
@@ -415,15 +421,25 @@ int Daemon::run() {
   sd_notify(0, "READY=1\nSTATUS=monitoring");
   log(LogLevel::info, "ready: " + std::to_string(parts.config.tick.period_ns / 1'000'000) + " ms period, " +
                           std::to_string(parts.config.tick.budget_ns / 1'000'000) + " ms budget");
+  start_watchdog();
   if (!stop_requested_.load(std::memory_order_relaxed)) {
     parts.task->run([this](const rt::Tick& tick) noexcept { this->tick(tick, tick.start_ns); });
   }
   sd_notify(0, "STOPPING=1");
   stop();
   const rt::PeriodicTaskCounters counters = parts.task->counters();
-  log(LogLevel::info, "stopped after " + std::to_string(counters.ticks) + " ticks, " +
-                          std::to_string(counters.deadline_misses) + " deadline misses, " +
-                          std::to_string(counters.overruns) + " overruns");
+  const rt::LatencySummary compute = parts.task->compute_time().summary();
+  const rt::LatencySummary jitter = parts.task->start_jitter().summary();
+  char summary[256];
+  std::snprintf(summary, sizeof(summary),
+                "stopped after %llu ticks: %llu deadline misses, %llu overruns; tick compute median %.3f ms, p99 "
+                "%.3f ms, max %.3f ms; start jitter p99 %.3f ms, max %.3f ms",
+                static_cast<unsigned long long>(counters.ticks),
+                static_cast<unsigned long long>(counters.deadline_misses),
+                static_cast<unsigned long long>(counters.overruns), static_cast<double>(compute.median_ns) / 1e6,
+                static_cast<double>(compute.p99_ns) / 1e6, static_cast<double>(compute.max_ns) / 1e6,
+                static_cast<double>(jitter.p99_ns) / 1e6, static_cast<double>(jitter.max_ns) / 1e6);
+  log(LogLevel::info, summary);
   return 0;
 }
 

@@ -149,6 +149,26 @@ TEST_F(LsredProcessTest, PublishesEveryPeriodAndStopsCleanlyOnSigtermWithAFinalR
   EXPECT_EQ(last->state, models::RiskState::fault);
 }
 
+TEST_F(LsredProcessTest, LsreMonitorOncePrintsAReportAsJson) {
+  prepare({.frames = 100});
+  auto lsred = start();
+  const std::string command = std::string(LSRE_LSRE) + " monitor --once --timeout 15 --domain " +
+                              std::to_string(settings_.domain) + " --cyclonedds-config " + settings_.cyclonedds_config;
+  std::FILE* pipe = popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  char line[1024] = {};
+  const bool got_line = std::fgets(line, sizeof(line), pipe) != nullptr;
+  const int status = pclose(pipe);
+  ASSERT_TRUE(got_line) << lsred->log();
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  const std::string json = line;
+  EXPECT_EQ(json.rfind("{\"tick\": ", 0), 0U) << json;
+  EXPECT_NE(json.find("\"state\": \""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"deadline_misses\": "), std::string::npos) << json;
+  lsred->signal(SIGTERM);
+  EXPECT_EQ(lsred->wait_for_exit(seconds(5)), 0);
+}
+
 TEST_F(LsredProcessTest, SigstopIsSeenAsAMissedDeadlineAndLostLiveliness) {
   prepare({.frames = 100});
   DdsSubscriber subscriber(settings_);

@@ -59,7 +59,7 @@ class Daemon {
   // ---- the pieces of run(), public for tests ----
 
   /// Publishes the warm-up report and health (the first DDS writes allocate),
-  /// then starts the HAL threads (not in lockstep), the publisher thread and the watchdog.
+  /// then starts the HAL threads (not in lockstep) and the publisher thread.
   void start();
   /// Steps the lockstep sources to frame `frame`; false when the clip has ended.
   bool step_sources(std::uint64_t frame);
@@ -75,6 +75,8 @@ class Daemon {
   [[nodiscard]] std::uint64_t reports_dropped() const noexcept;
 
  private:
+  void start_watchdog();
+
   struct Parts;
   std::unique_ptr<Parts> parts_;
   std::atomic<bool> stop_requested_{false};

@@ -1,0 +1,178 @@
+// `lsre monitor` (see monitor.hpp).
+#include "monitor.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <deque>
+#include <memory>
+#include <string>
+
+#include "lsre/daemon/dds_link.hpp"
+
+namespace lsre::tools {
+namespace {
+
+struct MonitorOptions {
+  std::uint32_t domain = 0;
+  std::string cyclonedds_config;
+  std::string risk_topic = "rt/lsre/semantic_risk";
+  std::string health_topic = "rt/lsre/health";
+  bool once = false;
+  double timeout_s = 10.0;
+  double seconds = 0.0;  // 0: until Ctrl-C
+};
+
+std::atomic<bool> interrupted{false};
+extern "C" void on_interrupt(int) { interrupted.store(true); }
+
+const char* state_name(models::RiskState state) {
+  switch (state) {
+    case models::RiskState::safe:
+      return "SAFE";
+    case models::RiskState::caution:
+      return "CAUTION";
+    case models::RiskState::unsafe:
+      return "UNSAFE";
+    case models::RiskState::fault:
+      return "FAULT";
+  }
+  return "?";
+}
+
+/// A JSON number, or null for NaN and infinities (JSON has neither).
+std::string json_number(float value) {
+  if (!std::isfinite(value)) return "null";
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.6g", static_cast<double>(value));
+  return text;
+}
+
+std::string to_json(const daemon::TickReport& report) {
+  std::string json =
+      "{\"tick\": " + std::to_string(report.tick) + ", \"stamp_ns\": " + std::to_string(report.stamp_ns) +
+      ", \"state\": \"" + state_name(report.state) + "\", \"margin\": " + json_number(report.margin) +
+      ", \"value\": " + json_number(report.value) + ", \"risk\": " + json_number(report.risk) +
+      ", \"fault_flags\": " + std::to_string(report.faults) +
+      ", \"rollout_steps\": " + std::to_string(report.rollout_steps) +
+      ", \"rollout_cut_short\": " + (report.rollout_cut_short ? "true" : "false") + ", \"counterfactual_values\": [";
+  for (std::uint8_t i = 0; i < report.counterfactual_count; ++i) {
+    json += (i == 0 ? "" : ", ") + json_number(report.counterfactual_values[i]);
+  }
+  json += "], \"latency_us\": " + std::to_string(report.latency_us) +
+          ", \"deadline_misses\": " + std::to_string(report.deadline_misses) + "}";
+  return json;
+}
+
+/// V_t over the last reports as block characters, on a scale symmetric about
+/// zero (the middle is V = 0) that grows with the largest |V| in the window.
+std::string sparkline(const std::deque<float>& values) {
+  static const char* const kBlocks[] = {"▁", "▂", "▃", "▄", "▅", "▆", "▇", "█"};
+  float scale = 0.05F;
+  for (float value : values) {
+    if (std::isfinite(value)) scale = std::max(scale, std::fabs(value));
+  }
+  std::string line;
+  for (float value : values) {
+    if (!std::isfinite(value)) {
+      line += "·";  // no assessment (FAULT)
+      continue;
+    }
+    const float level = std::clamp((value / scale + 1.0F) / 2.0F, 0.0F, 1.0F);
+    line += kBlocks[static_cast<int>(std::lround(level * 7.0F))];
+  }
+  return line;
+}
+
+daemon::DdsSettings settings_for(const MonitorOptions& options) {
+  daemon::DdsSettings settings;
+  settings.domain = options.domain;
+  settings.cyclonedds_config = options.cyclonedds_config;
+  settings.risk_topic = options.risk_topic;
+  settings.health_topic = options.health_topic;
+  return settings;
+}
+
+int run_once(const MonitorOptions& options) {
+  daemon::DdsSubscriber subscriber(settings_for(options));
+  const auto report =
+      subscriber.next_report(std::chrono::milliseconds(static_cast<std::int64_t>(options.timeout_s * 1e3)));
+  if (!report) {
+    std::fprintf(stderr, "lsre monitor: no report on %s (domain %u) within %.1f s\n", options.risk_topic.c_str(),
+                 options.domain, options.timeout_s);
+    return 1;
+  }
+  std::printf("%s\n", to_json(*report).c_str());
+  return 0;
+}
+
+int run_view(const MonitorOptions& options) {
+  daemon::DdsSubscriber subscriber(settings_for(options));
+  std::signal(SIGINT, on_interrupt);
+  const bool terminal = isatty(STDOUT_FILENO) != 0;
+  std::deque<float> values;
+  std::string health_line = "health: waiting";
+  const auto end =
+      std::chrono::steady_clock::now() + std::chrono::milliseconds(static_cast<std::int64_t>(options.seconds * 1e3));
+  std::size_t reports = 0;
+  while (!interrupted.load() && (options.seconds <= 0.0 || std::chrono::steady_clock::now() < end)) {
+    if (const auto health = subscriber.next_health(std::chrono::milliseconds(0))) {
+      char text[200];
+      std::snprintf(text, sizeof(text),
+                    "health: %llu ticks, compute median %.2f / p99 %.2f / max %.2f ms, model %s (%s)",
+                    static_cast<unsigned long long>(health->ticks), static_cast<double>(health->latency_median_ms),
+                    static_cast<double>(health->latency_p99_ms), static_cast<double>(health->latency_max_ms),
+                    health->model_id.c_str(), health->engine.c_str());
+      health_line = text;
+    }
+    const auto report = subscriber.next_report(std::chrono::milliseconds(200));
+    if (!report) continue;
+    ++reports;
+    values.push_back(report->value);
+    if (values.size() > 40) values.pop_front();
+    char text[256];
+    std::snprintf(
+        text, sizeof(text), "tick %6llu  %-7s  V %+.3f %s  g %+.3f  r %.2f  %.2f ms  misses %llu  faults 0x%05X",
+        static_cast<unsigned long long>(report->tick), state_name(report->state), static_cast<double>(report->value),
+        sparkline(values).c_str(), static_cast<double>(report->margin), static_cast<double>(report->risk),
+        report->latency_us / 1000.0, static_cast<unsigned long long>(report->deadline_misses), report->faults);
+    if (terminal) {
+      std::printf("\x1b[2K\r%s\n\x1b[2K%s\x1b[1A\r", text, health_line.c_str());  // two lines, redrawn in place
+    } else {
+      std::printf("%s\n", text);
+    }
+    std::fflush(stdout);
+  }
+  if (terminal) std::printf("\n\n");
+  return reports > 0 ? 0 : 1;
+}
+
+}  // namespace
+
+void add_monitor_command(CLI::App& app, int& exit_code) {
+  auto options = std::make_shared<MonitorOptions>();
+  CLI::App* command = app.add_subcommand("monitor", "Watch a running lsred over DDS");
+  command->add_option("--domain", options->domain, "DDS domain id (lsred.toml [dds] domain)")->capture_default_str();
+  command->add_option("--cyclonedds-config", options->cyclonedds_config,
+                      "A CYCLONEDDS_URI value, for example file:///etc/lsre/cyclonedds.xml");
+  command->add_option("--risk-topic", options->risk_topic)->capture_default_str();
+  command->add_option("--health-topic", options->health_topic)->capture_default_str();
+  command->add_flag("--once", options->once, "Print one report as JSON and exit (1 when none arrives)");
+  command->add_option("--timeout", options->timeout_s, "With --once: seconds to wait for a report")
+      ->capture_default_str();
+  command->add_option("--seconds", options->seconds, "Watch this long (0: until Ctrl-C)")->capture_default_str();
+  command->callback([options, &exit_code] {
+    try {
+      exit_code = options->once ? run_once(*options) : run_view(*options);
+    } catch (const std::exception& error) {
+      std::fprintf(stderr, "lsre monitor: %s\n", error.what());
+      exit_code = 1;
+    }
+  });
+}
+
+}  // namespace lsre::tools
