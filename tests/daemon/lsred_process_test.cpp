@@ -7,9 +7,12 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/socket.h>
+#include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -32,7 +35,9 @@ using std::chrono::seconds;
 /// lsred started with posix_spawn; stderr goes to a file the test can read.
 class LsredProcess {
  public:
-  LsredProcess(const std::vector<std::string>& arguments, const std::string& log_path) : log_path_(log_path) {
+  LsredProcess(const std::vector<std::string>& arguments, const std::string& log_path,
+               const std::vector<std::string>& extra_environment = {})
+      : log_path_(log_path) {
     std::vector<std::string> all = {LSRE_LSRED};
     all.insert(all.end(), arguments.begin(), arguments.end());
     std::vector<char*> argv;
@@ -42,7 +47,12 @@ class LsredProcess {
     posix_spawn_file_actions_init(&actions);
     posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
-    EXPECT_EQ(posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), environ), 0);
+    std::vector<std::string> environment = extra_environment;
+    for (char** variable = environ; *variable != nullptr; ++variable) environment.emplace_back(*variable);
+    std::vector<char*> envp;
+    for (std::string& variable : environment) envp.push_back(variable.data());
+    envp.push_back(nullptr);
+    EXPECT_EQ(posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), envp.data()), 0);
     posix_spawn_file_actions_destroy(&actions);
   }
   ~LsredProcess() {
@@ -92,10 +102,11 @@ class LsredProcessTest : public ::testing::Test {
   }
   void TearDown() override { std::filesystem::remove_all(folder_); }
 
-  std::unique_ptr<LsredProcess> start(std::vector<std::string> extra_arguments = {}) {
+  std::unique_ptr<LsredProcess> start(std::vector<std::string> extra_arguments = {},
+                                      const std::vector<std::string>& environment = {}) {
     std::vector<std::string> arguments = {"--config", folder_ + "/lsred.toml"};
     arguments.insert(arguments.end(), extra_arguments.begin(), extra_arguments.end());
-    return std::make_unique<LsredProcess>(arguments, folder_ + "/lsred.log");
+    return std::make_unique<LsredProcess>(arguments, folder_ + "/lsred.log", environment);
   }
 
   /// Reports until `predicate` holds for one, or `timeout`; returns that report.
@@ -210,6 +221,81 @@ TEST_F(LsredProcessTest, AStalledTickIsPublishedAsFaultByTheWatchdog) {
   lsred->signal(SIGTERM);
   EXPECT_EQ(lsred->wait_for_exit(seconds(5)), 0);
   EXPECT_NE(lsred->log().find("watchdog: the tick thread has stalled"), std::string::npos) << lsred->log();
+}
+
+/// systemd's side of sd_notify: a datagram socket that collects what lsred says, with arrival times.
+class NotifySocket {
+ public:
+  explicit NotifySocket(const std::string& path) : path_(path) {
+    socket_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_un address{};
+    address.sun_family = AF_UNIX;
+    std::snprintf(address.sun_path, sizeof(address.sun_path), "%s", path.c_str());
+    EXPECT_EQ(bind(socket_, reinterpret_cast<const sockaddr*>(&address), sizeof(address)), 0) << path;
+    timeval timeout{0, 50'000};
+    setsockopt(socket_, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof(timeout));
+  }
+  ~NotifySocket() {
+    close(socket_);
+    unlink(path_.c_str());
+  }
+  struct Message {
+    std::string text;
+    std::chrono::steady_clock::time_point at;
+  };
+  /// Everything received during `duration`.
+  std::vector<Message> collect(std::chrono::milliseconds duration) {
+    std::vector<Message> messages;
+    const auto end = std::chrono::steady_clock::now() + duration;
+    char buffer[512];
+    while (std::chrono::steady_clock::now() < end) {
+      const ssize_t size = recv(socket_, buffer, sizeof(buffer), 0);
+      if (size > 0)
+        messages.push_back({std::string(buffer, static_cast<std::size_t>(size)), std::chrono::steady_clock::now()});
+    }
+    return messages;
+  }
+
+ private:
+  std::string path_;
+  int socket_ = -1;
+};
+
+TEST_F(LsredProcessTest, TellsSystemdReadyAndStopsItsWatchdogPingsWhileTheTickStalls) {
+  prepare({.frames = 100});
+  {  // this test wants the systemd watchdog on
+    std::ifstream in(folder_ + "/lsred.toml");
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string config = text.str();
+    config.replace(config.find("systemd = false"), 15, "systemd = true");
+    std::ofstream(folder_ + "/lsred.toml") << config;
+  }
+  NotifySocket notify(folder_ + "/notify.sock");
+  // WATCHDOG_USEC=300000: lsred pings every 100 ms. Tick 15 stalls for 600 ms.
+  auto lsred =
+      start({"--inject-tick-stall-at", "15"}, {"NOTIFY_SOCKET=" + folder_ + "/notify.sock", "WATCHDOG_USEC=300000"});
+  const std::vector<NotifySocket::Message> messages = notify.collect(milliseconds(3500));
+  lsred->signal(SIGTERM);
+  const std::vector<NotifySocket::Message> stopping = notify.collect(milliseconds(500));
+  EXPECT_EQ(lsred->wait_for_exit(seconds(5)), 0) << lsred->log();
+
+  ASSERT_FALSE(messages.empty()) << lsred->log();
+  EXPECT_NE(messages.front().text.find("READY=1"), std::string::npos) << messages.front().text;
+  std::vector<std::chrono::steady_clock::time_point> pings;
+  for (const auto& message : messages) {
+    if (message.text == "WATCHDOG=1") pings.push_back(message.at);
+  }
+  ASSERT_GE(pings.size(), 10U) << "about ten pings a second while healthy";
+  auto longest_gap = std::chrono::steady_clock::duration::zero();
+  for (std::size_t i = 1; i < pings.size(); ++i) longest_gap = std::max(longest_gap, pings[i] - pings[i - 1]);
+  // Healthy pings are 100 ms apart; the stall (600 ms, detected after 300 ms) leaves a gap of at least 310 ms.
+  EXPECT_GT(longest_gap, milliseconds(250)) << "no pings while the tick is stalled: systemd would restart lsred";
+  EXPECT_GT(pings.back(), messages.front().at + milliseconds(2500)) << "pings resume once the tick is back";
+  const bool said_stopping = std::any_of(stopping.begin(), stopping.end(), [](const NotifySocket::Message& m) {
+    return m.text.find("STOPPING=1") != std::string::npos;
+  });
+  EXPECT_TRUE(said_stopping);
 }
 
 TEST_F(LsredProcessTest, ACameraThatStopsIsAStaleFault) {
