@@ -48,16 +48,16 @@ std::int64_t realtime_now_ns() noexcept {
 models::Model load_checked_model(const DaemonConfig& config, std::string& model_id) {
   const std::string hash = sha256_of_file(config.model.path);
   if (!config.model.sha256.empty() && hash != config.model.sha256) {
-    throw ConfigError(config.model.path + ": SHA-256 is " + hash + ", but model.sha256 in " + config.file + " is " +
-                      config.model.sha256);
+    throw std::runtime_error(config.model.path + ": SHA-256 is " + hash + ", but model.sha256 in " + config.file +
+                             " is " + config.model.sha256);
   }
   models::Model model = models::load_model(config.model.path);
   models::ModelMetadata& metadata = model.metadata;
   if (config.hysteresis.theta_low) metadata.theta_low = *config.hysteresis.theta_low;
   if (config.hysteresis.theta_high) metadata.theta_high = *config.hysteresis.theta_high;
-  if (metadata.theta_low > metadata.theta_high) {
+  if (metadata.theta_low >= metadata.theta_high) {
     throw ConfigError(config.file + ": hysteresis: theta_low " + std::to_string(metadata.theta_low) +
-                      " exceeds theta_high " + std::to_string(metadata.theta_high) + " (with the model's values)");
+                      " is not below theta_high " + std::to_string(metadata.theta_high) + " (with the model's values)");
   }
   if (config.hysteresis.signal == "value") metadata.signal = models::HysteresisSignal::value;
   if (config.hysteresis.signal == "margin") metadata.signal = models::HysteresisSignal::margin;
@@ -125,6 +125,7 @@ struct Daemon::Parts {
   std::uint64_t last_deadline_misses = 0;
   std::uint64_t last_tick = 0;
   std::atomic<std::uint64_t> dropped_reports{0};
+  std::atomic<std::uint64_t> rollouts_cut_short{0};
   std::int64_t lockstep_start_ns = 0;
   bool started = false;
 
@@ -238,6 +239,7 @@ HealthReport Daemon::Parts::health(const TickReport& last) const {
     report.can_dropped_frames = bus.dropped_frames.load(std::memory_order_relaxed);
     report.can_reconnects = bus.reconnects.load(std::memory_order_relaxed);
   }
+  report.rollouts_cut_short = rollouts_cut_short.load(std::memory_order_relaxed);
   report.watchdog_tripped = watchdog != nullptr && watchdog->any_stalled();
   report.model_id = model_id;
   report.engine = "cpu";
@@ -254,6 +256,12 @@ Daemon::Daemon(const DaemonConfig& config, DaemonOptions options) : parts_(std::
                       ": model.engine = \"cuda\": this build has no CUDA engine; use \"cpu\" or \"auto\"");
   }
   parts.model = load_checked_model(config, parts.model_id);
+  const models::ModelArchitecture& architecture = parts.model.metadata.architecture;
+  if (architecture.ego_dim != 4 || architecture.action_dim != 2) {
+    throw ConfigError(config.model.path + ": the model takes " + std::to_string(architecture.ego_dim) +
+                      " ego values and " + std::to_string(architecture.action_dim) +
+                      " action values; lsred supplies 4 (speed, acceleration, yaw rate, steering) and 2 (commands)");
+  }
   parts.open_cameras();
   parts.open_can();
   parts.open_outputs();
@@ -294,6 +302,7 @@ void Daemon::start() {
   parts.publisher->publish(starting);
   parts.publisher->publish_health();
 
+  parts.started = true;  // before any thread exists: stop() joins whatever was started if a later step throws
   const bool watchdog_systemd = parts.config.watchdog.systemd && !parts.options.lockstep;
   std::uint64_t watchdog_usec = 0;
   if (watchdog_systemd && sd_watchdog_enabled(0, &watchdog_usec) > 0) {
@@ -333,7 +342,6 @@ void Daemon::start() {
       if (reopen_log_requested_.exchange(false, std::memory_order_relaxed)) reopen_log();
     });
   });
-  parts.started = true;
 }
 
 void Daemon::start_watchdog() {
@@ -349,16 +357,21 @@ void Daemon::tick(const rt::Tick& tick, std::int64_t sensor_now_ns) noexcept {
     rt::sleep_until_ns(rt::monotonic_now_ns() + parts.config.watchdog.stall_after_ns * 2);  // fault injection
   }
   const std::int64_t deadline = parts.options.lockstep ? 0 : tick.budget_end_ns;
-  TickReport report = parts.monitor_tick->run(tick.index, sensor_now_ns, deadline);
-  report.stamp_ns = realtime_now_ns();
+  const std::int64_t inputs_taken_ns = realtime_now_ns();
+  TickReport report = parts.monitor_tick->run(tick.index + 1, sensor_now_ns, deadline);
+  report.stamp_ns = inputs_taken_ns;
   report.latency_us =
       static_cast<std::uint32_t>(std::max<std::int64_t>(0, rt::monotonic_now_ns() - tick.start_ns) / 1000);
   const std::uint64_t misses = parts.task->counters().deadline_misses;
   report.deadline_misses = misses;
   report.deadline_missed = misses != parts.last_deadline_misses;
   parts.last_deadline_misses = misses;
-  parts.last_tick = tick.index;
-  if (!parts.publisher->ring().try_push(report)) parts.dropped_reports.fetch_add(1, std::memory_order_relaxed);
+  parts.last_tick = tick.index + 1;
+  if (report.rollout_cut_short) parts.rollouts_cut_short.fetch_add(1, std::memory_order_relaxed);
+  if (!parts.publisher->ring().try_push(report)) {
+    parts.dropped_reports.fetch_add(1, std::memory_order_relaxed);
+    parts.publisher->counters().ring_full.fetch_add(1, std::memory_order_relaxed);
+  }
   parts.tick_heartbeat->beat();
 }
 
@@ -403,6 +416,9 @@ int Daemon::run() {
   process.lock_memory = parts.config.realtime.lock_memory;
   process.heap_reserve_bytes = parts.config.realtime.heap_reserve_bytes;
   std::vector<rt::setup::SetupStep> steps = rt::setup::prepare_process(process);
+  // Before the tick thread takes SCHED_FIFO and its CPU: threads inherit both,
+  // and a watchdog on the tick's CPU below its priority could not see it stall.
+  start_watchdog();
   rt::setup::ThreadSetupConfig thread;
   thread.fifo_priority = parts.config.realtime.tick_priority;
   if (parts.config.realtime.tick_cpu >= 0) thread.cpus = {parts.config.realtime.tick_cpu};
@@ -421,7 +437,6 @@ int Daemon::run() {
   sd_notify(0, "READY=1\nSTATUS=monitoring");
   log(LogLevel::info, "ready: " + std::to_string(parts.config.tick.period_ns / 1'000'000) + " ms period, " +
                           std::to_string(parts.config.tick.budget_ns / 1'000'000) + " ms budget");
-  start_watchdog();
   if (!stop_requested_.load(std::memory_order_relaxed)) {
     parts.task->run([this](const rt::Tick& tick) noexcept { this->tick(tick, tick.start_ns); });
   }
@@ -440,6 +455,15 @@ int Daemon::run() {
                 static_cast<double>(compute.p99_ns) / 1e6, static_cast<double>(compute.max_ns) / 1e6,
                 static_cast<double>(jitter.p99_ns) / 1e6, static_cast<double>(jitter.max_ns) / 1e6);
   log(LogLevel::info, summary);
+  const PublisherCounters& published = parts.publisher->counters();
+  const std::uint64_t dds_failures = published.dds_failures.load(), can_failures = published.can_failures.load(),
+                      ring_full = published.ring_full.load(), stall_reports = published.stall_reports.load();
+  if (dds_failures + can_failures + ring_full + stall_reports > 0) {
+    log(LogLevel::warning, "publishing: " + std::to_string(dds_failures) + " DDS writes and " +
+                               std::to_string(can_failures) + " CAN frames failed, " + std::to_string(ring_full) +
+                               " reports dropped (ring full), " + std::to_string(stall_reports) +
+                               " FAULT reports for a stalled tick");
+  }
   return 0;
 }
 
@@ -448,20 +472,21 @@ void Daemon::stop() {
   if (!parts.started) return;
   parts.started = false;
   if (parts.watchdog) parts.watchdog->stop();
-  for (auto& thread : parts.camera_threads) thread->stop();
-  parts.camera_threads.clear();
-  if (parts.can_receiver) parts.can_receiver->request_stop();
-  parts.can_replay_stop.store(true, std::memory_order_relaxed);
-  if (parts.can_thread.joinable()) parts.can_thread.join();
+  // The publisher first, then the last word at once, before the HAL threads
+  // (a camera blocked in its driver must not delay it past systemd's stop timeout).
   parts.publisher_stop.store(true, std::memory_order_relaxed);
   if (parts.publisher_thread.joinable()) parts.publisher_thread.join();
-  // The last word: nobody should read the last SAFE as current once lsred is gone.
   TickReport stopping;
   stopping.stamp_ns = realtime_now_ns();
   stopping.tick = parts.last_tick + 1;
   stopping.faults = kFaultNotRunning;
   stopping.margin = stopping.value = std::numeric_limits<float>::quiet_NaN();
   parts.publisher->publish(stopping);
+  for (auto& thread : parts.camera_threads) thread->stop();
+  parts.camera_threads.clear();
+  if (parts.can_receiver) parts.can_receiver->request_stop();
+  parts.can_replay_stop.store(true, std::memory_order_relaxed);
+  if (parts.can_thread.joinable()) parts.can_thread.join();
 }
 
 const rt::PeriodicTask& Daemon::task() const noexcept { return *parts_->task; }

@@ -85,7 +85,8 @@ TickReport from_message(const lsre_msg_dds__SemanticRisk_& message) {
   report.faults = message.fault_flags;
   report.rollout_steps = message.rollout_steps;
   report.rollout_cut_short = message.rollout_cut_short;
-  report.counterfactual_count = message.counterfactual_count;
+  // From the wire: no more values than the array holds, whatever a writer says.
+  report.counterfactual_count = std::min<std::uint8_t>(message.counterfactual_count, models::kMaxCounterfactualPlans);
   std::copy(std::begin(message.counterfactual_values), std::end(message.counterfactual_values),
             report.counterfactual_values.begin());
   report.latency_us = message.latency_us;

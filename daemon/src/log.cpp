@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <string>
 
 namespace lsre::daemon {
@@ -68,13 +69,22 @@ void log(LogLevel level, std::string_view message) noexcept {
   }
 }
 
-void reopen_log() noexcept {
-  char target[4096];
+namespace {
+char log_target[4096] = {};  // set once at start-up, before any thread
+}  // namespace
+
+void remember_log_target() noexcept {
+  char target[sizeof(log_target)];
   const ssize_t length = readlink("/proc/self/fd/2", target, sizeof(target) - 1);
   if (length <= 0 || target[0] != '/') return;  // a pipe or socket (the journal): nothing to reopen
   target[length] = '\0';
   if (std::string_view(target).rfind("/dev/", 0) == 0) return;  // a terminal
-  const int file = open(target, O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC, 0640);
+  std::memcpy(log_target, target, static_cast<std::size_t>(length) + 1);
+}
+
+void reopen_log() noexcept {
+  if (log_target[0] == '\0') return;
+  const int file = open(log_target, O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC, 0640);
   if (file < 0) return;
   dup2(file, STDERR_FILENO);
   close(file);

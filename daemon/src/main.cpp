@@ -2,6 +2,7 @@
 // config, checks everything, and runs the 100 ms monitor until SIGTERM or
 // SIGINT; or replays a clip, in real time or in lockstep.
 #include <CLI/CLI.hpp>
+#include <atomic>
 #include <csignal>
 #include <cstdio>
 #include <exception>
@@ -20,19 +21,28 @@ using lsre::daemon::Daemon;
 constexpr int kExitRuntimeError = 1;
 constexpr int kExitBadConfig = 2;
 
-Daemon* running_daemon = nullptr;
+constexpr int kExitInterrupted = 4;
+
+std::atomic<Daemon*> running_daemon{nullptr};
 
 extern "C" void on_stop_signal(int) {
-  if (running_daemon != nullptr) running_daemon->request_stop();  // atomic stores only
+  if (Daemon* daemon = running_daemon.load(); daemon != nullptr) daemon->request_stop();  // atomic stores only
 }
 
 extern "C" void on_hangup(int) {
-  if (running_daemon != nullptr) running_daemon->request_log_reopen();
+  if (Daemon* daemon = running_daemon.load(); daemon != nullptr) daemon->request_log_reopen();
 }
+
+/// Clears running_daemon however the scope is left.
+struct RunningDaemon {
+  explicit RunningDaemon(Daemon& daemon) { running_daemon.store(&daemon); }
+  ~RunningDaemon() { running_daemon.store(nullptr); }
+};
 
 void install_signal_handlers() {
   struct sigaction action {};
   sigemptyset(&action.sa_mask);
+  action.sa_flags = SA_RESTART;  // other threads' system calls do not fail with EINTR
   action.sa_handler = on_stop_signal;
   sigaction(SIGTERM, &action, nullptr);
   sigaction(SIGINT, &action, nullptr);
@@ -83,6 +93,7 @@ int main(int argc, char** argv) {
                  "Fault injection for tests: tick N sleeps for twice watchdog.stall_after_ms")
       ->group("Fault injection");
   CLI11_PARSE(app, argc, argv);
+  lsre::daemon::remember_log_target();
 
   try {
     lsre::daemon::DaemonConfig config = lsre::daemon::load_daemon_config(config_path);
@@ -97,17 +108,19 @@ int main(int argc, char** argv) {
       std::printf("%s: configuration and the files it names are valid\n", config_path.c_str());
       return 0;
     }
-    running_daemon = &daemon;
+    const RunningDaemon running(daemon);
     install_signal_handlers();
-    int status = 0;
     if (lockstep) {
       const std::uint64_t ticks = daemon.run_lockstep();
+      if (daemon.stop_requested()) {
+        lsre::daemon::log(lsre::daemon::LogLevel::warning,
+                          "lockstep replay interrupted after " + std::to_string(ticks) + " ticks: incomplete");
+        return kExitInterrupted;
+      }
       lsre::daemon::log(lsre::daemon::LogLevel::info, "lockstep replay: " + std::to_string(ticks) + " ticks");
-    } else {
-      status = daemon.run();
+      return 0;
     }
-    running_daemon = nullptr;
-    return status;
+    return daemon.run();
   } catch (const lsre::daemon::ConfigError& error) {
     lsre::daemon::log(lsre::daemon::LogLevel::error, error.what());
     return kExitBadConfig;

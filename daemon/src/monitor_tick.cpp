@@ -26,6 +26,7 @@ TickReport MonitorTick::run(std::uint64_t tick, std::int64_t now_ns, std::int64_
   if (reset_before_next_step_) {
     monitor_.reset();
     reset_before_next_step_ = false;
+    warm_up_left_ = kWarmUpTicks;
   }
   models::Observation observation;
   observation.views = std::span<const std::uint8_t* const>(snapshot_.views.data(), snapshot_.view_count);
@@ -37,6 +38,10 @@ TickReport MonitorTick::run(std::uint64_t tick, std::int64_t now_ns, std::int64_
   report.value = risk.value;
   report.risk = risk.risk;
   report.state = risk.state;
+  if (warm_up_left_ > 0) {
+    --warm_up_left_;
+    if (report.state == models::RiskState::safe) report.state = models::RiskState::caution;
+  }
   report.faults = risk.faults;
   report.rollout_steps = static_cast<std::uint16_t>(std::clamp(risk.steps, 0, 65535));
   report.rollout_cut_short = risk.rollout_cut_short;

@@ -85,6 +85,7 @@ void ReportPublisher::publish(const TickReport& report) {
   if (outputs_.on_report) outputs_.on_report(report);
   counters_.reports.fetch_add(1, std::memory_order_relaxed);
   if ((report.faults & kFaultTickStalled) == 0) {
+    stall_tick_ = std::max(stall_tick_, report.tick);
     last_report_ = report;
     last_report_ns_ = rt::monotonic_now_ns();
   }
@@ -96,7 +97,11 @@ void ReportPublisher::publish_stall_report_if_due(std::int64_t now_ns) {
   // The tick has not reported for a period and the watchdog says it is stuck:
   // say FAULT ourselves, so nobody reads the last SAFE as current.
   TickReport stalled = last_report_;
+  stalled.tick = ++stall_tick_;  // a new report, not a repeat of the last one
   stalled.stamp_ns = realtime_ns();
+  stalled.counterfactual_count = 0;
+  stalled.rollout_steps = 0;
+  stalled.latency_us = 0;
   stalled.state = models::RiskState::fault;
   stalled.faults |= kFaultTickStalled;
   stalled.margin = std::numeric_limits<float>::quiet_NaN();

@@ -35,11 +35,13 @@ float milli_value(std::uint8_t low, std::uint8_t high) noexcept {
 }  // namespace
 
 std::uint8_t risk_frame_crc(const std::uint8_t* data, std::uint16_t data_id) noexcept {
+  // E2E profile 1 chains AUTOSAR's Crc_CalculateCRC8 from a start value of
+  // 0xFF with IsFirstCall = FALSE and XORs the result with 0xFF: the start
+  // register is 0x00, and the library's final XOR and the profile's cancel.
   const std::array<std::uint8_t, 2> id_bytes = {static_cast<std::uint8_t>(data_id & 0xFFU),
                                                 static_cast<std::uint8_t>(data_id >> 8)};
-  std::uint8_t crc = crc8_sae_j1850_update(kCrc8Initial, id_bytes);
-  crc = crc8_sae_j1850_update(crc, std::span<const std::uint8_t>(data + 1, 7));
-  return crc ^ kCrc8FinalXor;
+  std::uint8_t crc = crc8_sae_j1850_update(kE2eProfile1CrcStart, id_bytes);
+  return crc8_sae_j1850_update(crc, std::span<const std::uint8_t>(data + 1, 7));
 }
 
 hal::CanFrame RiskFrameEncoder::encode(const RiskFrameContent& content) noexcept {

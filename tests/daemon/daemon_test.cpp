@@ -19,6 +19,7 @@
 #include "lsre/daemon/config_error.hpp"
 #include "lsre/daemon/daemon_config.hpp"
 #include "lsre/daemon/fault_flags.hpp"
+#include "lsre/daemon/monitor_tick.hpp"
 #include "lsre/hal/candump_replay.hpp"
 #include "lsre/hal/dbc.hpp"
 #include "lsre/hal/ego_state.hpp"
@@ -101,12 +102,15 @@ TEST_F(DaemonLockstep, ReportsEqualMonitorRunDirectlyOnTheClipBitForBit) {
     observation.action = action;
     const models::RiskReport expected = monitor.step(observation);
     const TickReport& got = reports[static_cast<std::size_t>(frame)];
-    EXPECT_EQ(got.tick, static_cast<std::uint64_t>(frame));
+    EXPECT_EQ(got.tick, static_cast<std::uint64_t>(frame + 1)) << "tick 0 is the start-up report";
     EXPECT_EQ(got.faults, 0U);
     EXPECT_EQ(std::memcmp(&got.margin, &expected.margin, sizeof(float)), 0) << got.margin << " vs " << expected.margin;
     EXPECT_EQ(std::memcmp(&got.value, &expected.value, sizeof(float)), 0) << got.value << " vs " << expected.value;
     EXPECT_EQ(std::memcmp(&got.risk, &expected.risk, sizeof(float)), 0);
-    EXPECT_EQ(got.state, expected.state);
+    // The first ticks warm the latent state up: SAFE is said as CAUTION there.
+    const bool warming_up = frame < MonitorTick::kWarmUpTicks;
+    EXPECT_EQ(got.state,
+              warming_up && expected.state == models::RiskState::safe ? models::RiskState::caution : expected.state);
     EXPECT_EQ(got.rollout_steps, expected.steps);
     EXPECT_FALSE(got.rollout_cut_short);
   }
@@ -185,7 +189,7 @@ TEST_F(DaemonLockstep, ACorruptModelOrAWrongChecksumStopsStartUpNamingTheFile) {
   try {
     Daemon daemon(config_, options_);
     FAIL() << "started with a model whose SHA-256 does not match";
-  } catch (const ConfigError& error) {
+  } catch (const std::runtime_error& error) {
     EXPECT_NE(std::string(error.what()).find("SHA-256 is"), std::string::npos) << error.what();
   }
 }

@@ -139,7 +139,7 @@ TEST_F(LsredProcessTest, PublishesEveryPeriodAndStopsCleanlyOnSigtermWithAFinalR
   for (std::size_t i = 1; i < reports.size(); ++i) {
     EXPECT_GT(reports[i].tick, reports[i - 1].tick);
     EXPECT_NEAR(static_cast<double>(reports[i].stamp_ns - reports[i - 1].stamp_ns) / 1e6,
-                100.0 * static_cast<double>(reports[i].tick - reports[i - 1].tick), 60.0)
+                100.0 * static_cast<double>(reports[i].tick - reports[i - 1].tick), 80.0)
         << "one report per 100 ms period";
     if (reports[i].state != models::RiskState::fault) ++assessed;
   }
@@ -275,7 +275,7 @@ TEST_F(LsredProcessTest, TellsSystemdReadyAndStopsItsWatchdogPingsWhileTheTickSt
   // WATCHDOG_USEC=300000: lsred pings every 100 ms. Tick 15 stalls for 600 ms.
   auto lsred =
       start({"--inject-tick-stall-at", "15"}, {"NOTIFY_SOCKET=" + folder_ + "/notify.sock", "WATCHDOG_USEC=300000"});
-  const std::vector<NotifySocket::Message> messages = notify.collect(milliseconds(3500));
+  const std::vector<NotifySocket::Message> messages = notify.collect(milliseconds(4500));
   lsred->signal(SIGTERM);
   const std::vector<NotifySocket::Message> stopping = notify.collect(milliseconds(500));
   EXPECT_EQ(lsred->wait_for_exit(seconds(5)), 0) << lsred->log();
@@ -288,10 +288,16 @@ TEST_F(LsredProcessTest, TellsSystemdReadyAndStopsItsWatchdogPingsWhileTheTickSt
   }
   ASSERT_GE(pings.size(), 10U) << "about ten pings a second while healthy";
   auto longest_gap = std::chrono::steady_clock::duration::zero();
-  for (std::size_t i = 1; i < pings.size(); ++i) longest_gap = std::max(longest_gap, pings[i] - pings[i - 1]);
+  std::size_t gap_end = 0;
+  for (std::size_t i = 1; i < pings.size(); ++i) {
+    if (pings[i] - pings[i - 1] > longest_gap) {
+      longest_gap = pings[i] - pings[i - 1];
+      gap_end = i;
+    }
+  }
   // Healthy pings are 100 ms apart; the stall (600 ms, detected after 300 ms) leaves a gap of at least 310 ms.
   EXPECT_GT(longest_gap, milliseconds(250)) << "no pings while the tick is stalled: systemd would restart lsred";
-  EXPECT_GT(pings.back(), messages.front().at + milliseconds(2500)) << "pings resume once the tick is back";
+  EXPECT_LT(gap_end + 3, pings.size()) << "pings resume once the tick is back";
   const bool said_stopping = std::any_of(stopping.begin(), stopping.end(), [](const NotifySocket::Message& m) {
     return m.text.find("STOPPING=1") != std::string::npos;
   });

@@ -27,6 +27,34 @@ TEST(Crc8SaeJ1850, MatchesTheCatalogueCheckValue) {
   EXPECT_NE(crc8_sae_j1850(zeros), crc8_sae_j1850({zeros, 3})) << "length matters";
 }
 
+/// AUTOSAR's Crc_CalculateCRC8 as its specification defines it: the
+/// register starts at 0xFF on a first call, else at StartValue XOR 0xFF; the
+/// result is XORed with 0xFF.
+std::uint8_t autosar_crc8(const std::uint8_t* bytes, std::size_t length, std::uint8_t start, bool first_call) {
+  std::uint8_t crc = first_call ? 0xFF : static_cast<std::uint8_t>(start ^ 0xFF);
+  for (std::size_t i = 0; i < length; ++i) {
+    crc ^= bytes[i];
+    for (int bit = 0; bit < 8; ++bit) crc = static_cast<std::uint8_t>(crc & 0x80 ? (crc << 1) ^ 0x1D : crc << 1);
+  }
+  return crc ^ 0xFF;
+}
+
+TEST(RiskFrame, TheCrcIsE2eProfile1sAsItsSpecificationComputesIt) {
+  // E2E_P01Protect with DataIDMode BOTH: CRC8(low byte, start 0xFF, not first),
+  // then the high byte, then the data, each chained; the result XORed with 0xFF.
+  RiskFrameEncoder encoder(kDefaultRiskFrameId, 0x1234);
+  for (int i = 0; i < 20; ++i) {
+    const hal::CanFrame frame = encoder.encode({static_cast<models::RiskState>(i % 4), 0.1F * i, -0.2F * i, 0.05F * i,
+                                                static_cast<std::uint32_t>(i) << 4, i % 2 == 0, i % 3 == 0});
+    const std::uint8_t low = 0x34, high = 0x12;
+    std::uint8_t crc = autosar_crc8(&low, 1, 0xFF, false);
+    crc = autosar_crc8(&high, 1, crc, false);
+    crc = autosar_crc8(frame.data.data() + 1, 7, crc, false);
+    crc ^= 0xFF;
+    EXPECT_EQ(frame.data[0], crc) << i;
+  }
+}
+
 TEST(RiskFrame, EveryFieldDecodesWithTheOutputDbc) {
   const hal::DbcDatabase database = hal::load_dbc(LSRE_CONFIG_DIR "/lsre_output.dbc");
   const hal::DbcMessage* message = database.message(kDefaultRiskFrameId);

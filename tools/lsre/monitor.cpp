@@ -25,6 +25,7 @@ struct MonitorOptions {
   bool once = false;
   double timeout_s = 10.0;
   double seconds = 0.0;  // 0: until Ctrl-C
+  int period_ms = 100;   // lsred.toml tick.period_ms: the QoS this reader asks for follows it
 };
 
 std::atomic<bool> interrupted{false};
@@ -94,6 +95,10 @@ daemon::DdsSettings settings_for(const MonitorOptions& options) {
   settings.cyclonedds_config = options.cyclonedds_config;
   settings.risk_topic = options.risk_topic;
   settings.health_topic = options.health_topic;
+  // What lsred offers (daemon.cpp): a deadline of 1.5 periods, a lease of 3.
+  const std::int64_t period_ns = static_cast<std::int64_t>(options.period_ms) * 1'000'000;
+  settings.risk_deadline_ns = period_ns * 3 / 2;
+  settings.risk_lease_ns = period_ns * 3;
   return settings;
 }
 
@@ -159,6 +164,9 @@ void add_monitor_command(CLI::App& app, int& exit_code) {
   command->add_option("--domain", options->domain, "DDS domain id (lsred.toml [dds] domain)")->capture_default_str();
   command->add_option("--cyclonedds-config", options->cyclonedds_config,
                       "A CYCLONEDDS_URI value, for example file:///etc/lsre/cyclonedds.xml");
+  command->add_option("--period-ms", options->period_ms, "lsred's tick.period_ms (the reader's QoS must match it)")
+      ->check(CLI::Range(10, 10000))
+      ->capture_default_str();
   command->add_option("--risk-topic", options->risk_topic)->capture_default_str();
   command->add_option("--health-topic", options->health_topic)->capture_default_str();
   command->add_flag("--once", options->once, "Print one report as JSON and exit (1 when none arrives)");

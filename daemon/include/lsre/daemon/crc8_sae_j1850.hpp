@@ -1,7 +1,8 @@
-// CRC-8 SAE J1850 (polynomial 0x1D, initial value 0xFF, final XOR 0xFF, not
-// reflected; check value 0x4B for "123456789"): the CRC of AUTOSAR E2E
-// profile 1, which protects lsred's CAN frame. Table-free: eight shifts a
-// byte, for seven bytes a tick.
+// CRC-8 SAE J1850 (polynomial 0x1D, not reflected; as a standalone CRC
+// initial value 0xFF and final XOR 0xFF, check value 0x4B for "123456789"):
+// the polynomial of AUTOSAR E2E profile 1, which protects lsred's CAN frame
+// with a register start of 0x00 and no final XOR (risk_frame.cpp says why).
+// Table-free: eight shifts a byte, for nine bytes a tick.
 #pragma once
 
 #include <cstdint>
@@ -23,6 +24,8 @@ namespace lsre::daemon {
 
 inline constexpr std::uint8_t kCrc8Initial = 0xFF;
 inline constexpr std::uint8_t kCrc8FinalXor = 0xFF;
+/// E2E profile 1's register start (AUTOSAR start value 0xFF, not a first call); no final XOR.
+inline constexpr std::uint8_t kE2eProfile1CrcStart = 0x00;
 
 [[nodiscard]] constexpr std::uint8_t crc8_sae_j1850(std::span<const std::uint8_t> bytes) noexcept {
   return crc8_sae_j1850_update(kCrc8Initial, bytes) ^ kCrc8FinalXor;

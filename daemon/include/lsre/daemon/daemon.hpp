@@ -53,6 +53,7 @@ class Daemon {
 
   /// From a signal handler or any thread: async-signal-safe (atomic stores).
   void request_stop() noexcept;
+  [[nodiscard]] bool stop_requested() const noexcept { return stop_requested_.load(std::memory_order_relaxed); }
   /// From a signal handler: reopen the log at the publisher's next pass.
   void request_log_reopen() noexcept { reopen_log_requested_.store(true, std::memory_order_relaxed); }
 

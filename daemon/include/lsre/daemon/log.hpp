@@ -19,7 +19,11 @@ void set_log_level(LogLevel level) noexcept;
 /// Writes `message` when `level` is at or above the set level.
 void log(LogLevel level, std::string_view message) noexcept;
 
-/// Reopens stderr's target when it is a file (SIGHUP after log rotation); a terminal or the journal is left alone.
+/// Remembers where stderr goes, at start-up, for reopen_log.
+void remember_log_target() noexcept;
+
+/// Reopens the file stderr went to at start-up (SIGHUP after log rotation
+/// renamed or removed it); a terminal, pipe or the journal is left alone.
 void reopen_log() noexcept;
 
 }  // namespace lsre::daemon

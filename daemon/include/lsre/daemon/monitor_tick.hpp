@@ -4,7 +4,9 @@
 // call it, so the two give the same reports for the same inputs. When an
 // input is missing or broken the report is FAULT with the reason bits and
 // the model is not stepped (it would filter garbage into its latent state);
-// the model starts over from a reset once the inputs are sound again.
+// the model starts over from a reset once the inputs are sound again. For
+// the first ticks after a start or a reset the latent state is still
+// settling: those reports are at least CAUTION, never SAFE.
 // run() allocates nothing, locks nothing and throws nothing.
 #pragma once
 
@@ -30,6 +32,11 @@ class MonitorTick {
   SensorInputs& inputs_;
   SensorSnapshot snapshot_;
   bool reset_before_next_step_ = false;
+  int warm_up_left_ = kWarmUpTicks;
+
+ public:
+  /// Ticks after a start or reset whose SAFE is reported as CAUTION.
+  static constexpr int kWarmUpTicks = 5;
 };
 
 }  // namespace lsre::daemon

@@ -75,6 +75,7 @@ class ReportPublisher {
   PublisherCounters counters_;
   std::atomic<bool> tick_stalled_{false};
   TickReport last_report_;
+  std::uint64_t stall_tick_ = 0;  // the tick numbers stall reports take, after the last real one
   std::int64_t last_report_ns_ = 0;
   std::int64_t next_health_ns_ = 0;
   models::RiskState logged_state_ = models::RiskState::fault;
