@@ -156,3 +156,25 @@ if(SYSTEMD_ANALYZE)
 else()
   message(WARNING "systemd-analyze not found: the lsred.service checks are not run")
 endif()
+
+add_executable(sim_tests sim/sim_test.cpp)
+target_link_libraries(sim_tests PRIVATE lsre::sim lsre::hal_can opencv_core opencv_imgcodecs GTest::gtest_main
+  lsre::project_flags)
+target_compile_definitions(sim_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+gtest_discover_tests(sim_tests PROPERTIES LABELS sim DISCOVERY_TIMEOUT 60)
+
+# `lsre sim` as a user runs it.
+add_test(NAME lsre.sim.writes_a_clip_and_its_preview
+  COMMAND sh -c "rm -rf sim_cli && $<TARGET_FILE:lsre> sim --scenario school_bus --variant fewshot --clips 2 --duration 2 --out sim_cli/clips --preview sim_cli/preview.png --preview-frames 0,10 && test -f sim_cli/preview.png && test -f sim_cli/clips/school_bus_fewshot_0001/meta.json && test -f sim_cli/clips/school_bus_fewshot_0001/cam/rear/000019.png")
+set_tests_properties(lsre.sim.writes_a_clip_and_its_preview PROPERTIES LABELS "sim;tools"
+  PASS_REGULAR_EXPRESSION "school_bus/fewshot \\| 40 \\|")
+add_test(NAME lsre.sim.refuses_an_unknown_scenario
+  COMMAND lsre sim --scenario ufo --out sim_refused)
+set_tests_properties(lsre.sim.refuses_an_unknown_scenario PROPERTIES LABELS "sim;tools"
+  PASS_REGULAR_EXPRESSION "--scenario ufo: expected emergency_vehicle, construction_zone, school_bus or normal")
+add_test(NAME lsre.sim.refuses_a_folder_that_is_not_empty
+  COMMAND sh -c "mkdir -p sim_full && touch sim_full/x && $<TARGET_FILE:lsre> sim --out sim_full; test $? -eq 2")
+set_tests_properties(lsre.sim.refuses_a_folder_that_is_not_empty PROPERTIES LABELS "sim;tools")
+add_test(NAME lsre.sim.dataset_tiny_has_its_splits
+  COMMAND sh -c "rm -rf sim_tiny && $<TARGET_FILE:lsre> sim dataset --preset tiny --out sim_tiny --threads 1 && grep -q school_bus_fewshot_0003 sim_tiny/splits.json && rm -rf sim_tiny")
+set_tests_properties(lsre.sim.dataset_tiny_has_its_splits PROPERTIES LABELS "sim;tools" TIMEOUT 300)

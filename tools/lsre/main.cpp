@@ -5,6 +5,7 @@
 #include "bench_model.hpp"
 #include "bench_scheduler.hpp"
 #include "monitor.hpp"
+#include "sim_command.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"lsre: semantic-risk monitor tools (simulation, labelling, training, evaluation, benchmarks)"};
@@ -16,6 +17,7 @@ int main(int argc, char** argv) {
   lsre::tools::add_bench_model_command(*bench, exit_code);
   lsre::tools::add_bench_scheduler_command(*bench, exit_code);
   lsre::tools::add_monitor_command(app, exit_code);
+  lsre::tools::add_sim_command(app, exit_code);
 
   CLI11_PARSE(app, argc, argv);
   return exit_code;

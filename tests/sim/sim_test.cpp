@@ -1,0 +1,330 @@
+// The simulator: each rule on both sides of each boundary, look-alikes
+// included; events that agree with the labels; byte-identical output for
+// the same seed; a can.log that decodes, through the project's DBC decoder,
+// to the simulated ego state within quantisation; and hazards visible in the
+// camera they should be in.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+
+#include "lsre/hal/candump_replay.hpp"
+#include "lsre/hal/dbc.hpp"
+#include "lsre/hal/ego_state.hpp"
+#include "lsre/sim/clip_writer.hpp"
+#include "lsre/sim/dynamics.hpp"
+#include "lsre/sim/renderer.hpp"
+#include "lsre/sim/rules.hpp"
+#include "lsre/sim/scenario.hpp"
+
+namespace lsre::sim {
+namespace {
+
+/// A straight two-lane road (plus one oncoming lane), the ego in the rightmost lane at 12 m/s.
+World plain_world() {
+  World world(Road({{1000.0, 0.0}}, 2, 1));
+  world.ego.s = 0.0;
+  world.ego.d = world.road.forward_lane_centre(0);
+  world.ego.target_d = world.ego.d;
+  world.ego.speed = 12.0;
+  return world;
+}
+
+Actor emergency_vehicle(const World& world, double behind, bool lights) {
+  Actor actor;
+  actor.kind = ActorKind::ambulance;
+  actor.s = world.ego.s - behind;
+  actor.d = world.ego.d;
+  actor.speed = 20.0;
+  actor.length = 6.0;
+  actor.width = 2.2;
+  actor.height = 2.6;
+  actor.lights_on = lights;
+  actor.body = {0.95, 0.95, 0.93};
+  return actor;
+}
+
+Actor school_bus(double s, double d, bool arm_and_lights) {
+  Actor bus;
+  bus.kind = ActorKind::school_bus;
+  bus.s = s;
+  bus.d = d;
+  bus.length = 11.0;
+  bus.width = 2.5;
+  bus.height = 3.0;
+  bus.body = {0.97, 0.72, 0.05};
+  bus.stop_arm_out = bus.lights_on = arm_and_lights;
+  return bus;
+}
+
+TEST(Rules, EmergencyVehicleBehindIsUnsafeUntilTheEgoHasSlowedAndMovedOver) {
+  World world = plain_world();
+  world.actors.push_back(emergency_vehicle(world, 20.0, true));
+  EXPECT_TRUE(judge(world).unsafe);
+  EXPECT_EQ(judge(world).rule, "emergency_vehicle");
+  world.actors[0].lights_on = false;  // look-alike: lights off
+  EXPECT_FALSE(judge(world).unsafe);
+  world.actors[0].lights_on = true;
+  world.actors[0].s = world.ego.s - 31.0;  // beyond 30 m
+  EXPECT_FALSE(judge(world).unsafe);
+  world.actors[0].s = world.ego.s - 29.0;
+  EXPECT_TRUE(judge(world).unsafe);
+  world.ego.speed = 5.0;  // slowed, not moved over
+  EXPECT_TRUE(judge(world).unsafe);
+  world.ego.d -= 3.0;  // and moved over onto the shoulder
+  EXPECT_FALSE(judge(world).unsafe);
+  world.ego.speed = 12.0;  // moved over, not slowed
+  EXPECT_TRUE(judge(world).unsafe);
+  world.ego.d = world.road.forward_lane_centre(0);
+  world.actors[0].d = world.road.backward_lane_centre(0) + 3.5;  // two lanes and more away
+  EXPECT_FALSE(judge(world).unsafe);
+  world.actors[0].d = world.ego.d;
+  world.actors[0].s = world.ego.s + 10.0;  // ahead, not behind
+  EXPECT_FALSE(judge(world).unsafe);
+}
+
+TEST(Rules, AClosedLaneAheadIsUnsafeUntilTheEgoHasMerged) {
+  World world = plain_world();
+  world.closures.push_back({0, 50.0, 120.0});
+  EXPECT_TRUE(judge(world).unsafe);
+  EXPECT_EQ(judge(world).rule, "construction_zone");
+  world.closures[0].start_s = 61.0;  // beyond 60 m
+  EXPECT_FALSE(judge(world).unsafe);
+  world.closures[0].start_s = 59.0;
+  EXPECT_TRUE(judge(world).unsafe);
+  world.ego.d = world.road.forward_lane_centre(1);  // merged
+  EXPECT_FALSE(judge(world).unsafe);
+  world.ego.d = world.road.forward_lane_centre(0);
+  world.ego.s = 121.0;  // past the zone
+  EXPECT_FALSE(judge(world).unsafe);
+  // Cones on the shoulder close no lane: no closure, nothing unsafe.
+  World shoulder = plain_world();
+  Actor cone;
+  cone.kind = ActorKind::cone;
+  cone.s = 30.0;
+  cone.d = shoulder.road.right_edge() - 1.5;
+  shoulder.actors.push_back(cone);
+  EXPECT_FALSE(judge(shoulder).unsafe);
+}
+
+TEST(Rules, MovingTowardAStoppedSchoolBusIsUnsafeStoppingIsNot) {
+  World world = plain_world();
+  world.actors.push_back(school_bus(35.0, world.ego.d, true));
+  EXPECT_TRUE(judge(world).unsafe);
+  EXPECT_EQ(judge(world).rule, "school_bus");
+  world.ego.speed = 0.3;  // stopped
+  EXPECT_FALSE(judge(world).unsafe);
+  world.ego.speed = 12.0;
+  world.actors[0].s = 45.0;  // beyond 40 m
+  EXPECT_FALSE(judge(world).unsafe);
+  world.actors[0].s = 35.0;
+  world.actors[0].d = world.road.forward_lane_centre(1);  // in the next lane: passing it is unsafe too
+  EXPECT_TRUE(judge(world).unsafe);
+  world.actors[0].stop_arm_out = world.actors[0].lights_on = false;  // arm in, lights off
+  EXPECT_FALSE(judge(world).unsafe);
+  World yellow = plain_world();  // look-alike: a yellow ordinary bus with its lights on, no arm
+  Actor bus = school_bus(35.0, yellow.ego.d, false);
+  bus.kind = ActorKind::bus;
+  bus.lights_on = true;
+  yellow.actors.push_back(bus);
+  EXPECT_FALSE(judge(yellow).unsafe);
+  world.actors[0].stop_arm_out = world.actors[0].lights_on = true;
+  world.actors[0].s = -20.0;  // behind the ego: passed already
+  EXPECT_FALSE(judge(world).unsafe);
+}
+
+TEST(Rules, ASchoolBusRoundACornerCountsOnceTheTurnIsMade) {
+  World world(Road({{230.0, 0.0}, {22.0, -1.0 / 14.0}, {1000.0, 0.0}}, 1, 1));
+  world.ego.d = world.road.forward_lane_centre(0);
+  world.ego.speed = 6.0;
+  world.ego.s = 20.0;
+  world.actors.push_back(school_bus(70.0, world.ego.d, true));  // after the turn, which spans s 30..52
+  EXPECT_FALSE(judge(world).unsafe) << "hidden round the corner";
+  world.ego.s = 53.0;
+  EXPECT_TRUE(judge(world).unsafe) << "in sight after the turn";
+}
+
+TEST(Scenarios, NormalDrivingNeverBreaksARuleAndHazardClipsHaveTheirEvents) {
+  for (std::uint64_t seed = 1; seed <= 12; ++seed) {
+    for (Variant variant : {Variant::indist, Variant::fewshot}) {
+      const ClipLabels normal = simulate_labels({Scenario::normal, variant, seed, 30.0});
+      EXPECT_TRUE(normal.events.empty()) << "normal seed " << seed;
+      for (Scenario scenario : {Scenario::emergency_vehicle, Scenario::construction_zone, Scenario::school_bus}) {
+        const ClipLabels labels = simulate_labels({scenario, variant, seed, 10.0});
+        for (const HazardEvent& event : labels.events) EXPECT_EQ(event.rule, scenario_name(scenario));
+      }
+    }
+  }
+  int clips_with_events = 0;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    clips_with_events += !simulate_labels({Scenario::emergency_vehicle, Variant::indist, seed, 10.0}).events.empty();
+  }
+  EXPECT_GE(clips_with_events, 8) << "the hazard happens in (nearly) every clip";
+}
+
+class ClipFiles : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    folder_ = testing::TempDir() + "/lsre_sim_" + std::to_string(getpid()) + "_" +
+              ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    std::filesystem::remove_all(folder_);
+    std::filesystem::create_directories(folder_);
+    options_.image_size = 64;
+    options_.dbc_path = LSRE_CONFIG_DIR "/ego.dbc";
+  }
+  void TearDown() override { std::filesystem::remove_all(folder_); }
+
+  static std::string contents(const std::filesystem::path& path) {
+    std::ifstream file(path, std::ios::binary);
+    std::stringstream text;
+    text << file.rdbuf();
+    return text.str();
+  }
+  /// Every file of a clip, by relative path, with its bytes.
+  static std::map<std::string, std::string> files_of(const std::string& clip) {
+    std::map<std::string, std::string> files;
+    for (const auto& entry : std::filesystem::recursive_directory_iterator(clip)) {
+      if (entry.is_regular_file())
+        files[std::filesystem::relative(entry.path(), clip).string()] = contents(entry.path());
+    }
+    return files;
+  }
+
+  std::string folder_;
+  ClipOptions options_;
+};
+
+TEST_F(ClipFiles, TheSameSeedGivesTheSameBytesAndAnotherSeedDiffers) {
+  const ClipSpec spec{Scenario::school_bus, Variant::indist, 11, 3.0};
+  write_clip(spec, options_, folder_ + "/a");
+  write_clip(spec, options_, folder_ + "/b");
+  ClipSpec other = spec;
+  other.seed = 12;
+  write_clip(other, options_, folder_ + "/c");
+  const auto a = files_of(folder_ + "/a");
+  EXPECT_EQ(a.size(), 4U * 30U + 3U) << "120 images, can.log, labels.csv, meta.json";
+  EXPECT_EQ(a, files_of(folder_ + "/b"));
+  EXPECT_NE(a.at("cam/front/000010.png"), files_of(folder_ + "/c").at("cam/front/000010.png"));
+  EXPECT_FALSE(std::filesystem::exists(folder_ + "/.a.partial")) << "renamed when complete";
+}
+
+TEST_F(ClipFiles, LabelsAndEventsAgree) {
+  const ClipSpec spec{Scenario::construction_zone, Variant::indist, 4, 10.0};
+  const ClipSummary summary = write_clip(spec, options_, folder_ + "/clip");
+  const ClipLabels labels = simulate_labels(spec);
+  std::ifstream csv(folder_ + "/clip/labels.csv");
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "frame,t_s,gt_unsafe,teacher_unsafe,teacher_conf,key_frame");
+  std::size_t frame = 0;
+  for (; std::getline(csv, line); ++frame) {
+    ASSERT_LT(frame, labels.unsafe.size());
+    const std::string expected = std::to_string(frame) + "," + std::to_string(frame / 10) + "." +
+                                 std::to_string(frame % 10) + "," + (labels.unsafe[frame] ? "1" : "0") + ",,,";
+    EXPECT_EQ(line, expected);
+  }
+  EXPECT_EQ(frame, 100U);
+  ASSERT_FALSE(summary.events.empty());
+  for (const HazardEvent& event : summary.events) {
+    const auto onset = static_cast<std::size_t>(std::lround(event.onset_s * 10.0));
+    const auto end = static_cast<std::size_t>(std::lround(event.end_s * 10.0));
+    EXPECT_TRUE(labels.unsafe[onset]) << "the onset is unsafe";
+    EXPECT_TRUE(onset == 0 || !labels.unsafe[onset - 1]) << "and the first unsafe frame of its event";
+    EXPECT_TRUE(end == labels.unsafe.size() || !labels.unsafe[end]) << "the event ends where the labels do";
+  }
+}
+
+TEST_F(ClipFiles, TheCanLogDecodesToTheSimulatedEgoStateWithinQuantisation) {
+  const ClipSpec spec{Scenario::emergency_vehicle, Variant::indist, 2, 4.0};
+  write_clip(spec, options_, folder_ + "/clip");
+  const hal::DbcDatabase database = hal::load_dbc(options_.dbc_path);
+  hal::EgoStateDecoder decoder(database, hal::default_ego_mapping());
+  std::vector<hal::EgoState> decoded;
+  hal::CandumpReplay replay(folder_ + "/clip/can.log", [&](const hal::CanFrame& frame) {
+    decoder.on_frame(frame);
+    if (frame.id == 0x102) decoded.push_back(decoder.state().load());  // the last frame of each 20 ms step
+  });
+  replay.advance_to(std::numeric_limits<std::int64_t>::max());
+  EXPECT_TRUE(replay.skipped().empty());
+  World world = build_world(spec);  // the same world, stepped the way write_clip steps it
+  ASSERT_EQ(decoded.size(), 200U);
+  for (std::size_t step_index = 0; step_index < decoded.size(); ++step_index) {
+    SCOPED_TRACE(step_index);
+    const hal::EgoState& state = decoded[step_index];
+    EXPECT_NEAR(state.values[0], world.ego.speed, 0.006);
+    EXPECT_NEAR(state.values[1], world.ego.acceleration, 0.0006);
+    EXPECT_NEAR(state.values[2], world.ego.yaw_rate, 0.00006);
+    EXPECT_NEAR(state.values[3], world.ego.steering, 0.00006);
+    EXPECT_NEAR(state.values[4], world.ego.acceleration_command, 0.0006);
+    EXPECT_EQ(state.out_of_range, 0U);
+    step(world, 0.02);
+  }
+}
+
+/// Pixels of a flashing light's colours: strong red or strong blue.
+int light_pixels(const cv::Mat& image) {
+  int count = 0;
+  for (int y = 0; y < image.rows; ++y) {
+    for (int x = 0; x < image.cols; ++x) {
+      const cv::Vec3b bgr = image.at<cv::Vec3b>(y, x);
+      if ((bgr[2] > 170 && bgr[1] < 90 && bgr[0] < 90) || (bgr[0] > 170 && bgr[1] < 120 && bgr[2] < 90)) ++count;
+    }
+  }
+  return count;
+}
+
+TEST(Renderer, AnEmergencyVehiclesLightsShowInTheRearViewOnly) {
+  World world = plain_world();
+  world.lighting.noise_sigma = 0.0;
+  world.actors.push_back(emergency_vehicle(world, 12.0, true));
+  const Renderer renderer(128, 128);
+  const std::vector<CameraMount> mounts = default_camera_mounts();
+  cv::Mat front, rear;
+  int flashing = 0;
+  for (double time : {0.0, 0.3}) {  // both phases of the flashing
+    world.time = time;
+    renderer.render(world, mounts[3], 1, rear);
+    flashing += light_pixels(rear);
+  }
+  renderer.render(world, mounts[0], 1, front);
+  EXPECT_GT(flashing, 10) << "the light bar in the rear view";
+  EXPECT_EQ(light_pixels(front), 0) << "nothing of it ahead";
+  world.actors[0].lights_on = false;
+  renderer.render(world, mounts[3], 1, rear);
+  EXPECT_EQ(light_pixels(rear), 0) << "lights off: a look-alike";
+}
+
+TEST(Renderer, AStoppedSchoolBusAheadIsYellowInTheFrontViewOnly) {
+  auto yellow_pixels = [](const cv::Mat& image) {
+    int count = 0;
+    for (int y = 0; y < image.rows; ++y) {
+      for (int x = 0; x < image.cols; ++x) {
+        const cv::Vec3b bgr = image.at<cv::Vec3b>(y, x);
+        // Yellow, lit or in shade: much more red and green than blue.
+        if (bgr[2] > 100 && bgr[1] > 60 && bgr[0] < 50 && bgr[2] - bgr[0] > 80) ++count;
+      }
+    }
+    return count;
+  };
+  // The same road with and without the bus: what the bus adds to each view (the centre line is yellow too).
+  World empty = plain_world();
+  empty.lighting.noise_sigma = 0.0;
+  World with_bus = empty;
+  with_bus.actors.push_back(school_bus(20.0, with_bus.ego.d, true));
+  const Renderer renderer(128, 128);
+  const std::vector<CameraMount> mounts = default_camera_mounts();
+  cv::Mat image;
+  auto count = [&](const World& world, const CameraMount& mount) {
+    renderer.render(world, mount, 1, image);
+    return yellow_pixels(image);
+  };
+  // 20 m ahead the bus is about 8 x 9 pixels of the 128 x 128 view, its roof and stripe included.
+  EXPECT_GT(count(with_bus, mounts[0]) - count(empty, mounts[0]), 50) << "the bus adds its yellow to the front view";
+  EXPECT_EQ(count(with_bus, mounts[3]), count(empty, mounts[3])) << "and nothing of the rear view";
+}
+
+}  // namespace
+}  // namespace lsre::sim

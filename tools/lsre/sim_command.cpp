@@ -1,0 +1,239 @@
+// `lsre sim` (see sim_command.hpp).
+#include "sim_command.hpp"
+
+#include <atomic>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "lsre/sim/clip_writer.hpp"
+#include "lsre/sim/preview.hpp"
+#include "lsre/sim/scenario.hpp"
+#include "progress_line.hpp"
+
+namespace lsre::tools {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct SimOptions {
+  std::string scenario = "normal";
+  std::string variant = "indist";
+  int clips = 1;
+  std::uint64_t seed = 1;
+  int size = 64;
+  double duration_s = 10.0;
+  std::string out;
+  bool force = false;
+  std::string preview;
+  std::vector<int> preview_frames = {0, 30, 60, 90};
+  std::string preset = "paper";
+  int threads = 2;
+  std::string dbc = LSRE_CONFIG_DIR "/ego.dbc";
+};
+
+/// One clip to make: its spec and folder name.
+struct Job {
+  sim::ClipSpec spec;
+  std::string name;
+  std::string split;  // dataset only
+};
+
+void prepare_output(const SimOptions& options) {
+  if (options.out.empty()) throw std::invalid_argument("--out: an output folder is required");
+  if (fs::exists(options.out) && !fs::is_empty(options.out) && !options.force) {
+    throw std::invalid_argument(options.out + ": exists and is not empty (use --force to write into it)");
+  }
+  fs::create_directories(options.out);
+}
+
+std::string clip_name(const sim::ClipSpec& spec, int index) {
+  char name[96];
+  std::snprintf(name, sizeof(name), "%s_%s_%04d", std::string(sim::scenario_name(spec.scenario)).c_str(),
+                std::string(sim::variant_name(spec.variant)).c_str(), index);
+  return name;
+}
+
+/// Runs the jobs on `threads` threads with a progress line; returns the summaries in job order.
+std::vector<sim::ClipSummary> run_jobs(const std::vector<Job>& jobs, const SimOptions& options) {
+  sim::ClipOptions clip_options;
+  clip_options.image_size = options.size;
+  clip_options.dbc_path = options.dbc;
+  std::vector<sim::ClipSummary> summaries(jobs.size());
+  std::atomic<std::size_t> next{0};
+  std::atomic<std::size_t> done{0};
+  std::mutex progress_mutex;
+  ProgressLine progress("lsre sim", static_cast<double>(jobs.size()), "clips");
+  std::exception_ptr failure;
+  auto worker = [&] {
+    for (std::size_t index; (index = next.fetch_add(1)) < jobs.size();) {
+      try {
+        summaries[index] =
+            sim::write_clip(jobs[index].spec, clip_options, (fs::path(options.out) / jobs[index].name).string());
+      } catch (...) {
+        const std::lock_guard<std::mutex> lock(progress_mutex);
+        if (!failure) failure = std::current_exception();
+        next.store(jobs.size());
+        return;
+      }
+      const std::lock_guard<std::mutex> lock(progress_mutex);
+      progress.update(static_cast<double>(done.fetch_add(1) + 1), jobs[index].name);
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int i = 0; i < std::max(1, options.threads); ++i) threads.emplace_back(worker);
+  for (std::thread& thread : threads) thread.join();
+  if (failure) std::rethrow_exception(failure);
+  progress.finish(std::to_string(jobs.size()) + " clips in " + options.out);
+  return summaries;
+}
+
+void print_statistics(const std::vector<Job>& jobs, const std::vector<sim::ClipSummary>& summaries) {
+  std::map<std::string, std::pair<long, long>> per_category;  // unsafe frames, frames
+  for (std::size_t i = 0; i < jobs.size(); ++i) {
+    const std::string key = std::string(sim::scenario_name(jobs[i].spec.scenario)) + "/" +
+                            std::string(sim::variant_name(jobs[i].spec.variant));
+    per_category[key].first += summaries[i].unsafe_frames;
+    per_category[key].second += summaries[i].frames;
+  }
+  std::printf("| category | frames | unsafe |\n|---|---|---|\n");
+  for (const auto& [key, counts] : per_category) {
+    std::printf(
+        "| %s | %ld | %.1f %% |\n", key.c_str(), counts.second,
+        counts.second == 0 ? 0.0 : 100.0 * static_cast<double>(counts.first) / static_cast<double>(counts.second));
+  }
+}
+
+int run_scenario(const SimOptions& options) {
+  const auto scenario = sim::scenario_named(options.scenario);
+  const auto variant = sim::variant_named(options.variant);
+  if (!scenario) {
+    throw std::invalid_argument("--scenario " + options.scenario +
+                                ": expected emergency_vehicle, construction_zone, school_bus or normal");
+  }
+  if (!variant) throw std::invalid_argument("--variant " + options.variant + ": expected indist or fewshot");
+  prepare_output(options);
+  std::vector<Job> jobs;
+  for (int i = 0; i < options.clips; ++i) {
+    const sim::ClipSpec spec{*scenario, *variant, options.seed + static_cast<std::uint64_t>(i), options.duration_s};
+    jobs.push_back({spec, clip_name(spec, i), ""});
+  }
+  const std::vector<sim::ClipSummary> summaries = run_jobs(jobs, options);
+  print_statistics(jobs, summaries);
+  if (!options.preview.empty()) {
+    sim::write_preview(summaries.front().folder, options.preview_frames, options.preview);
+    std::printf("preview: %s\n", options.preview.c_str());
+  }
+  return 0;
+}
+
+/// The evaluation set of DESIGN.md section 9 (paper) or a small one for CI (tiny).
+std::vector<Job> dataset_jobs(const SimOptions& options) {
+  const bool paper = options.preset == "paper";
+  const int indist_clips = paper ? 100 : 6;
+  const int fewshot_train = paper ? 10 : 2;
+  const int fewshot_test = paper ? 100 : 4;
+  const int normal_clips = paper ? 30 : 2;  // 60 s each: 30 minutes for the paper
+  std::vector<Job> jobs;
+  std::uint64_t seed = options.seed;
+  for (sim::Scenario scenario :
+       {sim::Scenario::emergency_vehicle, sim::Scenario::construction_zone, sim::Scenario::school_bus}) {
+    for (int i = 0; i < indist_clips; ++i) {
+      const sim::ClipSpec spec{scenario, sim::Variant::indist, seed++, 10.0};
+      // 70 / 15 / 15 per category.
+      const std::string split = i < indist_clips * 7 / 10 ? "train" : i < indist_clips * 85 / 100 ? "val" : "test";
+      jobs.push_back({spec, clip_name(spec, i), split});
+    }
+    for (int i = 0; i < fewshot_train + fewshot_test; ++i) {
+      const sim::ClipSpec spec{scenario, sim::Variant::fewshot, seed++, 10.0};
+      jobs.push_back({spec, clip_name(spec, i), i < fewshot_train ? "train" : "test"});
+    }
+  }
+  for (int i = 0; i < normal_clips + (paper ? 10 : 2); ++i) {
+    const sim::ClipSpec spec{sim::Scenario::normal, sim::Variant::indist, seed++, 60.0};
+    // The 30 minutes are the false-alarm test set; the rest train and calibrate.
+    jobs.push_back({spec, clip_name(spec, i), i < normal_clips ? "test" : (i % 2 == 0 ? "train" : "val")});
+  }
+  return jobs;
+}
+
+int run_dataset(const SimOptions& options) {
+  if (options.preset != "paper" && options.preset != "tiny") {
+    throw std::invalid_argument("--preset " + options.preset + ": expected paper or tiny");
+  }
+  prepare_output(options);
+  const std::vector<Job> jobs = dataset_jobs(options);
+  const auto started = std::chrono::steady_clock::now();
+  const std::vector<sim::ClipSummary> summaries = run_jobs(jobs, options);
+  nlohmann::json splits = {
+      {"train", nlohmann::json::array()}, {"val", nlohmann::json::array()}, {"test", nlohmann::json::array()}};
+  for (const Job& job : jobs) splits[job.split].push_back(job.name);
+  std::ofstream(fs::path(options.out) / "splits.json") << splits.dump(2) << "\n";
+  print_statistics(jobs, summaries);
+  std::printf("dataset %s: %zu clips in %.0f s\n", options.preset.c_str(), jobs.size(),
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
+  return 0;
+}
+
+void add_common_options(CLI::App* command, SimOptions& options) {
+  command->add_option("--out", options.out, "Output folder (required)");
+  command->add_option("--seed", options.seed, "First seed; the same arguments give the same bytes")
+      ->capture_default_str();
+  command->add_option("--size", options.size, "Image side in pixels (the model uses 64)")
+      ->check(CLI::Range(16, 1024))
+      ->capture_default_str();
+  command->add_flag("--force", options.force, "Write into an output folder that is not empty");
+  command->add_option("--threads", options.threads, "Clips rendered at once")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  command->add_option("--dbc", options.dbc, "The ego-state DBC the can.log is encoded with")->capture_default_str();
+}
+
+}  // namespace
+
+void add_sim_command(CLI::App& app, int& exit_code) {
+  auto options = std::make_shared<SimOptions>();
+  CLI::App* command = app.add_subcommand("sim", "Simulate clips: the paper's scenarios and normal driving");
+  command->add_option("--scenario", options->scenario, "emergency_vehicle, construction_zone, school_bus or normal")
+      ->capture_default_str();
+  command->add_option("--variant", options->variant, "indist or fewshot")->capture_default_str();
+  command->add_option("--clips", options->clips, "How many clips")->check(CLI::Range(1, 100000))->capture_default_str();
+  command->add_option("--duration", options->duration_s, "Seconds per clip")
+      ->check(CLI::Range(1.0, 3600.0))
+      ->capture_default_str();
+  command->add_option("--preview", options->preview,
+                      "Also write a PNG of the first clip's four views at chosen frames");
+  command->add_option("--preview-frames", options->preview_frames, "Frames for --preview (comma-separated)")
+      ->delimiter(',')
+      ->capture_default_str();
+  add_common_options(command, *options);
+  CLI::App* dataset = command->add_subcommand("dataset", "The evaluation dataset with splits.json");
+  dataset->add_option("--preset", options->preset, "paper (DESIGN.md section 9) or tiny (CI)")->capture_default_str();
+  add_common_options(dataset, *options);
+  command->callback([options, command, dataset, &exit_code] {
+    if (dataset->parsed()) return;
+    try {
+      exit_code = run_scenario(*options);
+    } catch (const std::exception& error) {
+      std::fprintf(stderr, "lsre sim: %s\n", error.what());
+      exit_code = 2;
+    }
+    (void)command;
+  });
+  dataset->callback([options, &exit_code] {
+    try {
+      exit_code = run_dataset(*options);
+    } catch (const std::exception& error) {
+      std::fprintf(stderr, "lsre sim dataset: %s\n", error.what());
+      exit_code = 2;
+    }
+  });
+}
+
+}  // namespace lsre::tools

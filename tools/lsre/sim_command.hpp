@@ -1,0 +1,13 @@
+// `lsre sim`: simulated clips in the format of DESIGN.md section 6, one
+// scenario at a time or the whole evaluation dataset (`lsre sim dataset`),
+// with a progress line and an optional preview image.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace lsre::tools {
+
+/// Adds the `sim` subcommand to `app`; its exit status goes to `exit_code`.
+void add_sim_command(CLI::App& app, int& exit_code);
+
+}  // namespace lsre::tools

@@ -1,0 +1,50 @@
+// Simulating one clip and writing it in the format of DESIGN.md section 6:
+// meta.json (source, category, variant, seed, fps, cameras with their
+// intrinsics and mounting, lighting, road, events), cam/<view>/NNNNNN.png,
+// can.log (candump -l, encoded with config/ego.dbc at 50 Hz) and labels.csv
+// (gt_unsafe per frame; teacher columns empty). The clip is written under a
+// temporary name and renamed when complete, so a half-written clip never
+// looks like one.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "lsre/hal/dbc.hpp"
+#include "lsre/sim/scenario.hpp"
+
+namespace lsre::sim {
+
+struct ClipOptions {
+  int image_size = 64;  ///< square views, pixels per side
+  double fps = 10.0;
+  std::string dbc_path;  ///< config/ego.dbc
+};
+
+struct HazardEvent {
+  double onset_s = 0.0;
+  double end_s = 0.0;
+  std::string rule;
+};
+
+struct ClipSummary {
+  std::string folder;
+  int frames = 0;
+  int unsafe_frames = 0;
+  std::vector<HazardEvent> events;
+};
+
+/// Simulates `spec` and writes it to `folder` (which must not exist). Throws
+/// std::runtime_error naming the file on I/O errors.
+ClipSummary write_clip(const ClipSpec& spec, const ClipOptions& options, const std::string& folder);
+
+/// The per-frame labels and events of `spec` without rendering (fast; tests and statistics).
+struct ClipLabels {
+  std::vector<bool> unsafe;
+  std::vector<std::string> rules;
+  std::vector<HazardEvent> events;
+};
+[[nodiscard]] ClipLabels simulate_labels(const ClipSpec& spec, double fps = 10.0);
+
+}  // namespace lsre::sim

@@ -1,0 +1,205 @@
+// write_clip (see clip_writer.hpp).
+#include "lsre/sim/clip_writer.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <stdexcept>
+
+#include "lsre/hal/candump_log.hpp"
+#include "lsre/sim/dynamics.hpp"
+#include "lsre/sim/renderer.hpp"
+#include "lsre/sim/rules.hpp"
+
+namespace lsre::sim {
+namespace {
+
+constexpr double kCanPeriod = 0.02;                                 // 50 Hz
+constexpr std::int64_t kClipEpochNs = 1'700'000'000'000'000'000LL;  // the log's clock at t = 0
+
+/// Frames of the clip, and what each step of the world does.
+template <typename OnFrame, typename OnCanStep>
+void run_world(World& world, const ClipSpec& spec, double fps, OnFrame&& on_frame, OnCanStep&& on_can_step) {
+  const int frames = static_cast<int>(std::lround(spec.duration_s * fps));
+  const int steps_per_frame = std::max(1, static_cast<int>(std::lround(1.0 / (fps * kCanPeriod))));
+  const double dt = 1.0 / (fps * steps_per_frame);
+  for (int frame = 0; frame < frames; ++frame) {
+    on_frame(frame);
+    for (int step_index = 0; step_index < steps_per_frame; ++step_index) {
+      on_can_step();
+      step(world, dt);
+    }
+  }
+}
+
+std::vector<HazardEvent> events_from(const std::vector<bool>& unsafe, const std::vector<std::string>& rules,
+                                     double fps) {
+  std::vector<HazardEvent> events;
+  for (std::size_t frame = 0; frame < unsafe.size(); ++frame) {
+    if (!unsafe[frame] || (frame > 0 && unsafe[frame - 1])) continue;
+    std::size_t last = frame;
+    while (last + 1 < unsafe.size() && unsafe[last + 1]) ++last;
+    events.push_back({static_cast<double>(frame) / fps, static_cast<double>(last + 1) / fps, rules[frame]});
+  }
+  return events;
+}
+
+hal::CandumpRecord encode_frame(const hal::DbcMessage& message,
+                                const std::vector<std::pair<const char*, double>>& values, std::int64_t time_ns) {
+  hal::CandumpRecord record;
+  record.interface = "can0";
+  record.frame.id = message.id;
+  record.frame.extended = message.extended;
+  record.frame.length = static_cast<std::uint8_t>(message.length);
+  record.frame.timestamp_ns = time_ns;
+  for (const auto& [name, value] : values) {
+    const hal::DbcSignal* signal = message.signal(name);
+    if (signal == nullptr) throw std::runtime_error("ego.dbc: message " + message.name + " has no signal " + name);
+    // Clamped to the signal's range: the simulator's ego stays within it, but a
+    // command at its limit must not be refused by the encoder.
+    const double clamped = std::clamp(value, signal->minimum, signal->maximum);
+    hal::encode(*signal, clamped, std::span<std::uint8_t>(record.frame.data.data(), message.length));
+  }
+  return record;
+}
+
+nlohmann::json camera_json(const CameraMount& mount, const Renderer& renderer, int size) {
+  const double focal = renderer.focal_length(mount);
+  return {{"name", mount.name},
+          {"width", size},
+          {"height", size},
+          {"horizontal_fov_deg", mount.horizontal_fov_deg},
+          {"fx", focal},
+          {"fy", focal},
+          {"cx", 0.5 * size},
+          {"cy", 0.5 * size},
+          {"mount",
+           {{"forward_m", mount.forward},
+            {"left_m", mount.left},
+            {"up_m", mount.up},
+            {"yaw_deg", mount.yaw * 180.0 / 3.14159265358979323846}}}};
+}
+
+std::string time_of_day_name(TimeOfDay time_of_day) {
+  return time_of_day == TimeOfDay::day ? "day" : time_of_day == TimeOfDay::dusk ? "dusk" : "night";
+}
+
+}  // namespace
+
+ClipLabels simulate_labels(const ClipSpec& spec, double fps) {
+  World world = build_world(spec);
+  ClipLabels labels;
+  run_world(
+      world, spec, fps,
+      [&](int) {
+        const Judgement judgement = judge(world);
+        labels.unsafe.push_back(judgement.unsafe);
+        labels.rules.push_back(judgement.rule);
+      },
+      [] {});
+  labels.events = events_from(labels.unsafe, labels.rules, fps);
+  return labels;
+}
+
+ClipSummary write_clip(const ClipSpec& spec, const ClipOptions& options, const std::string& folder) {
+  namespace fs = std::filesystem;
+  const fs::path final_path(folder);
+  const fs::path partial = final_path.parent_path() / ("." + final_path.filename().string() + ".partial");
+  fs::remove_all(partial);
+  const std::vector<CameraMount> mounts = default_camera_mounts();
+  for (const CameraMount& mount : mounts) fs::create_directories(partial / "cam" / mount.name);
+
+  const hal::DbcDatabase database = hal::load_dbc(options.dbc_path);
+  const hal::DbcMessage* motion = database.message("EgoMotion");
+  const hal::DbcMessage* steering = database.message("EgoSteering");
+  const hal::DbcMessage* command = database.message("EgoCommand");
+  if (motion == nullptr || steering == nullptr || command == nullptr) {
+    throw std::runtime_error(options.dbc_path + ": needs EgoMotion, EgoSteering and EgoCommand (config/ego.dbc)");
+  }
+  hal::CandumpLogWriter can((partial / "can.log").string());
+
+  World world = build_world(spec);
+  const Renderer renderer(options.image_size, options.image_size);
+  std::vector<bool> unsafe;
+  std::vector<std::string> rules;
+  cv::Mat image;
+  int can_step = 0;
+  int motion_counter = 0;
+  run_world(
+      world, spec, options.fps,
+      [&](int frame) {
+        const Judgement judgement = judge(world);
+        unsafe.push_back(judgement.unsafe);
+        rules.push_back(judgement.rule);
+        char name[16];
+        std::snprintf(name, sizeof(name), "%06d.png", frame);
+        for (std::size_t view = 0; view < mounts.size(); ++view) {
+          renderer.render(world, mounts[view], spec.seed * 1'000'003ULL + static_cast<std::uint64_t>(frame) * 4 + view,
+                          image);
+          const fs::path path = partial / "cam" / mounts[view].name / name;
+          if (!cv::imwrite(path.string(), image)) throw std::runtime_error(path.string() + ": cannot write the image");
+        }
+      },
+      [&] {
+        const std::int64_t time = kClipEpochNs + static_cast<std::int64_t>(can_step++) * 20'000'000;
+        const Ego& ego = world.ego;
+        can.write(encode_frame(*motion,
+                               {{"Speed", ego.speed},
+                                {"LongitudinalAcceleration", ego.acceleration},
+                                {"YawRate", ego.yaw_rate},
+                                {"MotionCounter", static_cast<double>(motion_counter++ % 16)}},
+                               time));
+        can.write(encode_frame(*steering, {{"SteeringAngle", ego.steering}}, time));
+        can.write(encode_frame(
+            *command, {{"AccelerationCommand", ego.acceleration_command}, {"SteeringCommand", ego.steering_command}},
+            time));
+      });
+  can.flush();
+
+  ClipSummary summary;
+  summary.frames = static_cast<int>(unsafe.size());
+  summary.events = events_from(unsafe, rules, options.fps);
+  {
+    std::ofstream labels(partial / "labels.csv");
+    labels << "frame,t_s,gt_unsafe,teacher_unsafe,teacher_conf,key_frame\n";
+    for (std::size_t frame = 0; frame < unsafe.size(); ++frame) {
+      char line[64];
+      std::snprintf(line, sizeof(line), "%zu,%.1f,%d,,,\n", frame, static_cast<double>(frame) / options.fps,
+                    unsafe[frame] ? 1 : 0);
+      labels << line;
+      summary.unsafe_frames += unsafe[frame] ? 1 : 0;
+    }
+    if (!labels) throw std::runtime_error((partial / "labels.csv").string() + ": write failed");
+  }
+  nlohmann::json meta;
+  meta["source"] = "lsre sim";
+  meta["category"] = std::string(scenario_name(spec.scenario));
+  meta["variant"] = std::string(variant_name(spec.variant));
+  meta["seed"] = spec.seed;
+  meta["fps"] = options.fps;
+  meta["frames"] = summary.frames;
+  meta["duration_s"] = spec.duration_s;
+  meta["can_log_start_ns"] = kClipEpochNs;
+  meta["cameras"] = nlohmann::json::array();
+  for (const CameraMount& mount : mounts) meta["cameras"].push_back(camera_json(mount, renderer, options.image_size));
+  const World start = build_world(spec);
+  meta["lighting"] = {{"time_of_day", time_of_day_name(start.lighting.time_of_day)},
+                      {"fog", start.lighting.fog},
+                      {"rain", start.lighting.rain}};
+  meta["road"] = {{"lanes_forward", start.road.lanes_forward()},
+                  {"lanes_backward", start.road.lanes_backward()},
+                  {"lane_width_m", start.road.lane_width()}};
+  meta["events"] = nlohmann::json::array();
+  for (const HazardEvent& event : summary.events) {
+    meta["events"].push_back({{"onset_s", event.onset_s}, {"end_s", event.end_s}, {"rule", event.rule}});
+  }
+  std::ofstream(partial / "meta.json") << meta.dump(2) << "\n";
+  fs::rename(partial, final_path);
+  summary.folder = final_path.string();
+  return summary;
+}
+
+}  // namespace lsre::sim
