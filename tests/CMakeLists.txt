@@ -178,3 +178,12 @@ set_tests_properties(lsre.sim.refuses_a_folder_that_is_not_empty PROPERTIES LABE
 add_test(NAME lsre.sim.dataset_tiny_has_its_splits
   COMMAND sh -c "rm -rf sim_tiny && $<TARGET_FILE:lsre> sim dataset --preset tiny --out sim_tiny --threads 1 && grep -q school_bus_fewshot_0003 sim_tiny/splits.json && rm -rf sim_tiny")
 set_tests_properties(lsre.sim.dataset_tiny_has_its_splits PROPERTIES LABELS "sim;tools" TIMEOUT 300)
+
+# `lsre inspect` on the committed golden model, and on a file that is not one.
+add_test(NAME lsre.inspect.prints_metadata_tensors_and_checksum
+  COMMAND lsre inspect ${CMAKE_CURRENT_SOURCE_DIR}/models/golden/golden_model.safetensors)
+set_tests_properties(lsre.inspect.prints_metadata_tensors_and_checksum PROPERTIES LABELS tools
+  PASS_REGULAR_EXPRESSION "sha256     [0-9a-f]+.*\"horizon\".*rssm.gru.weight.*tensors, [0-9]+ parameters")
+add_test(NAME lsre.inspect.refuses_a_file_that_is_not_a_model
+  COMMAND sh -c "$<TARGET_FILE:lsre> inspect ${CMAKE_CURRENT_SOURCE_DIR}/hal/dbc/vehicle.dbc; test $? -eq 1")
+set_tests_properties(lsre.inspect.refuses_a_file_that_is_not_a_model PROPERTIES LABELS tools)

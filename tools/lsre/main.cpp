@@ -4,6 +4,7 @@
 
 #include "bench_model.hpp"
 #include "bench_scheduler.hpp"
+#include "inspect_command.hpp"
 #include "monitor.hpp"
 #include "sim_command.hpp"
 
@@ -16,6 +17,7 @@ int main(int argc, char** argv) {
   bench->require_subcommand(1);
   lsre::tools::add_bench_model_command(*bench, exit_code);
   lsre::tools::add_bench_scheduler_command(*bench, exit_code);
+  lsre::tools::add_inspect_command(app, exit_code);
   lsre::tools::add_monitor_command(app, exit_code);
   lsre::tools::add_sim_command(app, exit_code);
 
