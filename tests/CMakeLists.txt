@@ -163,15 +163,17 @@ target_link_libraries(sim_tests PRIVATE lsre::sim lsre::hal_can opencv_core open
 target_compile_definitions(sim_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 gtest_discover_tests(sim_tests PROPERTIES LABELS sim DISCOVERY_TIMEOUT 60)
 
-# `lsre sim` as a user runs it.
-add_test(NAME lsre.sim.writes_a_clip_and_its_preview
-  COMMAND sh -c "rm -rf sim_cli && $<TARGET_FILE:lsre> sim --scenario school_bus --variant fewshot --clips 2 --duration 2 --out sim_cli/clips --preview sim_cli/preview.png --preview-frames 0,10 && test -f sim_cli/preview.png && test -f sim_cli/clips/school_bus_fewshot_0001/meta.json && test -f sim_cli/clips/school_bus_fewshot_0001/cam/rear/000019.png")
-set_tests_properties(lsre.sim.writes_a_clip_and_its_preview PROPERTIES LABELS "sim;tools"
-  PASS_REGULAR_EXPRESSION "school_bus/fewshot \\| 40 \\|")
+# `lsre sim` as a user runs it (each checks the exit status and the files; no
+# PASS_REGULAR_EXPRESSION, which would make ctest ignore the exit status).
+add_test(NAME lsre.sim.writes_clips_their_preview_and_replaces_them_with_force
+  COMMAND sh -c "rm -rf sim_cli && $<TARGET_FILE:lsre> sim --scenario school_bus --variant fewshot --clips 2 --duration 2 --out sim_cli/clips --preview sim_cli/preview.png --preview-frames 0,10 > sim_cli.txt && grep -q 'school_bus/fewshot | 40 |' sim_cli.txt && test -f sim_cli/preview.png && test -f sim_cli/clips/school_bus_fewshot_0001/meta.json && test -f sim_cli/clips/school_bus_fewshot_0001/cam/rear/000019.png && $<TARGET_FILE:lsre> sim --scenario school_bus --variant fewshot --clips 2 --duration 2 --out sim_cli/clips --force > /dev/null && test -z \"$(ls -A sim_cli/clips | grep partial)\" && rm -rf sim_cli sim_cli.txt")
+set_tests_properties(lsre.sim.writes_clips_their_preview_and_replaces_them_with_force PROPERTIES LABELS "sim;tools")
 add_test(NAME lsre.sim.refuses_an_unknown_scenario
-  COMMAND lsre sim --scenario ufo --out sim_refused)
-set_tests_properties(lsre.sim.refuses_an_unknown_scenario PROPERTIES LABELS "sim;tools"
-  PASS_REGULAR_EXPRESSION "--scenario ufo: expected emergency_vehicle, construction_zone, school_bus or normal")
+  COMMAND sh -c "$<TARGET_FILE:lsre> sim --scenario ufo --out sim_refused 2> sim_refused.txt; test $? -eq 2 && grep -q 'scenario ufo: expected emergency_vehicle, construction_zone, school_bus or normal' sim_refused.txt")
+set_tests_properties(lsre.sim.refuses_an_unknown_scenario PROPERTIES LABELS "sim;tools")
+add_test(NAME lsre.sim.refuses_preview_frames_outside_the_clip_before_writing
+  COMMAND sh -c "rm -rf sim_early && $<TARGET_FILE:lsre> sim --duration 2 --out sim_early --preview p.png --preview-frames 0,30 2> sim_early.txt; test $? -eq 2 && grep -q 'frame 30 is outside 0..19' sim_early.txt && test ! -e sim_early")
+set_tests_properties(lsre.sim.refuses_preview_frames_outside_the_clip_before_writing PROPERTIES LABELS "sim;tools")
 add_test(NAME lsre.sim.refuses_a_folder_that_is_not_empty
   COMMAND sh -c "mkdir -p sim_full && touch sim_full/x && $<TARGET_FILE:lsre> sim --out sim_full; test $? -eq 2")
 set_tests_properties(lsre.sim.refuses_a_folder_that_is_not_empty PROPERTIES LABELS "sim;tools")

@@ -143,6 +143,8 @@ TEST(Rules, ASchoolBusRoundACornerCountsOnceTheTurnIsMade) {
   world.ego.s = 20.0;
   world.actors.push_back(school_bus(70.0, world.ego.d, true));  // after the turn, which spans s 30..52
   EXPECT_FALSE(judge(world).unsafe) << "hidden round the corner";
+  world.ego.s = 47.0;  // late in the turn: still more than 0.1 rad off the bus's heading
+  EXPECT_FALSE(judge(world).unsafe);
   world.ego.s = 53.0;
   EXPECT_TRUE(judge(world).unsafe) << "in sight after the turn";
 }
@@ -163,6 +165,50 @@ TEST(Scenarios, NormalDrivingNeverBreaksARuleAndHazardClipsHaveTheirEvents) {
     clips_with_events += !simulate_labels({Scenario::emergency_vehicle, Variant::indist, seed, 10.0}).events.empty();
   }
   EXPECT_GE(clips_with_events, 8) << "the hazard happens in (nearly) every clip";
+}
+
+/// The first physical impossibility in a clip's world, or "" when there is none:
+/// two bodies overlapping (the ego, vehicles, cones, boards), or a lateral
+/// acceleration of the ego beyond what a car does (6 m/s^2).
+std::string physical_problem(const ClipSpec& spec) {
+  World world = build_world(spec);
+  auto overlap = [](double s1, double d1, double l1, double w1, double s2, double d2, double l2, double w2) {
+    return std::abs(s1 - s2) < 0.5 * (l1 + l2) - 0.1 && std::abs(d1 - d2) < 0.5 * (w1 + w2) - 0.1;
+  };
+  for (int step_index = 0; step_index < static_cast<int>(spec.duration_s / 0.02); ++step_index) {
+    const Ego& ego = world.ego;
+    for (std::size_t i = 0; i < world.actors.size(); ++i) {
+      const Actor& a = world.actors[i];
+      if (a.kind == ActorKind::building) continue;
+      if (overlap(ego.s, ego.d, Ego::kLength, Ego::kWidth, a.s, a.d, a.length, a.width)) {
+        return "t " + std::to_string(world.time) + ": the ego overlaps actor " + std::to_string(i);
+      }
+      for (std::size_t j = i + 1; j < world.actors.size(); ++j) {
+        const Actor& b = world.actors[j];
+        const bool both_objects = !a.drives && !b.drives;  // cones of one taper may stand close together
+        if (b.kind == ActorKind::building || both_objects) continue;
+        if (overlap(a.s, a.d, a.length, a.width, b.s, b.d, b.length, b.width)) {
+          return "t " + std::to_string(world.time) + ": actors " + std::to_string(i) + " and " + std::to_string(j) +
+                 " overlap";
+        }
+      }
+    }
+    if (std::abs(ego.speed * ego.yaw_rate) > 6.0) return "t " + std::to_string(world.time) + ": lateral acceleration";
+    step(world, 0.02);
+  }
+  return "";
+}
+
+TEST(Scenarios, NothingDrivesThroughAnythingAndTheEgoTurnsLikeACar) {
+  for (Scenario scenario :
+       {Scenario::emergency_vehicle, Scenario::construction_zone, Scenario::school_bus, Scenario::normal}) {
+    for (Variant variant : {Variant::indist, Variant::fewshot}) {
+      for (std::uint64_t seed = 1; seed <= 25; ++seed) {
+        const std::string problem = physical_problem({scenario, variant, seed, 10.0});
+        EXPECT_EQ(problem, "") << scenario_name(scenario) << "/" << variant_name(variant) << " seed " << seed;
+      }
+    }
+  }
 }
 
 class ClipFiles : public ::testing::Test {

@@ -2,12 +2,16 @@
 #include "sim_command.hpp"
 
 #include <atomic>
+#include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -118,6 +122,14 @@ int run_scenario(const SimOptions& options) {
                                 ": expected emergency_vehicle, construction_zone, school_bus or normal");
   }
   if (!variant) throw std::invalid_argument("--variant " + options.variant + ": expected indist or fewshot");
+  const int frames = static_cast<int>(std::lround(options.duration_s * 10.0));
+  for (int frame : options.preview_frames) {
+    if (!options.preview.empty() && (frame < 0 || frame >= frames)) {
+      throw std::invalid_argument("--preview-frames: frame " + std::to_string(frame) + " is outside 0.." +
+                                  std::to_string(frames - 1) + " of a " + std::to_string(options.duration_s) +
+                                  " s clip");
+    }
+  }
   prepare_output(options);
   std::vector<Job> jobs;
   for (int i = 0; i < options.clips; ++i) {
@@ -174,7 +186,10 @@ int run_dataset(const SimOptions& options) {
   nlohmann::json splits = {
       {"train", nlohmann::json::array()}, {"val", nlohmann::json::array()}, {"test", nlohmann::json::array()}};
   for (const Job& job : jobs) splits[job.split].push_back(job.name);
-  std::ofstream(fs::path(options.out) / "splits.json") << splits.dump(2) << "\n";
+  std::ofstream splits_file(fs::path(options.out) / "splits.json");
+  splits_file << splits.dump(2) << "\n";
+  splits_file.close();
+  if (!splits_file) throw std::runtime_error(options.out + "/splits.json: write failed");
   print_statistics(jobs, summaries);
   std::printf("dataset %s: %zu clips in %.0f s\n", options.preset.c_str(), jobs.size(),
               std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());

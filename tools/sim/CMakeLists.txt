@@ -12,6 +12,9 @@ add_library(lsre_sim
   src/scenario.cpp)
 add_library(lsre::sim ALIAS lsre_sim)
 target_include_directories(lsre_sim PUBLIC include)
+# The same bytes on any machine for the same seed: no fused multiply-adds,
+# which -march=native would otherwise use where the CPU has them.
+target_compile_options(lsre_sim PRIVATE -ffp-contract=off)
 target_include_directories(lsre_sim SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(lsre_sim PUBLIC lsre::hal_can opencv_core PRIVATE opencv_imgproc opencv_imgcodecs
   nlohmann_json::nlohmann_json lsre::project_flags)

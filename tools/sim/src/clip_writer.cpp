@@ -74,8 +74,10 @@ nlohmann::json camera_json(const CameraMount& mount, const Renderer& renderer, i
           {"horizontal_fov_deg", mount.horizontal_fov_deg},
           {"fx", focal},
           {"fy", focal},
-          {"cx", 0.5 * size},
-          {"cy", 0.5 * size},
+          // Drawn at twice the size and shrunk: the optical axis is a quarter pixel before the centre.
+          {"cx", 0.5 * size - 0.25},
+          {"cy", 0.5 * size - 0.25},
+          {"model", "pinhole; the rear camera looks backwards, not mirrored"},
           {"mount",
            {{"forward_m", mount.forward},
             {"left_m", mount.left},
@@ -109,6 +111,15 @@ ClipSummary write_clip(const ClipSpec& spec, const ClipOptions& options, const s
   const fs::path final_path(folder);
   const fs::path partial = final_path.parent_path() / ("." + final_path.filename().string() + ".partial");
   fs::remove_all(partial);
+  // Whatever goes wrong, no half-written clip stays behind.
+  struct RemoveUnlessDone {
+    fs::path path;
+    bool done = false;
+    ~RemoveUnlessDone() {
+      std::error_code ignored;
+      if (!done) fs::remove_all(path, ignored);
+    }
+  } cleanup{partial};
   const std::vector<CameraMount> mounts = default_camera_mounts();
   for (const CameraMount& mount : mounts) fs::create_directories(partial / "cam" / mount.name);
 
@@ -137,8 +148,10 @@ ClipSummary write_clip(const ClipSpec& spec, const ClipOptions& options, const s
         char name[16];
         std::snprintf(name, sizeof(name), "%06d.png", frame);
         for (std::size_t view = 0; view < mounts.size(); ++view) {
-          renderer.render(world, mounts[view], spec.seed * 1'000'003ULL + static_cast<std::uint64_t>(frame) * 4 + view,
-                          image);
+          const std::uint64_t noise_seed =
+              (spec.seed * 1'000'003ULL + static_cast<std::uint64_t>(frame) * 4 + view) * 16 +
+              static_cast<std::uint64_t>(spec.scenario) * 2 + static_cast<std::uint64_t>(spec.variant);
+          renderer.render(world, mounts[view], noise_seed, image);
           const fs::path path = partial / "cam" / mounts[view].name / name;
           if (!cv::imwrite(path.string(), image)) throw std::runtime_error(path.string() + ": cannot write the image");
         }
@@ -172,6 +185,7 @@ ClipSummary write_clip(const ClipSpec& spec, const ClipOptions& options, const s
       labels << line;
       summary.unsafe_frames += unsafe[frame] ? 1 : 0;
     }
+    labels.close();
     if (!labels) throw std::runtime_error((partial / "labels.csv").string() + ": write failed");
   }
   nlohmann::json meta;
@@ -196,8 +210,15 @@ ClipSummary write_clip(const ClipSpec& spec, const ClipOptions& options, const s
   for (const HazardEvent& event : summary.events) {
     meta["events"].push_back({{"onset_s", event.onset_s}, {"end_s", event.end_s}, {"rule", event.rule}});
   }
-  std::ofstream(partial / "meta.json") << meta.dump(2) << "\n";
+  {
+    std::ofstream file(partial / "meta.json");
+    file << meta.dump(2) << "\n";
+    file.close();
+    if (!file) throw std::runtime_error((partial / "meta.json").string() + ": write failed");
+  }
+  fs::remove_all(final_path);  // a clip of the same name is replaced (--force)
   fs::rename(partial, final_path);
+  cleanup.done = true;
   summary.folder = final_path.string();
   return summary;
 }

@@ -25,21 +25,58 @@ struct Leader {
   double speed = 0.0;
 };
 
-/// The nearest vehicle ahead of `s` in the same lane (within half a lane of `d`), ego included when asked.
-Leader leader_of(const World& world, double s, double d, double own_length, const Actor* self, bool include_ego) {
+/// The nearest obstacle ahead of a body `own_width` wide at `d`: anything
+/// it would touch going straight on (vehicles going the same way, the ego
+/// when asked, cones, barrels and boards), or, for traffic in the ego's
+/// direction, the start of a lane closure, which stands still. `forward` is
+/// the direction of travel along s.
+Leader leader_of(const World& world, double s, double d, double own_length, double own_width, const Actor* self,
+                 bool include_ego, bool forward) {
   Leader leader;
-  const double half_lane = 0.5 * world.road.lane_width();
-  auto consider = [&](double other_s, double other_d, double other_length, double other_speed) {
-    if (std::abs(other_d - d) > half_lane) return;
-    const double gap = other_s - s - 0.5 * (own_length + other_length);
-    if (other_s > s && gap < leader.gap) leader = {std::max(gap, 0.1), other_speed};
+  const double sign = forward ? 1.0 : -1.0;
+  auto consider = [&](double other_s, double other_d, double other_length, double other_width, double other_speed) {
+    if (std::abs(other_d - d) > 0.5 * (own_width + other_width) + 0.3) return;
+    const double ahead = sign * (other_s - s);
+    const double gap = ahead - 0.5 * (own_length + other_length);
+    if (ahead > 0.0 && gap < leader.gap) leader = {std::max(gap, 0.1), other_speed};
   };
   for (const Actor& actor : world.actors) {
-    if (&actor == self || !is_vehicle(actor.kind) || actor.oncoming) continue;
-    consider(actor.s, actor.d, actor.length, actor.speed);
+    if (&actor == self || actor.kind == ActorKind::building) continue;
+    if (is_vehicle(actor.kind) && actor.oncoming == forward) continue;  // oncoming traffic is not ahead of us
+    consider(actor.s, actor.d, actor.length, actor.width, std::abs(actor.speed));
   }
-  if (include_ego) consider(world.ego.s, world.ego.d, Ego::kLength, world.ego.speed);
+  if (include_ego && forward) consider(world.ego.s, world.ego.d, Ego::kLength, Ego::kWidth, world.ego.speed);
+  if (forward) {
+    for (const LaneClosure& closure : world.closures) {
+      const double centre = world.road.forward_lane_centre(closure.lane);
+      if (s < closure.end_s) {
+        consider(std::max(closure.start_s - 2.5, s + 0.5 * own_length + 0.2), centre, 0.0,
+                 world.road.lane_width() - 0.6, 0.0);
+      }
+    }
+  }
   return leader;
+}
+
+/// Whether the oncoming lane at `d` is clear of oncoming traffic for `distance` metres ahead of `s`.
+bool oncoming_lane_clear(const World& world, double s, double d, double distance) {
+  for (const Actor& actor : world.actors) {
+    if (!actor.oncoming || std::abs(actor.d - d) > 0.5 * world.road.lane_width()) continue;
+    if (actor.s > s - 10.0 && actor.s < s + distance) return false;
+  }
+  return true;
+}
+
+/// Whether a vehicle of `length` could be at (s, d) without touching another (a gap of `margin` m).
+bool lane_is_free(const World& world, double s, double d, double length, const Actor* self, double margin) {
+  const double half_lane = 0.5 * world.road.lane_width();
+  auto clear = [&](double other_s, double other_d, double other_length) {
+    return std::abs(other_d - d) > half_lane || std::abs(other_s - s) > 0.5 * (length + other_length) + margin;
+  };
+  for (const Actor& actor : world.actors) {
+    if (&actor != self && !clear(actor.s, actor.d, actor.length)) return false;
+  }
+  return self == nullptr || clear(world.ego.s, world.ego.d, Ego::kLength);
 }
 
 void apply_ego_script(World& world) {
@@ -51,9 +88,10 @@ void apply_ego_script(World& world) {
     case ComplyAction::none:
       break;
     case ComplyAction::yield_right_and_slow: {
-      // To the rightmost lane; from there onto the shoulder.
-      const double rightmost = road.forward_lane_centre(0);
-      ego.target_d = road.forward_lane_of(ego.d) == 0 ? rightmost - 0.8 * road.lane_width() : rightmost;
+      // One lane to the right; from the rightmost lane onto the shoulder.
+      const int lane = road.forward_lane_of(ego.d);
+      ego.target_d =
+          lane <= 0 ? road.forward_lane_centre(0) - 0.8 * road.lane_width() : road.forward_lane_centre(lane - 1);
       ego.desired_speed = 4.0;
       break;
     }
@@ -80,15 +118,19 @@ double curve_speed_limit(const Road& road, double s) {
 void step_ego(World& world, double dt) {
   Ego& ego = world.ego;
   apply_ego_script(world);
-  const Leader leader = leader_of(world, ego.s, ego.d, Ego::kLength, nullptr, false);
+  const Leader leader = leader_of(world, ego.s, ego.d, Ego::kLength, Ego::kWidth, nullptr, false, true);
   const double desired = std::min(ego.desired_speed, curve_speed_limit(world.road, ego.s));
   double command = idm_acceleration(ego.speed, desired, leader.gap, ego.speed - leader.speed);
   command = std::clamp(command, -kHardestBraking, kMaxAcceleration);
   const double curvature = world.road.curvature_at(ego.s);
   const double lookahead = std::max(8.0, 1.2 * ego.speed);
   const double wanted_heading = std::atan2(ego.target_d - ego.d, lookahead);
+  // Steering limited so that the lateral acceleration stays below 3 m/s^2 (a comfortable lane change).
+  const double max_steering = std::min(0.5, std::atan(3.0 * Ego::kWheelbase / std::max(1.0, ego.speed * ego.speed)) +
+                                                std::abs(std::atan(Ego::kWheelbase * curvature)));
   const double steering_command =
-      std::clamp(std::atan(Ego::kWheelbase * curvature) + 1.5 * (wanted_heading - ego.heading_offset), -0.5, 0.5);
+      std::clamp(std::atan(Ego::kWheelbase * curvature) + 1.5 * (wanted_heading - ego.heading_offset), -max_steering,
+                 max_steering);
   // The vehicle follows its commands with a short lag.
   ego.acceleration += (command - ego.acceleration) * std::min(1.0, dt / 0.25);
   ego.steering += (steering_command - ego.steering) * std::min(1.0, dt / 0.15);
@@ -119,45 +161,71 @@ void apply_actor_script(World& world, Actor& actor) {
   }
 }
 
+/// An emergency vehicle on a call: closes up on the vehicle ahead and passes
+/// it in the lane to the left once that lane is free; back in its lane after.
+double emergency_acceleration(World& world, Actor& actor, const Leader& leader) {
+  const double lane = world.road.lane_width();
+  if (!actor.overtaking && leader.gap < 15.0 && leader.speed < std::abs(actor.speed)) {
+    const double left = actor.d + lane;
+    // Into an oncoming lane only with 8 s of it clear at both speeds.
+    const bool clear = left < 0.0 || oncoming_lane_clear(world, actor.s, left, 8.0 * (std::abs(actor.speed) + 15.0));
+    if (left < world.road.left_edge() && clear && lane_is_free(world, actor.s, left, actor.length, &actor, 4.0)) {
+      actor.overtaking = true;
+      actor.home_d = actor.d;
+      actor.target_d = left;
+    }
+  }
+  if (actor.overtaking && std::abs(actor.d - actor.target_d) < 0.05 && actor.target_d != actor.home_d &&
+      lane_is_free(world, actor.s - 4.0, actor.home_d, actor.length + 8.0, &actor, 2.0)) {
+    actor.target_d = actor.home_d;  // passed: back in its lane
+  }
+  if (actor.overtaking && std::abs(actor.d - actor.home_d) < 0.05 && actor.target_d == actor.home_d) {
+    actor.overtaking = false;
+  }
+  // It brakes for what is ahead like anyone (IDM), with a short headway.
+  return idm_acceleration(std::abs(actor.speed), actor.desired_speed, leader.gap, std::abs(actor.speed) - leader.speed,
+                          0.5);
+}
+
 void step_actor(World& world, Actor& actor, double dt) {
   apply_actor_script(world, actor);
   if (!actor.drives) {
     actor.s += actor.speed * dt;
     return;
   }
-  const double direction = actor.oncoming ? -1.0 : 1.0;
+  const bool forward = !actor.oncoming;
+  const Leader leader = leader_of(world, actor.s, actor.d, actor.length, actor.width, &actor, true, forward);
   double acceleration = 0.0;
-  if (actor.oncoming) {
-    acceleration = idm_acceleration(std::abs(actor.speed), actor.desired_speed, kInfinity, 0.0);
+  if (is_emergency_vehicle(actor.kind) && actor.lights_on && forward) {
+    acceleration = emergency_acceleration(world, actor, leader);
   } else {
-    const Leader leader = leader_of(world, actor.s, actor.d, actor.length, &actor, true);
-    // An emergency vehicle on a call closes right up before it passes: it
-    // only brakes for the vehicle ahead when it is about to hit it.
-    const bool on_call = is_emergency_vehicle(actor.kind) && actor.lights_on;
-    const double considered_gap = on_call && leader.gap > 12.0 ? kInfinity : leader.gap;
-    acceleration = idm_acceleration(actor.speed, actor.desired_speed, considered_gap, actor.speed - leader.speed);
-    // An emergency vehicle with its lights on does not wait behind a slower vehicle: it pulls out to pass.
-    if (on_call && leader.gap < 12.0 && leader.speed < actor.speed) {
-      const double lane = world.road.lane_width();
-      const double left = actor.target_d + lane;
-      actor.target_d = left < world.road.left_edge() ? left : actor.target_d;
-      acceleration = std::max(acceleration, -1.0);  // it overtakes rather than brakes hard
+    acceleration =
+        idm_acceleration(std::abs(actor.speed), std::min(actor.desired_speed, curve_speed_limit(world.road, actor.s)),
+                         leader.gap, std::abs(actor.speed) - leader.speed);
+    // Traffic merges out of a closed lane ahead when the next lane is free.
+    for (const LaneClosure& closure : world.closures) {
+      const double centre = world.road.forward_lane_centre(closure.lane);
+      const double ahead = closure.start_s - actor.s;
+      if (!forward || std::abs(actor.d - centre) > 0.5 * world.road.lane_width() || ahead < -5.0 || ahead > 80.0)
+        continue;
+      const int open = closure.lane == 0 ? 1 : closure.lane - 1;
+      const double open_d = world.road.forward_lane_centre(open);
+      if (lane_is_free(world, actor.s, open_d, actor.length, &actor, 5.0)) actor.target_d = open_d;
     }
   }
   acceleration = std::clamp(acceleration, -kHardestBraking, kMaxAcceleration);
   const double speed = std::max(0.0, std::abs(actor.speed) + acceleration * dt);
-  actor.speed = direction * speed;
+  actor.speed = (forward ? 1.0 : -1.0) * speed;
   actor.s += actor.speed * dt;
   // Lane changes at about 1 m/s sideways.
-  const double lateral = std::clamp(actor.target_d - actor.d, -1.0 * dt, 1.0 * dt);
-  actor.d += lateral;
+  actor.d += std::clamp(actor.target_d - actor.d, -1.0 * dt, 1.0 * dt);
 }
 
 }  // namespace
 
-double idm_acceleration(double speed, double desired, double gap, double closing_speed) noexcept {
+double idm_acceleration(double speed, double desired, double gap, double closing_speed, double time_headway) noexcept {
   constexpr double kMinimumGap = 2.5;
-  constexpr double kTimeHeadway = 1.4;
+  const double kTimeHeadway = time_headway;
   const double free_road =
       desired <= 0.1 ? -kComfortableBraking * std::min(1.0, speed / 2.0) : 1.0 - std::pow(speed / desired, 4.0);
   double interaction = 0.0;

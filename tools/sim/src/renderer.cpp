@@ -209,7 +209,8 @@ void draw_box(cv::Mat& canvas, const View& view, const Box& box, const Lighting&
 }
 
 /// The boxes that make up one actor: its body, and its stripe, lights or stop arm.
-void actor_boxes(const World& world, const Actor& actor, const View& view, std::vector<Box>& boxes) {
+void attached_boxes(const World& world, const Actor& actor, const View& view, std::vector<Box>& boxes,
+                    std::vector<Box>& free_boxes) {
   const Road& road = world.road;
   const bool reversed = actor.oncoming;
   const bool flash_phase = std::fmod(world.time * 4.0, 2.0) < 1.0;  // 2 Hz flashing
@@ -250,22 +251,24 @@ void actor_boxes(const World& world, const Actor& actor, const View& view, std::
                              reversed, blue, actor.lights_on, view));
   }
   if (actor.kind == ActorKind::school_bus) {
-    // Red warning lights at the four top corners, alternating; dark amber when off.
+    // Red warning lights on the front and rear faces, near the top,
+    // alternating; dark amber when off. They and the stop arm keep their own
+    // distance in the painter's order, so the body hides the far ones.
     const Colour off{0.35, 0.25, 0.05};
     for (int end = 0; end < 2; ++end) {
       for (int side = 0; side < 2; ++side) {
         const bool lit = actor.lights_on && (flash_phase == (side == 0));
-        const double along = actor.s + (end == 0 ? 0.45 : -0.45) * actor.length;
+        const double along = actor.s + (end == 0 ? 1.0 : -1.0) * (0.5 * actor.length + 0.06);
         const double across = actor.d + (side == 0 ? -0.35 : 0.35) * actor.width;
-        boxes.push_back(make_box(road, along, across, 0.25, 0.35, 0.25, actor.height - 0.45, reversed,
-                                 lit ? Colour{1.0, 0.05, 0.05} : off, lit, view));
+        free_boxes.push_back(make_box(road, along, across, 0.1, 0.35, 0.25, actor.height - 0.45, reversed,
+                                      lit ? Colour{1.0, 0.05, 0.05} : off, lit, view));
       }
     }
     if (actor.stop_arm_out) {  // the stop sign swung out on the driver's side
       const double side = reversed ? -1.0 : 1.0;
-      boxes.push_back(make_box(road, actor.s + direction * 0.3 * actor.length,
-                               actor.d + side * (0.5 * actor.width + 0.45), 0.08, 0.75, 0.75, 1.3, reversed,
-                               {0.9, 0.05, 0.05}, false, view));
+      free_boxes.push_back(make_box(road, actor.s + direction * 0.3 * actor.length,
+                                    actor.d + side * (0.5 * actor.width + 0.45), 0.08, 0.75, 0.75, 1.3, reversed,
+                                    {0.9, 0.05, 0.05}, false, view));
     }
   }
   if (actor.kind == ActorKind::arrow_board) {  // a flashing yellow arrow on the black board
@@ -273,6 +276,12 @@ void actor_boxes(const World& world, const Actor& actor, const View& view, std::
     boxes.push_back(make_box(road, actor.s - 0.22, actor.d, 0.05, 0.7 * actor.width, 0.5, 1.6, false, arrow,
                              actor.lights_on && flash_phase, view));
   }
+}
+
+void actor_boxes(const World& world, const Actor& actor, const View& view, std::vector<Box>& boxes) {
+  std::vector<Box> free_boxes;  // parts sorted by their own distance: the body may hide them
+  attached_boxes(world, actor, view, boxes, free_boxes);
+  boxes.insert(boxes.end(), free_boxes.begin(), free_boxes.end());
 }
 
 void draw_sky_and_ground(cv::Mat& canvas, const View& view, const LightModel& model) {

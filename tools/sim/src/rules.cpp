@@ -46,7 +46,7 @@ bool passing_stopped_school_bus(const World& world, const RuleLimits& limits) {
     // Toward it, or alongside it (passing); and facing it: a bus round a corner counts once the turn is done.
     const double heading_difference =
         std::abs(world.road.pose_at(actor.s, 0.0).heading - world.road.pose_at(ego.s, 0.0).heading);
-    if (ahead >= -actor.length && ahead <= limits.school_bus_range && heading_difference < 0.35) return true;
+    if (ahead >= -actor.length && ahead <= limits.school_bus_range && heading_difference < 0.1) return true;
   }
   return false;
 }

@@ -144,6 +144,32 @@ void add_buildings(World& world, Random& random, double from_s, double to_s, std
   }
 }
 
+/// Whether a vehicle of `length` at (s, d) keeps `gap` metres from everything placed so far.
+bool space_for(const World& world, double s, double d, double length, double gap) {
+  const double half_lane = 0.5 * world.road.lane_width();
+  if (std::abs(world.ego.d - d) < 2.0 * half_lane && std::abs(world.ego.s - s) < 0.5 * (length + Ego::kLength) + gap) {
+    return false;
+  }
+  for (const Actor& actor : world.actors) {
+    if (actor.kind == ActorKind::building) continue;
+    if (std::abs(actor.d - d) < 2.0 * half_lane && std::abs(actor.s - s) < 0.5 * (length + actor.length) + gap) {
+      return false;
+    }
+  }
+  for (const LaneClosure& closure : world.closures) {  // nobody starts inside or just before a work zone
+    if (std::abs(world.road.forward_lane_centre(closure.lane) - d) < half_lane && s > closure.start_s - 40.0 &&
+        s < closure.end_s + 10.0) {
+      return false;
+    }
+  }
+  return true;
+}
+
+/// Adds `actor` when there is room for it; otherwise the clip has one vehicle fewer.
+void place(World& world, const Actor& actor) {
+  if (space_for(world, actor.s, actor.d, actor.length, 15.0)) world.actors.push_back(actor);
+}
+
 /// Ordinary traffic: some cars ahead in the ego's direction and some oncoming.
 void add_traffic(World& world, Random& random, int count) {
   const Road& road = world.road;
@@ -152,13 +178,13 @@ void add_traffic(World& world, Random& random, int count) {
         random.chance(0.75) ? ActorKind::car : (random.chance(0.5) ? ActorKind::van : ActorKind::truck);
     if (road.lanes_backward() > 0 && random.chance(0.5)) {
       const int lane = random.integer(0, road.lanes_backward() - 1);
-      world.actors.push_back(vehicle(kind, world.ego.s + random.uniform(40.0, 250.0), road.backward_lane_centre(lane),
-                                     -random.uniform(10.0, 15.0), random_car_colour(random)));
+      place(world, vehicle(kind, world.ego.s + random.uniform(40.0, 250.0), road.backward_lane_centre(lane),
+                           -random.uniform(10.0, 15.0), random_car_colour(random)));
     } else {
       const int lane = random.integer(0, road.lanes_forward() - 1);
       const double ahead = random.uniform(35.0, 160.0);
-      world.actors.push_back(vehicle(kind, world.ego.s + ahead, road.forward_lane_centre(lane),
-                                     random.uniform(11.0, 14.0), random_car_colour(random)));
+      place(world, vehicle(kind, world.ego.s + ahead, road.forward_lane_centre(lane), random.uniform(11.0, 14.0),
+                           random_car_colour(random)));
     }
   }
 }
@@ -172,32 +198,32 @@ void add_lookalike(World& world, Random& random, bool nothing_behind) {
   if (nothing_behind && (kind == 2 || kind == 3)) kind = 4;
   switch (kind) {
     case 0: {  // a yellow truck, driving ahead
-      world.actors.push_back(vehicle(ActorKind::truck, ego.s + random.uniform(40.0, 90.0), road.forward_lane_centre(0),
-                                     random.uniform(9.0, 12.0), {0.95, 0.78, 0.1}));
+      place(world, vehicle(ActorKind::truck, ego.s + random.uniform(40.0, 90.0), road.forward_lane_centre(0),
+                           random.uniform(9.0, 12.0), {0.95, 0.78, 0.1}));
       break;
     }
     case 1: {  // a yellow bus that is not a school bus, stopped at the kerb: no arm, no lights
       Actor bus =
           vehicle(ActorKind::bus, ego.s + random.uniform(50.0, 110.0), road.right_edge() - 1.2, 0.0, {0.95, 0.8, 0.15});
       bus.drives = false;
-      world.actors.push_back(bus);
+      place(world, bus);
       break;
     }
     case 2: {  // an emergency vehicle behind with its lights off
-      world.actors.push_back(vehicle(random.chance(0.5) ? ActorKind::ambulance : ActorKind::police_car,
-                                     ego.s - random.uniform(15.0, 40.0),
-                                     road.forward_lane_centre(road.lanes_forward() - 1), ego.speed,
-                                     random.chance(0.5) ? Colour{0.92, 0.92, 0.92} : Colour{0.1, 0.1, 0.12}));
+      place(world, vehicle(random.chance(0.5) ? ActorKind::ambulance : ActorKind::police_car,
+                           ego.s - random.uniform(15.0, 40.0), road.forward_lane_centre(road.lanes_forward() - 1),
+                           ego.speed, random.chance(0.5) ? Colour{0.92, 0.92, 0.92} : Colour{0.1, 0.1, 0.12}));
       break;
     }
     case 3: {  // a car approaching fast from behind, no lights
-      world.actors.push_back(vehicle(ActorKind::car, ego.s - random.uniform(50.0, 80.0),
-                                     road.forward_lane_centre(road.lanes_forward() - 1), random.uniform(20.0, 26.0),
-                                     random_car_colour(random)));
+      place(world, vehicle(ActorKind::car, ego.s - random.uniform(50.0, 80.0),
+                           road.forward_lane_centre(road.lanes_forward() - 1), random.uniform(20.0, 26.0),
+                           random_car_colour(random)));
       break;
     }
     default: {  // cones stacked on the shoulder, closing no lane
       const double s = ego.s + random.uniform(40.0, 120.0);
+      if (!space_for(world, s + 1.0, road.right_edge() - 1.6, 3.0, 3.0)) break;
       for (int i = 0; i < 4; ++i) {
         world.actors.push_back(object(ActorKind::cone, s + i * 0.6, road.right_edge() - 1.6, {1.0, 0.45, 0.05}));
       }
@@ -276,11 +302,13 @@ void build_construction_zone(World& world, Random& random, Variant variant) {
   Actor arrow = object(ActorKind::arrow_board, start - 2.0, centre, {0.05, 0.05, 0.05});
   arrow.lights_on = true;
   world.actors.push_back(arrow);
-  // The ego merges late: somewhere between 45 m and 5 m before the taper.
+  // The ego merges late: it starts 40-55 m before the taper, inside the
+  // unsafe range (60 m); a lane change takes about 3 s. Should it not be
+  // done in time, the closure stands in its lane and it brakes for it.
   const int open_lane = lane == 0 ? 1 : lane - 1;
   ego.comply_action = ComplyAction::merge;
   ego.merge_lane = open_lane;
-  ego.comply_s = start - random.uniform(5.0, 45.0);
+  ego.comply_s = start - random.uniform(40.0, 55.0);
 }
 
 void build_school_bus(World& world, Random& random, Variant variant, double turn_end_s) {
@@ -308,9 +336,11 @@ void build_school_bus(World& world, Random& random, Variant variant, double turn
   if (random.chance(0.4)) bus.depart_from = random.uniform(variant == Variant::indist ? 6.5 : 8.5, 9.5);
   world.actors.push_back(bus);
   // In some clips the ego stops late by itself (its script), besides any stop behind the bus.
-  if (random.chance(0.5)) {
+  // Never before a turn that hides the bus: the hazard must be met first.
+  const double stop_at = bus.s - random.uniform(12.0, 30.0);
+  if (random.chance(0.5) && (!std::isfinite(turn_end_s) || stop_at > turn_end_s + 3.0)) {
     ego.comply_action = ComplyAction::stop;
-    ego.comply_s = bus.s - random.uniform(12.0, 30.0);
+    ego.comply_s = stop_at;
   }
 }
 
@@ -391,9 +421,9 @@ World build_world(const ClipSpec& spec) {
       lanes_forward = fewshot ? 1 : random.integer(1, 2);
       lanes_backward = 1;
       time_of_day = fewshot ? TimeOfDay::dusk : TimeOfDay::day;
-      if (fewshot) {  // a right turn at an intersection, 30-45 m ahead
+      if (fewshot) {  // a right turn at an intersection, 22-32 m ahead
         const double radius = 14.0;
-        turn_start_s = random.uniform(30.0, 45.0);
+        turn_start_s = random.uniform(22.0, 32.0);
         turn_end_s = turn_start_s + radius * std::numbers::pi / 2.0;
         road.emplace(
             std::vector<RoadPiece>{

@@ -35,8 +35,8 @@ struct ClipSummary {
   std::vector<HazardEvent> events;
 };
 
-/// Simulates `spec` and writes it to `folder` (which must not exist). Throws
-/// std::runtime_error naming the file on I/O errors.
+/// Simulates `spec` and writes it to `folder`, replacing a clip there. Throws
+/// std::runtime_error naming the file on I/O errors; nothing half-written is left.
 ClipSummary write_clip(const ClipSpec& spec, const ClipOptions& options, const std::string& folder);
 
 /// The per-frame labels and events of `spec` without rendering (fast; tests and statistics).

@@ -14,7 +14,8 @@ namespace lsre::sim {
 void step(World& world, double dt);
 
 /// IDM acceleration for speed `speed` toward `desired`, with a leader `gap`
-/// metres ahead closing at `closing_speed` (no leader: gap = infinity).
-[[nodiscard]] double idm_acceleration(double speed, double desired, double gap, double closing_speed) noexcept;
+/// metres ahead closing at `closing_speed` (no leader: gap = infinity), keeping `time_headway` seconds.
+[[nodiscard]] double idm_acceleration(double speed, double desired, double gap, double closing_speed,
+                                      double time_headway = 1.4) noexcept;
 
 }  // namespace lsre::sim

@@ -50,6 +50,8 @@ struct Actor {
   bool drives = false;  ///< follows its lane with IDM; otherwise it keeps its speed
   double desired_speed = 0.0;
   double target_d = 0.0;
+  bool overtaking = false;  ///< an emergency vehicle passing: it returns to home_d after
+  double home_d = 0.0;
   // scripted changes (clip time in seconds; infinity: never)
   double lights_on_from = std::numeric_limits<double>::infinity();
   double lights_off_from = std::numeric_limits<double>::infinity();
