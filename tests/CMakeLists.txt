@@ -174,6 +174,12 @@ set_tests_properties(lsre.sim.refuses_an_unknown_scenario PROPERTIES LABELS "sim
 add_test(NAME lsre.sim.refuses_preview_frames_outside_the_clip_before_writing
   COMMAND sh -c "rm -rf sim_early && $<TARGET_FILE:lsre> sim --duration 2 --out sim_early --preview p.png --preview-frames 0,30 2> sim_early.txt; test $? -eq 2 && grep -q 'frame 30 is outside 0..19' sim_early.txt && test ! -e sim_early")
 set_tests_properties(lsre.sim.refuses_preview_frames_outside_the_clip_before_writing PROPERTIES LABELS "sim;tools")
+add_test(NAME lsre.sim.writes_views_for_a_vlm_at_384x216
+  COMMAND sh -c "rm -rf sim_vlm && $<TARGET_FILE:lsre> sim --scenario construction_zone --duration 1 --size 384x216 --out sim_vlm > /dev/null && grep -q '\"width\": 384' sim_vlm/construction_zone_indist_0000/meta.json && test \"$(od -An -tu1 -j16 -N8 sim_vlm/construction_zone_indist_0000/cam/front/000000.png | tr -s ' ')\" = ' 0 0 1 128 0 0 0 216' && rm -rf sim_vlm")
+set_tests_properties(lsre.sim.writes_views_for_a_vlm_at_384x216 PROPERTIES LABELS "sim;tools")
+add_test(NAME lsre.sim.refuses_a_size_out_of_range
+  COMMAND sh -c "$<TARGET_FILE:lsre> sim --size 8x8 --out sim_small 2> sim_small.txt; test $? -eq 2 && grep -q 'expected N or WxH, each 16..2048' sim_small.txt")
+set_tests_properties(lsre.sim.refuses_a_size_out_of_range PROPERTIES LABELS "sim;tools")
 add_test(NAME lsre.sim.refuses_a_folder_that_is_not_empty
   COMMAND sh -c "mkdir -p sim_full && touch sim_full/x && $<TARGET_FILE:lsre> sim --out sim_full; test $? -eq 2")
 set_tests_properties(lsre.sim.refuses_a_folder_that_is_not_empty PROPERTIES LABELS "sim;tools")

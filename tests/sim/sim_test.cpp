@@ -218,7 +218,8 @@ class ClipFiles : public ::testing::Test {
               ::testing::UnitTest::GetInstance()->current_test_info()->name();
     std::filesystem::remove_all(folder_);
     std::filesystem::create_directories(folder_);
-    options_.image_size = 64;
+    options_.width = 64;
+    options_.height = 64;
     options_.dbc_path = LSRE_CONFIG_DIR "/ego.dbc";
   }
   void TearDown() override { std::filesystem::remove_all(folder_); }

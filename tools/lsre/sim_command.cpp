@@ -31,7 +31,7 @@ struct SimOptions {
   std::string variant = "indist";
   int clips = 1;
   std::uint64_t seed = 1;
-  int size = 64;
+  std::string size = "64";  // "64" or "384x216"
   double duration_s = 10.0;
   std::string out;
   bool force = false;
@@ -41,6 +41,19 @@ struct SimOptions {
   int threads = 2;
   std::string dbc = LSRE_CONFIG_DIR "/ego.dbc";
 };
+
+/// "64" (square) or "384x216"; each side 16..2048. Throws std::invalid_argument saying what is accepted.
+std::pair<int, int> parse_size(const std::string& text) {
+  int width = 0, height = 0;
+  char separator = 0, extra = 0;
+  const int fields = std::sscanf(text.c_str(), "%d%c%d%c", &width, &separator, &height, &extra);
+  if (fields == 1) height = width;
+  const bool well_formed = fields == 1 || (fields == 3 && separator == 'x');
+  if (!well_formed || width < 16 || width > 2048 || height < 16 || height > 2048) {
+    throw std::invalid_argument("--size " + text + ": expected N or WxH, each 16..2048 (the model uses 64)");
+  }
+  return {width, height};
+}
 
 /// One clip to make: its spec and folder name.
 struct Job {
@@ -67,7 +80,9 @@ std::string clip_name(const sim::ClipSpec& spec, int index) {
 /// Runs the jobs on `threads` threads with a progress line; returns the summaries in job order.
 std::vector<sim::ClipSummary> run_jobs(const std::vector<Job>& jobs, const SimOptions& options) {
   sim::ClipOptions clip_options;
-  clip_options.image_size = options.size;
+  const auto [width, height] = parse_size(options.size);
+  clip_options.width = width;
+  clip_options.height = height;
   clip_options.dbc_path = options.dbc;
   std::vector<sim::ClipSummary> summaries(jobs.size());
   std::atomic<std::size_t> next{0};
@@ -130,6 +145,7 @@ int run_scenario(const SimOptions& options) {
                                   " s clip");
     }
   }
+  (void)parse_size(options.size);  // refused before anything is written
   prepare_output(options);
   std::vector<Job> jobs;
   for (int i = 0; i < options.clips; ++i) {
@@ -179,6 +195,7 @@ int run_dataset(const SimOptions& options) {
   if (options.preset != "paper" && options.preset != "tiny") {
     throw std::invalid_argument("--preset " + options.preset + ": expected paper or tiny");
   }
+  (void)parse_size(options.size);
   prepare_output(options);
   const std::vector<Job> jobs = dataset_jobs(options);
   const auto started = std::chrono::steady_clock::now();
@@ -200,8 +217,7 @@ void add_common_options(CLI::App* command, SimOptions& options) {
   command->add_option("--out", options.out, "Output folder (required)");
   command->add_option("--seed", options.seed, "First seed; the same arguments give the same bytes")
       ->capture_default_str();
-  command->add_option("--size", options.size, "Image side in pixels (the model uses 64)")
-      ->check(CLI::Range(16, 1024))
+  command->add_option("--size", options.size, "View size: N (square) or WxH, e.g. 384x216 for a VLM; the model uses 64")
       ->capture_default_str();
   command->add_flag("--force", options.force, "Write into an output folder that is not empty");
   command->add_option("--threads", options.threads, "Clips rendered at once")

@@ -66,17 +66,17 @@ hal::CandumpRecord encode_frame(const hal::DbcMessage& message,
   return record;
 }
 
-nlohmann::json camera_json(const CameraMount& mount, const Renderer& renderer, int size) {
+nlohmann::json camera_json(const CameraMount& mount, const Renderer& renderer, int width, int height) {
   const double focal = renderer.focal_length(mount);
   return {{"name", mount.name},
-          {"width", size},
-          {"height", size},
+          {"width", width},
+          {"height", height},
           {"horizontal_fov_deg", mount.horizontal_fov_deg},
           {"fx", focal},
           {"fy", focal},
           // Drawn at twice the size and shrunk: the optical axis is a quarter pixel before the centre.
-          {"cx", 0.5 * size - 0.25},
-          {"cy", 0.5 * size - 0.25},
+          {"cx", 0.5 * width - 0.25},
+          {"cy", 0.5 * height - 0.25},
           {"model", "pinhole; the rear camera looks backwards, not mirrored"},
           {"mount",
            {{"forward_m", mount.forward},
@@ -133,7 +133,7 @@ ClipSummary write_clip(const ClipSpec& spec, const ClipOptions& options, const s
   hal::CandumpLogWriter can((partial / "can.log").string());
 
   World world = build_world(spec);
-  const Renderer renderer(options.image_size, options.image_size);
+  const Renderer renderer(options.width, options.height);
   std::vector<bool> unsafe;
   std::vector<std::string> rules;
   cv::Mat image;
@@ -198,7 +198,9 @@ ClipSummary write_clip(const ClipSpec& spec, const ClipOptions& options, const s
   meta["duration_s"] = spec.duration_s;
   meta["can_log_start_ns"] = kClipEpochNs;
   meta["cameras"] = nlohmann::json::array();
-  for (const CameraMount& mount : mounts) meta["cameras"].push_back(camera_json(mount, renderer, options.image_size));
+  for (const CameraMount& mount : mounts) {
+    meta["cameras"].push_back(camera_json(mount, renderer, options.width, options.height));
+  }
   const World start = build_world(spec);
   meta["lighting"] = {{"time_of_day", time_of_day_name(start.lighting.time_of_day)},
                       {"fog", start.lighting.fog},

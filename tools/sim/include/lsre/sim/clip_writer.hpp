@@ -17,7 +17,8 @@
 namespace lsre::sim {
 
 struct ClipOptions {
-  int image_size = 64;  ///< square views, pixels per side
+  int width = 64;  ///< of each view, in pixels (the model uses 64 x 64; a VLM wants more, say 384 x 216)
+  int height = 64;
   double fps = 10.0;
   std::string dbc_path;  ///< config/ego.dbc
 };
