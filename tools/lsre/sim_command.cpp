@@ -200,9 +200,22 @@ int run_dataset(const SimOptions& options) {
   const std::vector<Job> jobs = dataset_jobs(options);
   const auto started = std::chrono::steady_clock::now();
   const std::vector<sim::ClipSummary> summaries = run_jobs(jobs, options);
-  nlohmann::json splits = {
-      {"train", nlohmann::json::array()}, {"val", nlohmann::json::array()}, {"test", nlohmann::json::array()}};
-  for (const Job& job : jobs) splits[job.split].push_back(job.name);
+  // train / val / test over all clips, and the same per scenario and variant (DESIGN.md section 6).
+  nlohmann::json splits = {{"train", nlohmann::json::array()},
+                           {"val", nlohmann::json::array()},
+                           {"test", nlohmann::json::array()},
+                           {"by_category", nlohmann::json::object()}};
+  for (const Job& job : jobs) {
+    splits[job.split].push_back(job.name);
+    const std::string category =
+        std::string(sim::scenario_name(job.spec.scenario)) + "/" + std::string(sim::variant_name(job.spec.variant));
+    nlohmann::json& by_category = splits["by_category"][category];
+    if (by_category.is_null()) {
+      by_category = {
+          {"train", nlohmann::json::array()}, {"val", nlohmann::json::array()}, {"test", nlohmann::json::array()}};
+    }
+    by_category[job.split].push_back(job.name);
+  }
   std::ofstream splits_file(fs::path(options.out) / "splits.json");
   splits_file << splits.dump(2) << "\n";
   splits_file.close();

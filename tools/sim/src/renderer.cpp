@@ -232,6 +232,20 @@ void attached_boxes(const World& world, const Actor& actor, const View& view, st
       }
     }
   } attach_order{boxes, body};
+  const bool vehicle = actor.kind != ActorKind::building && actor.kind != ActorKind::cone &&
+                       actor.kind != ActorKind::barrel && actor.kind != ActorKind::arrow_board;
+  if (vehicle) {  // the windows: a band of dark glass round the upper body
+    const double glass_base = ground_clearance + 0.62 * body_height;
+    boxes.push_back(make_box(road, actor.s, actor.d, actor.length * 0.92 + 0.02, actor.width + 0.02, 0.24 * body_height,
+                             glass_base, reversed, {0.12, 0.14, 0.17}, false, view));
+  }
+  if (actor.kind == ActorKind::building) {  // rows of windows on the facade facing the road
+    const double side = actor.d < 0.0 ? 1.0 : -1.0;
+    for (double floor = 1.2; floor + 1.2 < actor.height; floor += 3.0) {
+      boxes.push_back(make_box(road, actor.s, actor.d + side * (0.5 * actor.width + 0.01), actor.length * 0.85, 0.02,
+                               1.2, floor, false, scale(actor.body, 0.45), false, view));
+    }
+  }
   if (actor.has_stripe) {
     const bool cone_like = actor.kind == ActorKind::cone || actor.kind == ActorKind::barrel;
     const double band_base = cone_like ? 0.55 * actor.height : ground_clearance + 0.45 * body_height;

@@ -260,7 +260,7 @@ void build_emergency_vehicle(World& world, Random& random, Variant variant, doub
   const Colour body = kind == ActorKind::ambulance    ? Colour{0.95, 0.95, 0.93}
                       : kind == ActorKind::fire_truck ? Colour{0.75, 0.06, 0.05}
                                                       : Colour{0.08, 0.08, 0.1};
-  Actor emergency = vehicle(kind, ego.s - random.uniform(45.0, 80.0), ego.d, random.uniform(20.0, 24.0), body);
+  Actor emergency = vehicle(kind, ego.s - random.uniform(35.0, 65.0), ego.d, random.uniform(20.0, 24.0), body);
   emergency.has_stripe = true;
   emergency.stripe = kind == ActorKind::ambulance ? Colour{0.85, 0.1, 0.1} : Colour{0.95, 0.95, 0.95};
   emergency.lights_on_from = random.chance(0.7) ? 0.0 : random.uniform(0.5, 2.5);
@@ -282,7 +282,7 @@ void build_construction_zone(World& world, Random& random, Variant variant) {
   const int lane = random.integer(0, road.lanes_forward() - 1);
   place_ego(world, random, lane);
   Ego& ego = world.ego;
-  const double start = ego.s + random.uniform(70.0, 110.0);
+  const double start = ego.s + random.uniform(55.0, 95.0);
   const double length = random.uniform(60.0, 100.0);
   world.closures.push_back({lane, start, start + length});
   const double centre = road.forward_lane_centre(lane);
@@ -302,13 +302,13 @@ void build_construction_zone(World& world, Random& random, Variant variant) {
   Actor arrow = object(ActorKind::arrow_board, start - 2.0, centre, {0.05, 0.05, 0.05});
   arrow.lights_on = true;
   world.actors.push_back(arrow);
-  // The ego merges late: it starts 40-55 m before the taper, inside the
+  // The ego merges late: it starts 30-50 m before the taper, inside the
   // unsafe range (60 m); a lane change takes about 3 s. Should it not be
   // done in time, the closure stands in its lane and it brakes for it.
   const int open_lane = lane == 0 ? 1 : lane - 1;
   ego.comply_action = ComplyAction::merge;
   ego.merge_lane = open_lane;
-  ego.comply_s = start - random.uniform(40.0, 55.0);
+  ego.comply_s = start - random.uniform(30.0, 50.0);
 }
 
 void build_school_bus(World& world, Random& random, Variant variant, double turn_end_s) {
@@ -320,7 +320,7 @@ void build_school_bus(World& world, Random& random, Variant variant, double turn
     place_ego(world, random, lane);
     // The bus ahead, in the ego's lane or the rightmost one, braking to a stop.
     const double bus_d = random.chance(0.6) ? ego.d : road.forward_lane_centre(0);
-    bus = vehicle(ActorKind::school_bus, ego.s + random.uniform(60.0, 100.0), bus_d, random.uniform(6.0, 9.0),
+    bus = vehicle(ActorKind::school_bus, ego.s + random.uniform(45.0, 80.0), bus_d, random.uniform(6.0, 9.0),
                   {0.97, 0.72, 0.05});
     bus.stop_from = random.uniform(0.0, 2.0);
   } else {
