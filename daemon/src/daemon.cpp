@@ -356,7 +356,9 @@ void Daemon::tick(const rt::Tick& tick, std::int64_t sensor_now_ns) noexcept {
   if (parts.options.inject_tick_stall_at != 0 && tick.index == parts.options.inject_tick_stall_at) {
     rt::sleep_until_ns(rt::monotonic_now_ns() + parts.config.watchdog.stall_after_ns * 2);  // fault injection
   }
-  const std::int64_t deadline = parts.options.lockstep ? 0 : tick.budget_end_ns;
+  const std::int64_t lockstep_budget = parts.options.lockstep_rollout_budget_ns;
+  const std::int64_t deadline =
+      parts.options.lockstep ? (lockstep_budget > 0 ? tick.start_ns + lockstep_budget : 0) : tick.budget_end_ns;
   const std::int64_t inputs_taken_ns = realtime_now_ns();
   TickReport report = parts.monitor_tick->run(tick.index + 1, sensor_now_ns, deadline);
   report.stamp_ns = inputs_taken_ns;

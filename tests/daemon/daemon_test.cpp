@@ -117,7 +117,10 @@ TEST_F(DaemonLockstep, ReportsEqualMonitorRunDirectlyOnTheClipBitForBit) {
 }
 
 TEST_F(DaemonLockstep, TheTickAllocatesNothingOver1000TicksOfTheRealWiring) {
-  prepare({.frames = 1000}, "", /*dds=*/true);
+  // CAN falls silent for 10 s (FAULT, then a model reset on recovery), and
+  // the rollout is cut 0.8 ms into each tick: every path of the tick runs.
+  prepare({.frames = 1000, .can_gap_from = 30.0, .can_gap_to = 40.0}, "", /*dds=*/true);
+  options_.lockstep_rollout_budget_ns = 800'000;
   Daemon daemon(config_, options_);
   daemon.start();
   std::uint64_t allocations = 0;
@@ -139,8 +142,11 @@ TEST_F(DaemonLockstep, TheTickAllocatesNothingOver1000TicksOfTheRealWiring) {
   EXPECT_EQ(daemon.reports_dropped(), 0U);
   const std::vector<TickReport> reports = tick_reports();
   ASSERT_EQ(reports.size(), 1000U);
-  EXPECT_TRUE(std::all_of(reports.begin(), reports.end(), [](const TickReport& r) { return r.faults == 0; }))
-      << "every tick ran the model on sound inputs";
+  const auto count = [&](auto predicate) { return std::count_if(reports.begin(), reports.end(), predicate); };
+  EXPECT_GT(count([](const TickReport& r) { return r.faults == kFaultEgoStale; }), 90) << "the CAN gap";
+  EXPECT_GT(count([](const TickReport& r) { return r.faults == 0; }), 800) << "the model ran on sound inputs";
+  EXPECT_EQ(reports[420].faults, 0U) << "and again after the gap, from a reset";
+  EXPECT_GT(count([](const TickReport& r) { return r.rollout_cut_short; }), 0) << "the anytime rollout was cut";
 }
 
 TEST_F(DaemonLockstep, AFrozenCameraIsAFaultWithItsReason) {

@@ -67,6 +67,7 @@ void write_test_clip(const std::string& folder, const TestClipOptions& options) 
   const double seconds = options.can_seconds >= 0 ? options.can_seconds : options.frames / options.fps;
   for (int step = 0; step * 0.02 <= seconds; ++step) {
     const double t = step * 0.02;
+    if (t >= options.can_gap_from && t < options.can_gap_to) continue;  // the bus falls silent
     const std::int64_t time = kClipStartNs + static_cast<std::int64_t>(step) * 20'000'000;
     log.write(ego_frame(database, "EgoMotion",
                         {{"Speed", 12.0 + 2.0 * std::sin(t)},

@@ -11,10 +11,12 @@ namespace lsre::test {
 
 struct TestClipOptions {
   int frames = 20;
-  int side = 64;              ///< images are side x side
-  int frozen_from = -1;       ///< from this frame on, the front image stops changing (-1: never)
-  int front_frames = -1;      ///< the front camera has only this many frames (-1: all)
-  double can_seconds = -1.0;  ///< the CAN log covers only this long (-1: the whole clip)
+  int side = 64;               ///< images are side x side
+  int frozen_from = -1;        ///< from this frame on, the front image stops changing (-1: never)
+  int front_frames = -1;       ///< the front camera has only this many frames (-1: all)
+  double can_seconds = -1.0;   ///< the CAN log covers only this long (-1: the whole clip)
+  double can_gap_from = -1.0;  ///< no CAN frames from this time ...
+  double can_gap_to = -1.0;    ///< ... to this one (seconds; -1: no gap)
   double fps = 10.0;
 };
 

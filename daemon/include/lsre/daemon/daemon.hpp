@@ -27,10 +27,12 @@
 namespace lsre::daemon {
 
 struct DaemonOptions {
-  bool lockstep = false;                             ///< replay sources stepped by the tick, as fast as possible
-  bool publish_dds = true;                           ///< false: no DDS participant (lockstep to a file, tests)
-  bool publish_can = true;                           ///< false: no CAN output
-  std::uint64_t inject_tick_stall_at = 0;            ///< fault injection: tick N sleeps past the watchdog (0: never)
+  bool lockstep = false;  ///< replay sources stepped by the tick, as fast as possible
+  std::int64_t lockstep_rollout_budget_ns =
+      0;                                   ///< lockstep: cut the rollout this long after the tick starts (0: never)
+  bool publish_dds = true;                 ///< false: no DDS participant (lockstep to a file, tests)
+  bool publish_can = true;                 ///< false: no CAN output
+  std::uint64_t inject_tick_stall_at = 0;  ///< fault injection: tick N sleeps past the watchdog (0: never)
   std::function<void(const TickReport&)> on_report;  ///< every published report (publisher thread)
 };
 
