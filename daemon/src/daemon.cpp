@@ -38,12 +38,6 @@ constexpr std::int64_t kPublisherStallNs = 2'000'000'000;
 bool is_replay(const std::string& source) { return source.rfind(kReplayPrefix, 0) == 0; }
 std::string replay_path(const std::string& source) { return source.substr(std::string(kReplayPrefix).size()); }
 
-std::int64_t realtime_now_ns() noexcept {
-  timespec now{};
-  clock_gettime(CLOCK_REALTIME, &now);
-  return static_cast<std::int64_t>(now.tv_sec) * rt::kNanosecondsPerSecond + now.tv_nsec;
-}
-
 /// Loads the model, checks its SHA-256 when the config gives one, applies the hysteresis overrides.
 models::Model load_checked_model(const DaemonConfig& config, std::string& model_id) {
   const std::string hash = sha256_of_file(config.model.path);
@@ -218,7 +212,7 @@ void Daemon::Parts::open_outputs() {
 
 HealthReport Daemon::Parts::health(const TickReport& last) const {
   HealthReport report;
-  report.stamp_ns = realtime_now_ns();
+  report.stamp_ns = rt::realtime_now_ns();
   const rt::PeriodicTaskCounters counters = task->counters();
   report.ticks = counters.ticks;
   report.deadline_misses = counters.deadline_misses;
@@ -296,7 +290,7 @@ void Daemon::start() {
   Parts& parts = *parts_;
   // Warm-up: the first DDS writes allocate; they happen here, not on the tick.
   TickReport starting;
-  starting.stamp_ns = realtime_now_ns();
+  starting.stamp_ns = rt::realtime_now_ns();
   starting.faults = kFaultNotRunning;
   starting.margin = starting.value = std::numeric_limits<float>::quiet_NaN();
   parts.publisher->publish(starting);
@@ -359,7 +353,7 @@ void Daemon::tick(const rt::Tick& tick, std::int64_t sensor_now_ns) noexcept {
   const std::int64_t lockstep_budget = parts.options.lockstep_rollout_budget_ns;
   const std::int64_t deadline =
       parts.options.lockstep ? (lockstep_budget > 0 ? tick.start_ns + lockstep_budget : 0) : tick.budget_end_ns;
-  const std::int64_t inputs_taken_ns = realtime_now_ns();
+  const std::int64_t inputs_taken_ns = rt::realtime_now_ns();
   TickReport report = parts.monitor_tick->run(tick.index + 1, sensor_now_ns, deadline);
   report.stamp_ns = inputs_taken_ns;
   report.latency_us =
@@ -479,7 +473,7 @@ void Daemon::stop() {
   parts.publisher_stop.store(true, std::memory_order_relaxed);
   if (parts.publisher_thread.joinable()) parts.publisher_thread.join();
   TickReport stopping;
-  stopping.stamp_ns = realtime_now_ns();
+  stopping.stamp_ns = rt::realtime_now_ns();
   stopping.tick = parts.last_tick + 1;
   stopping.faults = kFaultNotRunning;
   stopping.margin = stopping.value = std::numeric_limits<float>::quiet_NaN();

@@ -46,6 +46,26 @@ dds_qos_t* topic_qos(std::int64_t deadline_ns, std::int64_t lease_ns) {
 struct QosHolder {
   dds_qos_t* qos;
   ~QosHolder() { dds_delete_qos(qos); }
+  explicit QosHolder(dds_qos_t* owned) : qos(owned) {}
+  QosHolder(const QosHolder&) = delete;
+  QosHolder& operator=(const QosHolder&) = delete;
+};
+
+/// Both topics of `settings` on `participant`, with the QoS their readers and writers use too.
+struct Topics {
+  Topics(dds_entity_t participant, const DdsSettings& settings)
+      : risk_qos{topic_qos(settings.risk_deadline_ns, settings.risk_lease_ns)},
+        health_qos{topic_qos(settings.health_deadline_ns, settings.health_lease_ns)},
+        risk(check(dds_create_topic(participant, &lsre_msg_dds__SemanticRisk__desc, settings.risk_topic.c_str(),
+                                    risk_qos.qos, nullptr),
+                   "dds_create_topic(" + settings.risk_topic + ")")),
+        health(check(dds_create_topic(participant, &lsre_msg_dds__Health__desc, settings.health_topic.c_str(),
+                                      health_qos.qos, nullptr),
+                     "dds_create_topic(" + settings.health_topic + ")")) {}
+  QosHolder risk_qos;
+  QosHolder health_qos;
+  dds_entity_t risk;
+  dds_entity_t health;
 };
 
 builtin_interfaces_msg_dds__Time_ to_stamp(std::int64_t ns) {
@@ -134,18 +154,12 @@ struct DdsPublisher::Entities {
 
 DdsPublisher::DdsPublisher(const DdsSettings& settings) : entities_(std::make_unique<Entities>()) {
   entities_->participant = create_participant(settings);
-  const QosHolder risk_qos{topic_qos(settings.risk_deadline_ns, settings.risk_lease_ns)};
-  const QosHolder health_qos{topic_qos(settings.health_deadline_ns, settings.health_lease_ns)};
-  const dds_entity_t risk_topic = check(dds_create_topic(entities_->participant, &lsre_msg_dds__SemanticRisk__desc,
-                                                         settings.risk_topic.c_str(), risk_qos.qos, nullptr),
-                                        "dds_create_topic(" + settings.risk_topic + ")");
-  const dds_entity_t health_topic = check(dds_create_topic(entities_->participant, &lsre_msg_dds__Health__desc,
-                                                           settings.health_topic.c_str(), health_qos.qos, nullptr),
-                                          "dds_create_topic(" + settings.health_topic + ")");
-  entities_->risk_writer = check(dds_create_writer(entities_->participant, risk_topic, risk_qos.qos, nullptr),
+  const Topics topics(entities_->participant, settings);
+  entities_->risk_writer = check(dds_create_writer(entities_->participant, topics.risk, topics.risk_qos.qos, nullptr),
                                  "dds_create_writer(" + settings.risk_topic + ")");
-  entities_->health_writer = check(dds_create_writer(entities_->participant, health_topic, health_qos.qos, nullptr),
-                                   "dds_create_writer(" + settings.health_topic + ")");
+  entities_->health_writer =
+      check(dds_create_writer(entities_->participant, topics.health, topics.health_qos.qos, nullptr),
+            "dds_create_writer(" + settings.health_topic + ")");
 }
 
 DdsPublisher::~DdsPublisher() = default;
@@ -229,18 +243,12 @@ bool take_one(dds_entity_t reader, dds_entity_t waitset, std::chrono::nanosecond
 
 DdsSubscriber::DdsSubscriber(const DdsSettings& settings) : entities_(std::make_unique<Entities>()) {
   entities_->participant = create_participant(settings);
-  const QosHolder risk_qos{topic_qos(settings.risk_deadline_ns, settings.risk_lease_ns)};
-  const QosHolder health_qos{topic_qos(settings.health_deadline_ns, settings.health_lease_ns)};
-  const dds_entity_t risk_topic = check(dds_create_topic(entities_->participant, &lsre_msg_dds__SemanticRisk__desc,
-                                                         settings.risk_topic.c_str(), risk_qos.qos, nullptr),
-                                        "dds_create_topic(" + settings.risk_topic + ")");
-  const dds_entity_t health_topic = check(dds_create_topic(entities_->participant, &lsre_msg_dds__Health__desc,
-                                                           settings.health_topic.c_str(), health_qos.qos, nullptr),
-                                          "dds_create_topic(" + settings.health_topic + ")");
-  entities_->risk_reader = check(dds_create_reader(entities_->participant, risk_topic, risk_qos.qos, nullptr),
+  const Topics topics(entities_->participant, settings);
+  entities_->risk_reader = check(dds_create_reader(entities_->participant, topics.risk, topics.risk_qos.qos, nullptr),
                                  "dds_create_reader(" + settings.risk_topic + ")");
-  entities_->health_reader = check(dds_create_reader(entities_->participant, health_topic, health_qos.qos, nullptr),
-                                   "dds_create_reader(" + settings.health_topic + ")");
+  entities_->health_reader =
+      check(dds_create_reader(entities_->participant, topics.health, topics.health_qos.qos, nullptr),
+            "dds_create_reader(" + settings.health_topic + ")");
   entities_->risk_waitset = waitset_for(entities_->participant, entities_->risk_reader, settings.risk_topic);
   entities_->health_waitset = waitset_for(entities_->participant, entities_->health_reader, settings.health_topic);
 }

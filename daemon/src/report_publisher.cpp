@@ -17,26 +17,6 @@ namespace {
 constexpr std::int64_t kHealthPeriodNs = 1'000'000'000;
 constexpr std::int64_t kPollNs = 2'000'000;  // how soon a report is published after the tick hands it over
 
-const char* state_name(models::RiskState state) {
-  switch (state) {
-    case models::RiskState::safe:
-      return "SAFE";
-    case models::RiskState::caution:
-      return "CAUTION";
-    case models::RiskState::unsafe:
-      return "UNSAFE";
-    case models::RiskState::fault:
-      return "FAULT";
-  }
-  return "?";
-}
-
-std::int64_t realtime_ns() {
-  timespec now{};
-  clock_gettime(CLOCK_REALTIME, &now);
-  return static_cast<std::int64_t>(now.tv_sec) * 1'000'000'000 + now.tv_nsec;
-}
-
 }  // namespace
 
 ReportPublisher::ReportPublisher(PublisherOutputs outputs, std::int64_t period_ns, HealthSource health)
@@ -98,7 +78,7 @@ void ReportPublisher::publish_stall_report_if_due(std::int64_t now_ns) {
   // say FAULT ourselves, so nobody reads the last SAFE as current.
   TickReport stalled = last_report_;
   stalled.tick = ++stall_tick_;  // a new report, not a repeat of the last one
-  stalled.stamp_ns = realtime_ns();
+  stalled.stamp_ns = rt::realtime_now_ns();
   stalled.counterfactual_count = 0;
   stalled.rollout_steps = 0;
   stalled.latency_us = 0;
@@ -121,7 +101,7 @@ void ReportPublisher::log_state_change(const TickReport& report) {
   if (logged_anything_ && report.state == logged_state_ && report.faults == logged_faults_) return;
   char line[160];
   std::snprintf(line, sizeof(line), "tick %llu: %s (faults 0x%05X, margin %.3f, value %.3f, risk %.2f)",
-                static_cast<unsigned long long>(report.tick), state_name(report.state), report.faults,
+                static_cast<unsigned long long>(report.tick), risk_state_name(report.state), report.faults,
                 static_cast<double>(report.margin), static_cast<double>(report.value),
                 static_cast<double>(report.risk));
   log(report.state == models::RiskState::fault ? LogLevel::warning : LogLevel::info, line);

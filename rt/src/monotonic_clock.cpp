@@ -12,6 +12,12 @@ std::int64_t monotonic_now_ns() noexcept {
   return static_cast<std::int64_t>(now.tv_sec) * kNanosecondsPerSecond + now.tv_nsec;
 }
 
+std::int64_t realtime_now_ns() noexcept {
+  timespec now{};
+  clock_gettime(CLOCK_REALTIME, &now);
+  return static_cast<std::int64_t>(now.tv_sec) * kNanosecondsPerSecond + now.tv_nsec;
+}
+
 void sleep_until_ns(std::int64_t deadline_ns) noexcept {
   timespec deadline{};
   deadline.tv_sec = static_cast<time_t>(deadline_ns / kNanosecondsPerSecond);

@@ -31,20 +31,6 @@ struct MonitorOptions {
 std::atomic<bool> interrupted{false};
 extern "C" void on_interrupt(int) { interrupted.store(true); }
 
-const char* state_name(models::RiskState state) {
-  switch (state) {
-    case models::RiskState::safe:
-      return "SAFE";
-    case models::RiskState::caution:
-      return "CAUTION";
-    case models::RiskState::unsafe:
-      return "UNSAFE";
-    case models::RiskState::fault:
-      return "FAULT";
-  }
-  return "?";
-}
-
 /// A JSON number, or null for NaN and infinities (JSON has neither).
 std::string json_number(float value) {
   if (!std::isfinite(value)) return "null";
@@ -56,7 +42,7 @@ std::string json_number(float value) {
 std::string to_json(const daemon::TickReport& report) {
   std::string json =
       "{\"tick\": " + std::to_string(report.tick) + ", \"stamp_ns\": " + std::to_string(report.stamp_ns) +
-      ", \"state\": \"" + state_name(report.state) + "\", \"margin\": " + json_number(report.margin) +
+      ", \"state\": \"" + daemon::risk_state_name(report.state) + "\", \"margin\": " + json_number(report.margin) +
       ", \"value\": " + json_number(report.value) + ", \"risk\": " + json_number(report.risk) +
       ", \"fault_flags\": " + std::to_string(report.faults) +
       ", \"rollout_steps\": " + std::to_string(report.rollout_steps) +
@@ -140,11 +126,12 @@ int run_view(const MonitorOptions& options) {
     values.push_back(report->value);
     if (values.size() > 40) values.pop_front();
     char text[256];
-    std::snprintf(
-        text, sizeof(text), "tick %6llu  %-7s  V %+.3f %s  g %+.3f  r %.2f  %.2f ms  misses %llu  faults 0x%05X",
-        static_cast<unsigned long long>(report->tick), state_name(report->state), static_cast<double>(report->value),
-        sparkline(values).c_str(), static_cast<double>(report->margin), static_cast<double>(report->risk),
-        report->latency_us / 1000.0, static_cast<unsigned long long>(report->deadline_misses), report->faults);
+    std::snprintf(text, sizeof(text),
+                  "tick %6llu  %-7s  V %+.3f %s  g %+.3f  r %.2f  %.2f ms  misses %llu  faults 0x%05X",
+                  static_cast<unsigned long long>(report->tick), daemon::risk_state_name(report->state),
+                  static_cast<double>(report->value), sparkline(values).c_str(), static_cast<double>(report->margin),
+                  static_cast<double>(report->risk), report->latency_us / 1000.0,
+                  static_cast<unsigned long long>(report->deadline_misses), report->faults);
     if (terminal) {
       std::printf("\x1b[2K\r%s\n\x1b[2K%s\x1b[1A\r", text, health_line.c_str());  // two lines, redrawn in place
     } else {

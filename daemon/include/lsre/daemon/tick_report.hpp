@@ -15,6 +15,21 @@ namespace lsre::daemon {
 
 inline constexpr std::size_t kViewCount = 4;
 
+/// SAFE, CAUTION, UNSAFE or FAULT: the names logs and `lsre monitor` show.
+[[nodiscard]] constexpr const char* risk_state_name(models::RiskState state) noexcept {
+  switch (state) {
+    case models::RiskState::safe:
+      return "SAFE";
+    case models::RiskState::caution:
+      return "CAUTION";
+    case models::RiskState::unsafe:
+      return "UNSAFE";
+    case models::RiskState::fault:
+      return "FAULT";
+  }
+  return "?";
+}
+
 struct TickReport {
   std::int64_t stamp_ns = 0;  ///< CLOCK_REALTIME when the tick took its inputs
   std::uint64_t tick = 0;

@@ -11,6 +11,10 @@ namespace lsre::rt {
 /// Served by the vDSO: no system call, safe on the hot path.
 [[nodiscard]] std::int64_t monotonic_now_ns() noexcept;
 
+/// Nanoseconds on CLOCK_REALTIME (wall-clock time, for stamps others read;
+/// it jumps when the clock is set, so never for measuring ages). vDSO too.
+[[nodiscard]] std::int64_t realtime_now_ns() noexcept;
+
 /// Sleeps until the absolute CLOCK_MONOTONIC time `deadline_ns`
 /// (clock_nanosleep with TIMER_ABSTIME, resumed after signals). Returns at once
 /// when the deadline has passed.
