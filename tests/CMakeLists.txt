@@ -163,6 +163,16 @@ target_link_libraries(sim_tests PRIVATE lsre::sim lsre::hal_can opencv_core open
 target_compile_definitions(sim_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 gtest_discover_tests(sim_tests PROPERTIES LABELS sim DISCOVERY_TIMEOUT 60)
 
+add_executable(label_tests label/dataset_test.cpp label/label_test.cpp)
+target_link_libraries(label_tests PRIVATE lsre::dataset lsre::label lsre::sim GTest::gtest_main lsre::project_flags)
+target_compile_definitions(label_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+gtest_discover_tests(label_tests PROPERTIES LABELS label DISCOVERY_TIMEOUT 60)
+
+# `lsre label` as a user runs it: labels written into each clip, stride honoured, a broken labels.csv named.
+add_test(NAME lsre.label.writes_teacher_labels_every_nth_frame
+  COMMAND sh -c "rm -rf label_cli && $<TARGET_FILE:lsre> sim --scenario school_bus --clips 2 --duration 2 --size 16 --out label_cli > /dev/null && $<TARGET_FILE:lsre> label --dataset label_cli --every 5 > label_cli.txt && grep -q '| school_bus/indist | 40 | 8 |' label_cli.txt && grep -Eq '^5,0.500,[01],[01],0[.][0-9]+,1$' label_cli/school_bus_indist_0001/labels.csv && grep -Eq '^6,0.600,[01],[01],0[.][0-9]+,0$' label_cli/school_bus_indist_0001/labels.csv && test -f label_cli/teacher.json && sed -i '3s/.*/1,0.1,7,,,/' label_cli/school_bus_indist_0000/labels.csv && $<TARGET_FILE:lsre> label --dataset label_cli 2> label_cli.txt; test $? -eq 2 && grep -q 'labels.csv:3: gt_unsafe must be 0, 1 or empty' label_cli.txt && rm -rf label_cli label_cli.txt")
+set_tests_properties(lsre.label.writes_teacher_labels_every_nth_frame PROPERTIES LABELS "label;tools")
+
 # `lsre sim` as a user runs it (each checks the exit status and the files; no
 # PASS_REGULAR_EXPRESSION, which would make ctest ignore the exit status).
 add_test(NAME lsre.sim.writes_clips_their_preview_and_replaces_them_with_force

@@ -1,4 +1,6 @@
 add_subdirectory(sim)
+add_subdirectory(dataset)
+add_subdirectory(label)
 find_package(nlohmann_json 3 REQUIRED)
 
 # tools/: the `lsre` command (DESIGN.md section 2). Each subcommand has its own
@@ -8,12 +10,13 @@ add_executable(lsre
   lsre/bench_model.cpp
   lsre/bench_scheduler.cpp
   lsre/inspect_command.cpp
+  lsre/label_command.cpp
   lsre/monitor.cpp
   lsre/progress_line.cpp
   lsre/sim_command.cpp)
 target_include_directories(lsre PRIVATE lsre)
 # lsre monitor subscribes through the daemon's DDS link: only daemon/ code knows Cyclone DDS.
-target_link_libraries(lsre PRIVATE lsre::rt lsre::models lsre::daemon_core lsre::daemon_dds lsre::sim nlohmann_json::nlohmann_json
+target_link_libraries(lsre PRIVATE lsre::rt lsre::models lsre::daemon_core lsre::daemon_dds lsre::sim lsre::dataset lsre::label nlohmann_json::nlohmann_json
   CLI11::CLI11 lsre::project_flags)
 target_compile_definitions(lsre PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 if(LSRE_WITH_TORCH)

@@ -5,6 +5,7 @@
 #include "bench_model.hpp"
 #include "bench_scheduler.hpp"
 #include "inspect_command.hpp"
+#include "label_command.hpp"
 #include "monitor.hpp"
 #include "sim_command.hpp"
 
@@ -18,6 +19,7 @@ int main(int argc, char** argv) {
   lsre::tools::add_bench_model_command(*bench, exit_code);
   lsre::tools::add_bench_scheduler_command(*bench, exit_code);
   lsre::tools::add_inspect_command(app, exit_code);
+  lsre::tools::add_label_command(app, exit_code);
   lsre::tools::add_monitor_command(app, exit_code);
   lsre::tools::add_sim_command(app, exit_code);
 

@@ -5,6 +5,7 @@ find_package(nlohmann_json 3 REQUIRED)
 add_library(lsre_sim
   src/clip_writer.cpp
   src/dynamics.cpp
+  src/perception_cues.cpp
   src/preview.cpp
   src/renderer.cpp
   src/road.cpp

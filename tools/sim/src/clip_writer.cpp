@@ -100,6 +100,7 @@ ClipLabels simulate_labels(const ClipSpec& spec, double fps) {
         const Judgement judgement = judge(world);
         labels.unsafe.push_back(judgement.unsafe);
         labels.rules.push_back(judgement.rule);
+        labels.cues.push_back(perception_cues(world));
       },
       [] {});
   labels.events = events_from(labels.unsafe, labels.rules, fps);

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "lsre/hal/dbc.hpp"
+#include "lsre/sim/perception_cues.hpp"
 #include "lsre/sim/scenario.hpp"
 
 namespace lsre::sim {
@@ -40,10 +41,12 @@ struct ClipSummary {
 /// std::runtime_error naming the file on I/O errors; nothing half-written is left.
 ClipSummary write_clip(const ClipSpec& spec, const ClipOptions& options, const std::string& folder);
 
-/// The per-frame labels and events of `spec` without rendering (fast; tests and statistics).
+/// The per-frame labels and events of `spec` without rendering (fast; tests,
+/// statistics and the emulated teacher, which re-simulates a clip from its meta.json).
 struct ClipLabels {
   std::vector<bool> unsafe;
   std::vector<std::string> rules;
+  std::vector<PerceptionCues> cues;
   std::vector<HazardEvent> events;
 };
 [[nodiscard]] ClipLabels simulate_labels(const ClipSpec& spec, double fps = 10.0);

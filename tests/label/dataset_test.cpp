@@ -1,0 +1,130 @@
+// Clips on disk: labels.csv read strictly and written back unchanged,
+// meta.json errors that name the key, ego samples decoded from can.log.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "lsre/dataset/clip.hpp"
+#include "lsre/dataset/labels_csv.hpp"
+#include "lsre/dataset/splits.hpp"
+#include "lsre/sim/clip_writer.hpp"
+
+namespace fs = std::filesystem;
+using lsre::dataset::FrameLabel;
+
+namespace {
+
+fs::path scratch(const std::string& name) {
+  const fs::path path = fs::temp_directory_path() / ("lsre_dataset_test_" + name);
+  fs::remove_all(path);
+  fs::create_directories(path);
+  return path;
+}
+
+void write_text(const fs::path& path, const std::string& text) { std::ofstream(path) << text; }
+
+std::string error_of(const std::function<void()>& action) {
+  try {
+    action();
+  } catch (const std::exception& error) {
+    return error.what();
+  }
+  return "(no error)";
+}
+
+}  // namespace
+
+TEST(LabelsCsv, WritesAndReadsBackEveryField) {
+  const fs::path folder = scratch("roundtrip");
+  std::vector<FrameLabel> labels(3);
+  labels[0] = {0, 0.0, false, true, 0.875F, true};
+  labels[1] = {1, 0.1, true, std::nullopt, std::nullopt, false};
+  labels[2] = {2, 0.2, std::nullopt, false, 0.5F, false};
+  const std::string path = (folder / "labels.csv").string();
+  lsre::dataset::write_labels_csv(path, labels);
+  const std::vector<FrameLabel> read = lsre::dataset::read_labels_csv(path);
+  ASSERT_EQ(read.size(), 3U);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(read[i].frame, labels[i].frame);
+    EXPECT_NEAR(read[i].t_s, labels[i].t_s, 1e-9);
+    EXPECT_EQ(read[i].gt_unsafe, labels[i].gt_unsafe);
+    EXPECT_EQ(read[i].teacher_unsafe, labels[i].teacher_unsafe);
+    EXPECT_EQ(read[i].teacher_conf, labels[i].teacher_conf);
+    EXPECT_EQ(read[i].key_frame, labels[i].key_frame);
+  }
+  EXPECT_FALSE(fs::exists(path + ".partial"));
+}
+
+TEST(LabelsCsv, RefusesBadRowsNamingTheLine) {
+  const fs::path folder = scratch("bad");
+  const std::string path = (folder / "labels.csv").string();
+  const std::string header = "frame,t_s,gt_unsafe,teacher_unsafe,teacher_conf,key_frame\n";
+  write_text(path, header + "0,0.0,1,,,\n1,0.1,2,,,\n");
+  EXPECT_NE(error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find("labels.csv:3: gt_unsafe must be 0, 1"),
+            std::string::npos);
+  write_text(path, header + "0,0.0,1,,,\n2,0.2,1,,,\n");
+  EXPECT_NE(error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find(":3: expected frame 1, got 2"),
+            std::string::npos);
+  write_text(path, header + "0,0.0,1,1,1.5,1\n");
+  EXPECT_NE(error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find("teacher_conf must be in [0, 1]"),
+            std::string::npos);
+  write_text(path, header + "0,0.0,1\n");
+  EXPECT_NE(error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find("expected 6 fields, got 3"),
+            std::string::npos);
+  write_text(path, "frame,t,gt\n0,0,1\n");
+  EXPECT_NE(error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find(":1: expected the header"),
+            std::string::npos);
+}
+
+TEST(ClipMeta, NamesTheMissingKey) {
+  const fs::path folder = scratch("meta");
+  write_text(folder / "meta.json", R"({"source": "lsre sim", "category": "normal", "fps": 10, "cameras": []})");
+  EXPECT_NE(error_of([&] { (void)lsre::dataset::load_clip_meta(folder.string()); }).find("missing key \"frames\""),
+            std::string::npos);
+  write_text(folder / "meta.json", R"({"source": "lsre sim", "category": "normal", "fps": "ten", "frames": 3})");
+  EXPECT_NE(error_of([&] { (void)lsre::dataset::load_clip_meta(folder.string()); }).find("\"fps\" has the wrong type"),
+            std::string::npos);
+}
+
+TEST(Splits, RefusesAClipThatIsNotThere) {
+  const fs::path folder = scratch("splits");
+  fs::create_directories(folder / "a");
+  write_text(folder / "splits.json", R"({"train": ["a"], "val": ["b"], "test": []})");
+  EXPECT_NE(error_of([&] { (void)lsre::dataset::load_splits(folder.string()); }).find("clip \"b\" is not a folder"),
+            std::string::npos);
+  write_text(folder / "splits.json", R"({"train": ["a"], "by_category": {"normal/indist": {"train": ["a"]}}})");
+  const lsre::dataset::DatasetSplits splits = lsre::dataset::load_splits(folder.string());
+  EXPECT_EQ(splits.all.train, std::vector<std::string>{"a"});
+  EXPECT_EQ(splits.by_category.at("normal/indist").train, std::vector<std::string>{"a"});
+}
+
+// The decoded ego state follows the simulation: the speed a vehicle that brakes
+// for a school bus must fall, and every sample must be within the DBC's range.
+TEST(ClipEgo, DecodesOneSamplePerFrameFromCanLog) {
+  const fs::path folder = scratch("ego");
+  lsre::sim::ClipOptions options;
+  options.width = options.height = 16;
+  options.dbc_path = std::string(LSRE_CONFIG_DIR) + "/ego.dbc";
+  const lsre::sim::ClipSpec spec{lsre::sim::Scenario::school_bus, lsre::sim::Variant::indist, 3, 4.0};
+  lsre::sim::write_clip(spec, options, (folder / "clip").string());
+  const lsre::dataset::ClipMeta meta = lsre::dataset::load_clip_meta((folder / "clip").string());
+  EXPECT_EQ(meta.frames, 40);
+  EXPECT_EQ(meta.views, (std::vector<std::string>{"front", "left", "right", "rear"}));
+  const auto samples = lsre::dataset::read_clip_ego(meta, options.dbc_path);
+  ASSERT_EQ(samples.size(), 40U);
+  EXPECT_GT(samples[0].ego[0], 5.0F) << "the ego starts at speed";
+  bool changes = false;
+  for (const auto& sample : samples) {
+    for (float value : sample.ego) EXPECT_TRUE(std::isfinite(value));
+    changes = changes || sample.ego[0] != samples[0].ego[0];
+  }
+  EXPECT_TRUE(changes) << "one sample per frame, not one for the whole clip";
+  EXPECT_EQ(lsre::dataset::view_image_path(meta.folder, "rear", 39), (folder / "clip/cam/rear/000039.png").string());
+
+  // A log that stops early leaves later frames without a value: refused, not guessed.
+  std::ofstream(folder / "clip/can.log", std::ios::trunc) << "";
+  EXPECT_NE(error_of([&] { (void)lsre::dataset::read_clip_ego(meta, options.dbc_path); }).find("frame 0: no valid speed"),
+            std::string::npos);
+}

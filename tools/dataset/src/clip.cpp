@@ -1,0 +1,118 @@
+// ClipMeta, image paths and ego samples (see clip.hpp).
+#include "lsre/dataset/clip.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "lsre/hal/candump_log.hpp"
+#include "lsre/hal/dbc.hpp"
+#include "lsre/hal/ego_state.hpp"
+
+namespace lsre::dataset {
+namespace {
+
+namespace fs = std::filesystem;
+
+template <typename T>
+T required(const nlohmann::json& object, const char* key, const std::string& file) {
+  const auto item = object.find(key);
+  if (item == object.end()) throw std::runtime_error(file + ": missing key \"" + key + "\"");
+  try {
+    return item->get<T>();
+  } catch (const nlohmann::json::exception&) {
+    throw std::runtime_error(file + ": key \"" + key + "\" has the wrong type (" + item->type_name() + ")");
+  }
+}
+
+std::vector<ClipEvent> events_of(const nlohmann::json& meta, const std::string& file) {
+  std::vector<ClipEvent> events;
+  if (!meta.contains("events")) return events;
+  for (const nlohmann::json& event : required<nlohmann::json::array_t>(meta, "events", file)) {
+    const std::string where = file + ": events[" + std::to_string(events.size()) + "]";
+    ClipEvent parsed{required<double>(event, "onset_s", where), required<double>(event, "end_s", where),
+                     required<std::string>(event, "rule", where)};
+    if (!(parsed.end_s > parsed.onset_s)) throw std::runtime_error(where + ": end_s must be after onset_s");
+    events.push_back(std::move(parsed));
+  }
+  return events;
+}
+
+}  // namespace
+
+ClipMeta load_clip_meta(const std::string& folder) {
+  const std::string file = (fs::path(folder) / "meta.json").string();
+  std::ifstream stream(file);
+  if (!stream) throw std::runtime_error(file + ": cannot open");
+  nlohmann::json meta;
+  try {
+    meta = nlohmann::json::parse(stream);
+  } catch (const nlohmann::json::parse_error& error) {
+    throw std::runtime_error(file + ": not JSON (" + error.what() + ")");
+  }
+  ClipMeta clip;
+  clip.folder = folder;
+  clip.source = required<std::string>(meta, "source", file);
+  clip.category = required<std::string>(meta, "category", file);
+  clip.variant = meta.value("variant", std::string("indist"));
+  clip.seed = meta.value("seed", std::uint64_t{0});
+  clip.fps = required<double>(meta, "fps", file);
+  clip.frames = required<int>(meta, "frames", file);
+  clip.duration_s = meta.value("duration_s", clip.frames / clip.fps);
+  clip.can_log_start_ns = required<std::int64_t>(meta, "can_log_start_ns", file);
+  if (!(clip.fps > 0.0 && clip.fps <= 1000.0)) throw std::runtime_error(file + ": fps must be in (0, 1000]");
+  if (clip.frames <= 0) throw std::runtime_error(file + ": frames must be positive");
+  for (const nlohmann::json& camera : required<nlohmann::json::array_t>(meta, "cameras", file)) {
+    clip.views.push_back(required<std::string>(camera, "name", file + ": cameras[]"));
+  }
+  clip.events = events_of(meta, file);
+  return clip;
+}
+
+std::string view_image_path(const std::string& folder, const std::string& view, int frame) {
+  char name[16];
+  std::snprintf(name, sizeof(name), "%06d", frame);
+  const fs::path base = fs::path(folder) / "cam" / view / name;
+  const fs::path png = fs::path(base.string() + ".png");
+  if (fs::exists(png)) return png.string();
+  const fs::path jpg = fs::path(base.string() + ".jpg");
+  return fs::exists(jpg) ? jpg.string() : png.string();
+}
+
+std::vector<EgoSample> read_clip_ego(const ClipMeta& meta, const std::string& dbc_path) {
+  const std::string log = (fs::path(meta.folder) / "can.log").string();
+  hal::EgoStateDecoder decoder(hal::load_dbc(dbc_path), hal::default_ego_mapping());
+  hal::CandumpLogReader reader(log);
+  std::vector<EgoSample> samples;
+  samples.reserve(static_cast<std::size_t>(meta.frames));
+  hal::CandumpRecord record;
+  bool pending = reader.next(record);
+  for (int frame = 0; frame < meta.frames; ++frame) {
+    const auto time = meta.can_log_start_ns + static_cast<std::int64_t>(std::llround(frame * 1e9 / meta.fps));
+    for (; pending && record.frame.timestamp_ns <= time; pending = reader.next(record)) {
+      decoder.on_frame(record.frame);
+    }
+    const hal::EgoState state = decoder.state().load();
+    for (std::size_t quantity = 0; quantity < hal::kEgoQuantityCount; ++quantity) {
+      if (state.received_ns[quantity] == 0 || (state.out_of_range >> quantity & 1U) != 0) {
+        throw std::runtime_error(log + ": frame " + std::to_string(frame) + ": no valid " +
+                                 std::string(hal::ego_quantity_name(static_cast<hal::EgoQuantity>(quantity))) +
+                                 " logged by then");
+      }
+    }
+    EgoSample sample;
+    for (std::size_t i = 0; i < 4; ++i) sample.ego[i] = static_cast<float>(state.values[i]);
+    sample.action[0] = static_cast<float>(state.values[static_cast<std::size_t>(hal::EgoQuantity::acceleration_command)]);
+    sample.action[1] = static_cast<float>(state.values[static_cast<std::size_t>(hal::EgoQuantity::steering_command)]);
+    samples.push_back(sample);
+  }
+  if (!reader.skipped().empty()) {
+    const hal::SkippedLine& first = reader.skipped().front();
+    throw std::runtime_error(log + ":" + std::to_string(first.line_number) + ": " + first.problem);
+  }
+  return samples;
+}
+
+}  // namespace lsre::dataset

@@ -1,0 +1,158 @@
+// `lsre label` (see label_command.hpp).
+#include "label_command.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "lsre/dataset/clip.hpp"
+#include "lsre/dataset/labels_csv.hpp"
+#include "lsre/dataset/splits.hpp"
+#include "lsre/label/emulated_teacher.hpp"
+#include "lsre/label/key_frames.hpp"
+#include "progress_line.hpp"
+
+namespace lsre::tools {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct LabelOptions {
+  std::string dataset;
+  std::string teacher = "sim";
+  int every = 10;
+  label::EmulatedTeacherErrors errors;
+};
+
+/// A dataset's clips (splits.json), a folder of clips, or one clip.
+std::vector<std::string> clip_folders(const std::string& folder) {
+  if (fs::exists(fs::path(folder) / "meta.json")) return {folder};
+  std::vector<std::string> clips;
+  if (fs::exists(fs::path(folder) / "splits.json")) {
+    const dataset::DatasetSplits splits = dataset::load_splits(folder);
+    for (const auto* list : {&splits.all.train, &splits.all.val, &splits.all.test}) {
+      for (const std::string& clip : *list) clips.push_back(splits.clip_path(clip));
+    }
+  } else {
+    if (!fs::is_directory(folder)) throw std::runtime_error(folder + ": not a folder");
+    for (const auto& entry : fs::directory_iterator(folder)) {
+      if (fs::exists(entry.path() / "meta.json")) clips.push_back(entry.path().string());
+    }
+    std::sort(clips.begin(), clips.end());
+  }
+  if (clips.empty()) throw std::runtime_error(folder + ": no clips (no meta.json, no splits.json)");
+  return clips;
+}
+
+struct Agreement {
+  long frames = 0, key_frames = 0, agree = 0, key_agree = 0, false_alarms = 0, misses = 0, unsafe = 0;
+};
+
+void count(Agreement& agreement, const std::vector<dataset::FrameLabel>& labels) {
+  for (const dataset::FrameLabel& label : labels) {
+    if (!label.gt_unsafe || !label.teacher_unsafe) continue;
+    const bool agree = *label.gt_unsafe == *label.teacher_unsafe;
+    ++agreement.frames;
+    agreement.agree += agree ? 1 : 0;
+    agreement.unsafe += *label.gt_unsafe ? 1 : 0;
+    agreement.false_alarms += !*label.gt_unsafe && *label.teacher_unsafe ? 1 : 0;
+    agreement.misses += *label.gt_unsafe && !*label.teacher_unsafe ? 1 : 0;
+    if (label.key_frame) {
+      ++agreement.key_frames;
+      agreement.key_agree += agree ? 1 : 0;
+    }
+  }
+}
+
+void print_agreement(const std::map<std::string, Agreement>& by_category) {
+  std::printf("| category | frames | key frames | teacher accuracy (frames) | (key frames) | false alarms | misses |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
+  Agreement total;
+  const auto row = [](const std::string& name, const Agreement& a) {
+    const auto share = [](long part, long whole) { return whole > 0 ? 100.0 * part / whole : 0.0; };
+    std::printf("| %s | %ld | %ld | %.1f %% | %.1f %% | %.1f %% of safe | %.1f %% of unsafe |\n", name.c_str(), a.frames,
+                a.key_frames, share(a.agree, a.frames), share(a.key_agree, a.key_frames),
+                share(a.false_alarms, a.frames - a.unsafe), share(a.misses, a.unsafe));
+  };
+  for (const auto& [category, agreement] : by_category) {
+    row(category, agreement);
+    for (long Agreement::*field : {&Agreement::frames, &Agreement::key_frames, &Agreement::agree, &Agreement::key_agree,
+                                   &Agreement::false_alarms, &Agreement::misses, &Agreement::unsafe}) {
+      total.*field += agreement.*field;
+    }
+  }
+  row("all", total);
+}
+
+int run_label(const LabelOptions& options) {
+  const std::vector<std::string> clips = clip_folders(options.dataset);
+  const label::EmulatedTeacher teacher(options.errors);
+  std::map<std::string, Agreement> by_category;
+  ProgressLine progress("lsre label", static_cast<double>(clips.size()), "clips");
+  long key_frame_total = 0;
+  for (std::size_t i = 0; i < clips.size(); ++i) {
+    const dataset::ClipMeta meta = dataset::load_clip_meta(clips[i]);
+    const std::string labels_path = (fs::path(clips[i]) / "labels.csv").string();
+    std::vector<dataset::FrameLabel> labels = dataset::read_labels_csv(labels_path);
+    if (static_cast<int>(labels.size()) != meta.frames) {
+      throw std::runtime_error(labels_path + ": " + std::to_string(labels.size()) + " frames, meta.json says " +
+                               std::to_string(meta.frames));
+    }
+    std::vector<bool> gt_unsafe;
+    for (const dataset::FrameLabel& frame : labels) {
+      if (!frame.gt_unsafe) throw std::runtime_error(labels_path + ": frame " + std::to_string(frame.frame) +
+                                                     " has no gt_unsafe (the emulated teacher needs simulated clips)");
+      gt_unsafe.push_back(*frame.gt_unsafe);
+    }
+    const std::vector<int> keys = label::key_frames(meta.frames, options.every);
+    std::vector<std::optional<label::KeyFrameVerdict>> verdicts;
+    for (const label::TeacherJudgement& judgement : teacher.judge_clip(meta, gt_unsafe, keys)) {
+      verdicts.push_back(label::KeyFrameVerdict{judgement.unsafe, judgement.confidence});
+    }
+    label::apply_key_frame_verdicts(labels, verdicts, options.every);
+    dataset::write_labels_csv(labels_path, labels);
+    count(by_category[meta.category + "/" + meta.variant], labels);
+    key_frame_total += static_cast<long>(keys.size());
+    progress.update(static_cast<double>(i + 1), fs::path(clips[i]).filename().string());
+  }
+  progress.finish(std::to_string(clips.size()) + " clips, " + std::to_string(key_frame_total) + " key frames");
+  if (!fs::exists(fs::path(options.dataset) / "meta.json")) {
+    nlohmann::json teacher_json = {{"teacher", "sim"}, {"every", options.every}, {"errors", options.errors.to_json()}};
+    std::ofstream file(fs::path(options.dataset) / "teacher.json");
+    file << teacher_json.dump(2) << "\n";
+    if (!file) throw std::runtime_error(options.dataset + "/teacher.json: write failed");
+  }
+  print_agreement(by_category);
+  return 0;
+}
+
+}  // namespace
+
+void add_label_command(CLI::App& app, int& exit_code) {
+  auto options = std::make_shared<LabelOptions>();
+  CLI::App* command = app.add_subcommand("label", "Teacher labels on key frames into each clip's labels.csv");
+  command->add_option("--dataset", options->dataset, "A dataset (splits.json), a folder of clips, or one clip")
+      ->required();
+  command->add_option("--teacher", options->teacher, "sim: the emulated teacher for simulated clips")
+      ->check(CLI::IsMember({"sim"}))
+      ->capture_default_str();
+  command->add_option("--every", options->every, "Key-frame stride")->check(CLI::Range(1, 1000))->capture_default_str();
+  command->add_option("--teacher-seed", options->errors.seed, "Seed of the emulated teacher's errors")
+      ->capture_default_str();
+  command->callback([options, &exit_code] {
+    try {
+      exit_code = run_label(*options);
+    } catch (const std::exception& error) {
+      std::fprintf(stderr, "lsre label: %s\n", error.what());
+      exit_code = 2;
+    }
+  });
+}
+
+}  // namespace lsre::tools
