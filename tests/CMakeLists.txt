@@ -168,6 +168,18 @@ target_link_libraries(label_tests PRIVATE lsre::dataset lsre::label lsre::sim GT
 target_compile_definitions(label_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 gtest_discover_tests(label_tests PROPERTIES LABELS label DISCOVERY_TIMEOUT 60)
 
+if(LSRE_WITH_TORCH)
+  add_executable(train_tests train/train_test.cpp)
+  target_link_libraries(train_tests PRIVATE lsre::train lsre::label lsre::sim lsre::models opencv_core opencv_imgcodecs
+    opencv_imgproc GTest::gtest_main lsre::project_flags)
+  target_include_directories(train_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  target_compile_definitions(train_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+  gtest_discover_tests(train_tests PROPERTIES LABELS train DISCOVERY_TIMEOUT 60)
+  add_test(NAME lsre.train.tiny_preset_learns
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/train/check-tiny-training.sh $<TARGET_FILE:lsre> train_tiny)
+  set_tests_properties(lsre.train.tiny_preset_learns PROPERTIES LABELS "train;tools" TIMEOUT 900)
+endif()
+
 # `lsre label` as a user runs it: labels written into each clip, stride honoured, a broken labels.csv named.
 add_test(NAME lsre.label.writes_teacher_labels_every_nth_frame
   COMMAND sh -c "rm -rf label_cli && $<TARGET_FILE:lsre> sim --scenario school_bus --clips 2 --duration 2 --size 16 --out label_cli > /dev/null && $<TARGET_FILE:lsre> label --dataset label_cli --every 5 > label_cli.txt && grep -q '| school_bus/indist | 40 | 8 |' label_cli.txt && grep -Eq '^5,0.500,[01],[01],0[.][0-9]+,1$' label_cli/school_bus_indist_0001/labels.csv && grep -Eq '^6,0.600,[01],[01],0[.][0-9]+,0$' label_cli/school_bus_indist_0001/labels.csv && test -f label_cli/teacher.json && sed -i '3s/.*/1,0.1,7,,,/' label_cli/school_bus_indist_0000/labels.csv && $<TARGET_FILE:lsre> label --dataset label_cli 2> label_cli.txt; test $? -eq 2 && grep -q 'labels.csv:3: gt_unsafe must be 0, 1 or empty' label_cli.txt && rm -rf label_cli label_cli.txt")

@@ -1,6 +1,9 @@
 add_subdirectory(sim)
 add_subdirectory(dataset)
 add_subdirectory(label)
+if(LSRE_WITH_TORCH)
+  add_subdirectory(train)
+endif()
 find_package(nlohmann_json 3 REQUIRED)
 
 # tools/: the `lsre` command (DESIGN.md section 2). Each subcommand has its own
@@ -9,6 +12,7 @@ add_executable(lsre
   lsre/main.cpp
   lsre/bench_model.cpp
   lsre/bench_scheduler.cpp
+  lsre/blas_tuning.cpp
   lsre/inspect_command.cpp
   lsre/label_command.cpp
   lsre/monitor.cpp
@@ -20,8 +24,16 @@ target_link_libraries(lsre PRIVATE lsre::rt lsre::models lsre::daemon_core lsre:
   CLI11::CLI11 lsre::project_flags)
 target_compile_definitions(lsre PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 if(LSRE_WITH_TORCH)
-  target_compile_definitions(lsre PRIVATE LSRE_BENCH_WITH_TORCH=1)
-  target_link_libraries(lsre PRIVATE lsre::torch_models)
+  target_compile_definitions(lsre PRIVATE LSRE_BENCH_WITH_TORCH=1 LSRE_WITH_TRAINING=1)
+  target_sources(lsre PRIVATE lsre/train_command.cpp)
+  target_link_libraries(lsre PRIVATE lsre::torch_models lsre::train)
+  # The model file records the revision it was trained from.
+  execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+    OUTPUT_VARIABLE lsre_revision OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+  if(NOT lsre_revision)
+    set(lsre_revision "unknown")
+  endif()
+  set_source_files_properties(lsre/train_command.cpp PROPERTIES COMPILE_DEFINITIONS "LSRE_SOURCE_REVISION=\"${lsre_revision}\"")
 endif()
 # Eigen inlined with AVX-512 trips GCC 12's bug 105593 (see models/CMakeLists.txt).
 set_source_files_properties(lsre/bench_model.cpp PROPERTIES COMPILE_OPTIONS "-Wno-maybe-uninitialized;-Wno-uninitialized")

@@ -125,6 +125,7 @@ TEST(ClipEgo, DecodesOneSamplePerFrameFromCanLog) {
 
   // A log that stops early leaves later frames without a value: refused, not guessed.
   std::ofstream(folder / "clip/can.log", std::ios::trunc) << "";
-  EXPECT_NE(error_of([&] { (void)lsre::dataset::read_clip_ego(meta, options.dbc_path); }).find("frame 0: no valid speed"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of([&] { (void)lsre::dataset::read_clip_ego(meta, options.dbc_path); }).find("frame 0: no valid speed"),
+      std::string::npos);
 }

@@ -71,13 +71,14 @@ void count(Agreement& agreement, const std::vector<dataset::FrameLabel>& labels)
 }
 
 void print_agreement(const std::map<std::string, Agreement>& by_category) {
-  std::printf("| category | frames | key frames | teacher accuracy (frames) | (key frames) | false alarms | misses |\n");
+  std::printf(
+      "| category | frames | key frames | teacher accuracy (frames) | (key frames) | false alarms | misses |\n");
   std::printf("|---|---|---|---|---|---|---|\n");
   Agreement total;
   const auto row = [](const std::string& name, const Agreement& a) {
     const auto share = [](long part, long whole) { return whole > 0 ? 100.0 * part / whole : 0.0; };
-    std::printf("| %s | %ld | %ld | %.1f %% | %.1f %% | %.1f %% of safe | %.1f %% of unsafe |\n", name.c_str(), a.frames,
-                a.key_frames, share(a.agree, a.frames), share(a.key_agree, a.key_frames),
+    std::printf("| %s | %ld | %ld | %.1f %% | %.1f %% | %.1f %% of safe | %.1f %% of unsafe |\n", name.c_str(),
+                a.frames, a.key_frames, share(a.agree, a.frames), share(a.key_agree, a.key_frames),
                 share(a.false_alarms, a.frames - a.unsafe), share(a.misses, a.unsafe));
   };
   for (const auto& [category, agreement] : by_category) {
@@ -106,8 +107,9 @@ int run_label(const LabelOptions& options) {
     }
     std::vector<bool> gt_unsafe;
     for (const dataset::FrameLabel& frame : labels) {
-      if (!frame.gt_unsafe) throw std::runtime_error(labels_path + ": frame " + std::to_string(frame.frame) +
-                                                     " has no gt_unsafe (the emulated teacher needs simulated clips)");
+      if (!frame.gt_unsafe)
+        throw std::runtime_error(labels_path + ": frame " + std::to_string(frame.frame) +
+                                 " has no gt_unsafe (the emulated teacher needs simulated clips)");
       gt_unsafe.push_back(*frame.gt_unsafe);
     }
     const std::vector<int> keys = label::key_frames(meta.frames, options.every);

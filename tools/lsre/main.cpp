@@ -4,12 +4,17 @@
 
 #include "bench_model.hpp"
 #include "bench_scheduler.hpp"
+#include "blas_tuning.hpp"
 #include "inspect_command.hpp"
 #include "label_command.hpp"
 #include "monitor.hpp"
 #include "sim_command.hpp"
+#ifdef LSRE_WITH_TRAINING
+#include "train_command.hpp"
+#endif
 
 int main(int argc, char** argv) {
+  lsre::tools::tune_openblas(argv);
   CLI::App app{"lsre: semantic-risk monitor tools (simulation, labelling, training, evaluation, benchmarks)"};
   app.require_subcommand(1);
   int exit_code = 0;
@@ -22,6 +27,9 @@ int main(int argc, char** argv) {
   lsre::tools::add_label_command(app, exit_code);
   lsre::tools::add_monitor_command(app, exit_code);
   lsre::tools::add_sim_command(app, exit_code);
+#ifdef LSRE_WITH_TRAINING
+  lsre::tools::add_train_command(app, exit_code);
+#endif
 
   CLI11_PARSE(app, argc, argv);
   return exit_code;

@@ -183,8 +183,10 @@ std::vector<Job> dataset_jobs(const SimOptions& options) {
       jobs.push_back({spec, clip_name(spec, i), i < fewshot_train ? "train" : "test"});
     }
   }
-  for (int i = 0; i < normal_clips + (paper ? 10 : 2); ++i) {
-    const sim::ClipSpec spec{sim::Scenario::normal, sim::Variant::indist, seed++, 60.0};
+  // Tiny: shorter normal drives but more of them, so that its classifier sees
+  // more than one drive's light and traffic.
+  for (int i = 0; i < normal_clips + (paper ? 10 : 4); ++i) {
+    const sim::ClipSpec spec{sim::Scenario::normal, sim::Variant::indist, seed++, paper ? 60.0 : 20.0};
     // The 30 minutes are the false-alarm test set; the rest train and calibrate.
     jobs.push_back({spec, clip_name(spec, i), i < normal_clips ? "test" : (i % 2 == 0 ? "train" : "val")});
   }

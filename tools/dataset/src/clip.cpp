@@ -104,7 +104,8 @@ std::vector<EgoSample> read_clip_ego(const ClipMeta& meta, const std::string& db
     }
     EgoSample sample;
     for (std::size_t i = 0; i < 4; ++i) sample.ego[i] = static_cast<float>(state.values[i]);
-    sample.action[0] = static_cast<float>(state.values[static_cast<std::size_t>(hal::EgoQuantity::acceleration_command)]);
+    sample.action[0] =
+        static_cast<float>(state.values[static_cast<std::size_t>(hal::EgoQuantity::acceleration_command)]);
     sample.action[1] = static_cast<float>(state.values[static_cast<std::size_t>(hal::EgoQuantity::steering_command)]);
     samples.push_back(sample);
   }

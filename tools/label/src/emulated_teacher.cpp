@@ -6,18 +6,12 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "lsre/dataset/stable_hash.hpp"
 #include "lsre/sim/clip_writer.hpp"
 #include "lsre/sim/scenario.hpp"
 
 namespace lsre::label {
 namespace {
-
-/// FNV-1a: a string hash that is the same on every platform (std::hash is not).
-std::uint64_t stable_hash(const std::string& text) {
-  std::uint64_t hash = 1469598103934665603ULL;
-  for (const char c : text) hash = (hash ^ static_cast<unsigned char>(c)) * 1099511628211ULL;
-  return hash;
-}
 
 sim::ClipSpec spec_of(const dataset::ClipMeta& clip) {
   if (clip.source != "lsre sim") {
@@ -31,6 +25,12 @@ sim::ClipSpec spec_of(const dataset::ClipMeta& clip) {
                              clip.variant + "\"");
   }
   return {*scenario, *variant, clip.seed, clip.duration_s};
+}
+
+std::uint64_t category_hash(const dataset::ClipMeta& clip) {
+  dataset::StableHash hash;
+  hash.add(clip.category + clip.variant);
+  return hash.value();
 }
 
 double ramp(double x, double x0, double x1, double y0, double y1) {
@@ -63,11 +63,12 @@ std::vector<TeacherJudgement> EmulatedTeacher::judge_clip(const dataset::ClipMet
                                                           const std::vector<int>& key_frames) const {
   const sim::ClipLabels truth = sim::simulate_labels(spec_of(clip), clip.fps);
   if (truth.unsafe != gt_unsafe) {
-    throw std::runtime_error(clip.folder + ": re-simulating meta.json does not give the clip's gt_unsafe "
-                                           "(another simulator version, or an edited clip)");
+    throw std::runtime_error(clip.folder +
+                             ": re-simulating meta.json does not give the clip's gt_unsafe "
+                             "(another simulator version, or an edited clip)");
   }
   const std::uint64_t clip_key =
-      errors_.seed * 0x9E3779B97F4A7C15ULL ^ clip.seed * 0xBF58476D1CE4E5B9ULL ^ stable_hash(clip.category + clip.variant);
+      errors_.seed * 0x9E3779B97F4A7C15ULL ^ clip.seed * 0xBF58476D1CE4E5B9ULL ^ category_hash(clip);
   std::vector<TeacherJudgement> judgements;
   for (const int frame : key_frames) {
     const auto index = static_cast<std::size_t>(frame);

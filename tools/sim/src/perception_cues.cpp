@@ -18,7 +18,8 @@ bool inside_closure(const World& world, const Actor& actor) noexcept {
 
 double hazard_distance_of(const World& world, const Actor& actor) noexcept {
   const Ego& ego = world.ego;
-  if (is_emergency_vehicle(actor.kind) && actor.lights_on && !actor.oncoming && actor.s <= ego.s) return ego.s - actor.s;
+  if (is_emergency_vehicle(actor.kind) && actor.lights_on && !actor.oncoming && actor.s <= ego.s)
+    return ego.s - actor.s;
   if (actor.kind == ActorKind::school_bus && actor.stop_arm_out && actor.s + actor.length >= ego.s) {
     return std::max(0.0, actor.s - ego.s);
   }

@@ -33,7 +33,7 @@ struct EmulatedTeacherErrors {
   double miss_far_rate = 0.4;    ///< ... rising linearly to this at miss_far_m and beyond
   double miss_near_m = 15.0;
   double miss_far_m = 80.0;
-  double confusion_rate = 0.08;  ///< false alarm on a look-alike right next to the ego ...
+  double confusion_rate = 0.08;     ///< false alarm on a look-alike right next to the ego ...
   double confusion_range_m = 40.0;  ///< ... falling linearly to 0 at this distance
   double random_error_rate = 0.015;
   std::uint64_t seed = 7;

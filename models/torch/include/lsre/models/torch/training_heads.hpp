@@ -1,0 +1,42 @@
+// The heads that only training needs (DESIGN.md section 4): a decoder
+// that reconstructs the four views from the feature f = [h, z], and a head
+// that predicts the ego state. They live outside WorldModel so that the
+// exported model file holds the inference tensors only.
+#pragma once
+
+#include <torch/torch.h>
+
+#include "lsre/models/architecture.hpp"
+
+namespace lsre::models::torch_reference {
+
+class ViewDecoderImpl : public torch::nn::Module {
+ public:
+  /// Reconstructs each view at `output_side` pixels (dividing the image size;
+  /// the targets are area-downscaled to it) through one hidden layer. An MLP,
+  /// not transposed convolutions: libtorch 1.13 runs ConvTranspose2d's
+  /// backward on its slow CPU path, which took 80 % of a stage-1 step.
+  ViewDecoderImpl(const ModelArchitecture& architecture, int output_side);
+  /// feature [N, deter + stoch] -> [N, V, 3, side, side], in the normalised range of the inputs.
+  torch::Tensor forward(const torch::Tensor& feature);
+  [[nodiscard]] int output_side() const noexcept { return output_side_; }
+
+ private:
+  static constexpr int kHidden = 512;
+  int views_, output_side_;
+  torch::nn::Linear hidden_{nullptr}, out_{nullptr};
+};
+TORCH_MODULE(ViewDecoder);
+
+class EgoHeadImpl : public torch::nn::Module {
+ public:
+  explicit EgoHeadImpl(const ModelArchitecture& architecture);
+  /// feature [N, deter + stoch] -> normalised ego state [N, ego_dim]
+  torch::Tensor forward(const torch::Tensor& feature);
+
+ private:
+  torch::nn::Linear hidden_{nullptr}, out_{nullptr};
+};
+TORCH_MODULE(EgoHead);
+
+}  // namespace lsre::models::torch_reference

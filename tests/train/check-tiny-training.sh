@@ -1,0 +1,28 @@
+#!/bin/sh
+# The tiny preset end to end, as a user runs it: simulate, label with the
+# emulated teacher, train, inspect. Passes when stage 1 at least halves its
+# loss, the classifier's val accuracy against the ground truth beats
+# Always-Safe by 5 points, and the model file carries its calibration.
+# Usage: check-tiny-training.sh LSRE WORK_FOLDER
+set -eu
+lsre=$1
+work=$2
+rm -rf "$work"
+"$lsre" sim dataset --preset tiny --out "$work/data" > /dev/null 2>&1
+"$lsre" label --dataset "$work/data" > /dev/null 2>&1
+"$lsre" train --dataset "$work/data" --preset tiny --out "$work/model.safetensors" > "$work/summary.txt" 2> "$work/progress.txt"
+cat "$work/summary.txt"
+grep -Eq 'steps  ETA [0-9]+ s  step [0-9]+ loss' "$work/progress.txt" || { echo "no progress line"; exit 1; }
+# stage 1: 150 steps, 440 frames/s, 43 s; loss 1050.1 -> 203.5 (...)
+first=$(sed -n 's/^stage 1: .* loss \([0-9.]*\) -> \([0-9.]*\) .*/\1/p' "$work/summary.txt")
+last=$(sed -n 's/^stage 1: .* loss \([0-9.]*\) -> \([0-9.]*\) .*/\2/p' "$work/summary.txt")
+# stage 2: ... 93.4 % / 78.2 % against the truth (Always-Safe 83.0 %)
+accuracy=$(sed -n 's/^stage 2: .*, \([0-9.]*\) % \/ [0-9.]* % against the truth (Always-Safe \([0-9.]*\) %)/\1/p' "$work/summary.txt")
+always_safe=$(sed -n 's/^stage 2: .*, \([0-9.]*\) % \/ [0-9.]* % against the truth (Always-Safe \([0-9.]*\) %)/\2/p' "$work/summary.txt")
+echo "loss $first -> $last; val accuracy $accuracy % against Always-Safe $always_safe %"
+awk -v f="$first" -v l="$last" 'BEGIN { exit !(f > 0 && l < f / 2) }' || { echo "stage 1 did not halve its loss"; exit 1; }
+awk -v a="$accuracy" -v s="$always_safe" 'BEGIN { exit !(a > s + 5) }' || { echo "classifier not clearly above Always-Safe"; exit 1; }
+"$lsre" inspect "$work/model.safetensors" > "$work/inspect.txt"
+grep -q '"theta_low"' "$work/inspect.txt" && grep -q '"data_hash": "[0-9a-f]\{16\}"' "$work/inspect.txt" ||
+  { echo "the model's metadata lacks its calibration or data hash"; exit 1; }
+rm -rf "$work"

@@ -1,0 +1,320 @@
+// Training (issue 5) on a small simulated dataset with a small architecture:
+// the frame cache (reused, rebuilt when a clip changes, RGB as the cameras
+// give it), the sequence loader's seeding, NaN detection, calibration and
+// the classifier on known answers, export then import, resume, and the
+// trained model run through Monitor giving what training computed.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "lsre/dataset/labels_csv.hpp"
+#include "lsre/label/emulated_teacher.hpp"
+#include "lsre/label/key_frames.hpp"
+#include "lsre/models/model_file.hpp"
+#include "lsre/models/monitor.hpp"
+#include "lsre/sim/clip_writer.hpp"
+#include "lsre/train/calibration.hpp"
+#include "lsre/train/classifier_stage.hpp"
+#include "lsre/train/frame_cache.hpp"
+#include "lsre/train/latent_filter.hpp"
+#include "lsre/train/sequence_loader.hpp"
+#include "lsre/train/trainer.hpp"
+#include "lsre/train/world_model_stage.hpp"
+
+namespace fs = std::filesystem;
+using namespace lsre;
+
+namespace {
+
+models::ModelArchitecture small_architecture() {
+  models::ModelArchitecture a;
+  a.image_size = 16;
+  a.channels = {8, 16};
+  a.embed = 32;
+  a.deter = 32;
+  a.stoch = 8;
+  a.hidden = 32;
+  a.classifier_hidden = {16};
+  return a;
+}
+
+std::string dbc() { return std::string(LSRE_CONFIG_DIR) + "/ego.dbc"; }
+
+/// A dataset of 16 x 16 clips labelled by the emulated teacher: two train clips per hazard, one val clip of each kind.
+const std::string& small_dataset() {
+  static const std::string folder = [] {
+    const fs::path root = fs::temp_directory_path() / ("lsre_train_test_" + std::to_string(::getpid()));
+    fs::remove_all(root);
+    sim::ClipOptions options;
+    options.width = options.height = 16;
+    options.dbc_path = dbc();
+    nlohmann::json splits = {
+        {"train", nlohmann::json::array()}, {"val", nlohmann::json::array()}, {"test", nlohmann::json::array()}};
+    std::uint64_t seed = 1;
+    for (const auto scenario : {sim::Scenario::emergency_vehicle, sim::Scenario::school_bus, sim::Scenario::normal}) {
+      for (int i = 0; i < 3; ++i) {
+        const sim::ClipSpec spec{scenario, sim::Variant::indist, seed++, 6.0};
+        const std::string name = std::string(sim::scenario_name(scenario)) + "_" + std::to_string(i);
+        sim::write_clip(spec, options, (root / name).string());
+        splits[i < 2 ? "train" : "val"].push_back(name);
+        const std::string labels_path = (root / name / "labels.csv").string();
+        auto labels = dataset::read_labels_csv(labels_path);
+        std::vector<bool> truth;
+        for (const auto& label : labels) truth.push_back(*label.gt_unsafe);
+        const auto keys = label::key_frames(static_cast<int>(labels.size()), 10);
+        std::vector<std::optional<label::KeyFrameVerdict>> verdicts;
+        for (const auto& j :
+             label::EmulatedTeacher({}).judge_clip(dataset::load_clip_meta((root / name).string()), truth, keys)) {
+          verdicts.push_back(label::KeyFrameVerdict{j.unsafe, j.confidence});
+        }
+        label::apply_key_frame_verdicts(labels, verdicts, 10);
+        dataset::write_labels_csv(labels_path, labels);
+      }
+    }
+    std::ofstream(root / "splits.json") << splits.dump();
+    return root.string();
+  }();
+  return folder;
+}
+
+train::TrainingOptions small_options(const std::string& out) {
+  train::TrainingOptions options = train::preset_options("tiny");
+  options.dataset = small_dataset();
+  options.out = out;
+  options.dbc_path = dbc();
+  options.architecture = small_architecture();
+  options.world_model.decoder_side = 8;
+  options.batch = 4;
+  options.length = 8;
+  options.steps = 6;
+  options.checkpoint_every = 3;
+  options.classifier.epochs = 3;
+  options.horizon = 10;
+  return options;
+}
+
+train::TrainingObserver quiet() {
+  train::TrainingObserver observer;
+  observer.on_cache = [](std::size_t, std::size_t) {};
+  observer.on_step = [](std::int64_t, std::int64_t, const train::WorldModelLosses&, double) {};
+  observer.on_epoch = [](const train::ClassifierEpoch&) {};
+  observer.on_message = [](const std::string&) {};
+  return observer;
+}
+
+train::FrameCacheOptions cache_options() {
+  train::FrameCacheOptions options;
+  options.image_size = 16;
+  options.dbc_path = dbc();
+  return options;
+}
+
+fs::path scratch(const std::string& name) {
+  const fs::path path = fs::temp_directory_path() / ("lsre_train_test_out_" + std::to_string(::getpid()) + "_" + name);
+  fs::remove_all(path);
+  fs::create_directories(path);
+  return path;
+}
+
+}  // namespace
+
+TEST(FrameCache, HoldsRgbViewsIsReusedAndRebuiltWhenAClipChanges) {
+  const std::vector<std::string> clips = {"normal_0", "school_bus_2"};
+  {
+    const train::FrameCache cache(small_dataset(), clips, cache_options());
+    ASSERT_EQ(cache.frame_count(), 120U);
+    EXPECT_EQ(cache.frame_bytes(), 4U * 16 * 16 * 3);
+    // Frame 5 of the second clip, view "left" (index 1), pixel (3, 7): the PNG's BGR read back as RGB.
+    const cv::Mat image = cv::imread(small_dataset() + "/school_bus_2/cam/left/000005.png");
+    const std::uint8_t* pixel = cache.frame(60 + 5) + 1 * 16 * 16 * 3 + (3 * 16 + 7) * 3;
+    const cv::Vec3b bgr = image.at<cv::Vec3b>(3, 7);
+    EXPECT_EQ(pixel[0], bgr[2]);
+    EXPECT_EQ(pixel[1], bgr[1]);
+    EXPECT_EQ(pixel[2], bgr[0]);
+  }
+  {
+    const train::FrameCache again(small_dataset(), clips, cache_options());
+    EXPECT_FALSE(again.rebuilt()) << "nothing changed: the cache is reused";
+  }
+  // Change one image of one clip: the cache is rebuilt and holds the new pixels.
+  const std::string changed = small_dataset() + "/normal_0/cam/front/000002.png";
+  cv::Mat image = cv::imread(changed);
+  image.setTo(cv::Scalar(10, 20, 250));
+  ASSERT_TRUE(cv::imwrite(changed, image));
+  const train::FrameCache rebuilt(small_dataset(), clips, cache_options());
+  EXPECT_TRUE(rebuilt.rebuilt());
+  const std::uint8_t* pixel = rebuilt.frame(2);
+  EXPECT_EQ(pixel[0], 250);
+  EXPECT_EQ(pixel[1], 20);
+  EXPECT_EQ(pixel[2], 10);
+}
+
+TEST(SequenceLoader, BatchIDependsOnlyOnTheSeedAndI) {
+  const train::FrameCache cache(small_dataset(), {"normal_1", "emergency_vehicle_0"}, cache_options());
+  const auto normalisation = models::ModelMetadata::with_identity_normalisation(small_architecture()).normalisation;
+  std::vector<train::SequenceBatch> first;
+  {
+    train::SequenceLoader loader(cache, {0, 1}, normalisation, 3, 5, 11, 0);
+    for (int i = 0; i < 3; ++i) first.push_back(loader.next());
+  }
+  EXPECT_EQ(first[0].views.sizes(), (std::vector<std::int64_t>{5, 3, 4 * 16 * 16 * 3}));
+  train::SequenceLoader resumed(cache, {0, 1}, normalisation, 3, 5, 11, 2);
+  const train::SequenceBatch third = resumed.next();
+  EXPECT_TRUE(torch::equal(third.views, first[2].views));
+  EXPECT_TRUE(torch::equal(third.action, first[2].action));
+  train::SequenceLoader other(cache, {0, 1}, normalisation, 3, 5, 12, 0);
+  EXPECT_FALSE(torch::equal(other.next().views, first[0].views));
+  // Consecutive frames: the ego speed of one sequence is that of its clip's frames in order.
+  EXPECT_FALSE(torch::equal(first[0].ego[0], first[0].ego[4]));
+}
+
+TEST(WorldModelStage, ANaNStopsTrainingNamingTheStepAndTheLoss) {
+  const auto a = small_architecture();
+  models::torch_reference::WorldModel model(a);
+  train::WorldModelOptions options;
+  options.decoder_side = 8;
+  train::WorldModelStage stage(model, a, options);
+  train::SequenceBatch batch;
+  batch.views = torch::randint(0, 255, {4, 2, 4 * 16 * 16 * 3}, torch::kUInt8);
+  batch.ego = torch::zeros({4, 2, 4});
+  batch.action = torch::zeros({4, 2, 2});
+  EXPECT_NO_THROW(stage.train_step(batch, 0));
+  batch.ego[2][1][0] = std::numeric_limits<float>::quiet_NaN();
+  try {
+    stage.train_step(batch, 7);
+    FAIL() << "a NaN input must stop training";
+  } catch (const train::TrainingDiverged& error) {
+    EXPECT_NE(std::string(error.what()).find("stage 1 step 7: the reconstruction loss is NaN"), std::string::npos)
+        << error.what();
+  }
+}
+
+TEST(Calibration, MeetsTheFalseAlarmTargetAndCountsEarlyFlags) {
+  // A clip whose V dips to -1 from frame 40 (the event starts at 50: an early
+  // warning) and a normal drive with one dip to -0.3 that must not raise an alarm.
+  train::ClipSignals hazard, normal;
+  for (int t = 0; t < 100; ++t) {
+    hazard.value.push_back(t >= 40 && t < 80 ? -1.0F : 0.8F);
+    hazard.unsafe.push_back(t >= 50 && t < 80);
+    normal.value.push_back(t >= 20 && t < 60 ? -0.3F : 0.8F);
+    normal.unsafe.push_back(false);
+  }
+  hazard.margin = hazard.value;
+  normal.margin = normal.value;
+  hazard.events = {{50, 80}};
+  train::CalibrationOptions options;
+  options.target_false_alarm_rate = 0.06;
+  const train::Calibration chosen = train::calibrate({hazard, normal}, options);
+  EXPECT_TRUE(chosen.target_met);
+  EXPECT_DOUBLE_EQ(chosen.event_recall, 1.0);
+  EXPECT_LT(chosen.theta_low, -0.3F) << "the normal drive's dip stays above theta_low";
+  EXPECT_GE(chosen.theta_low, -1.0F);
+  // The 10 early frames are false alarms against the truth: 10 of 170 safe frames (70 + 100).
+  EXPECT_NEAR(chosen.false_alarm_rate, 10.0 / 170.0, 1e-9);
+  // A target below that cannot be met while detecting the event: the target wins.
+  options.target_false_alarm_rate = 0.05;
+  const train::Calibration strict = train::calibrate({hazard, normal}, options);
+  EXPECT_TRUE(strict.target_met);
+  EXPECT_DOUBLE_EQ(strict.false_alarm_rate, 0.0);
+  EXPECT_DOUBLE_EQ(strict.event_recall, 0.0);
+  options.lead_frames = 0;
+  const train::Calibration late = train::score({hazard, normal}, models::HysteresisSignal::value, -0.5F, 0.5F, options);
+  EXPECT_DOUBLE_EQ(late.event_recall, 1.0) << "flags inside the event also count";
+}
+
+TEST(ClassifierStage, LearnsASeparableProblemAndKeepsTheBestEpoch) {
+  const auto a = small_architecture();
+  models::torch_reference::WorldModel model(a);
+  torch::manual_seed(3);
+  const auto make = [&](int count) {
+    train::LabelledFeatures f;
+    f.feature = torch::randn({count, a.feature_size()});
+    f.teacher = torch::where(f.feature.select(1, 3) > 0.5, torch::full({count}, -1.0F), torch::full({count}, 1.0F));
+    f.truth = f.teacher.clone();
+    return f;
+  };
+  const train::LabelledFeatures training = make(8000), validation = make(1000);
+  train::ClassifierOptions options;
+  options.epochs = 25;
+  int epochs_seen = 0;
+  const train::ClassifierEpoch best = train::train_classifier(model, training, validation, options,
+                                                              [&](const train::ClassifierEpoch&) { ++epochs_seen; });
+  EXPECT_EQ(epochs_seen, 25);
+  EXPECT_GT(best.against_teacher.accuracy, 0.95);
+  EXPECT_GT(best.against_teacher.recall, 0.9);
+  torch::NoGradGuard no_grad;
+  const auto scores = train::detection_scores(model->classifier->forward(validation.feature), validation.teacher);
+  EXPECT_DOUBLE_EQ(scores.accuracy, best.against_teacher.accuracy) << "the classifier is left at its best epoch";
+}
+
+// The exported file loads through the daemon's loader, back into libtorch with
+// identical tensors, and Monitor run over a val clip gives the margins and
+// values that training computed for it.
+TEST(Training, ExportedModelRunsInMonitorAsInTraining) {
+  const fs::path out = scratch("export");
+  const train::TrainingOptions options = small_options((out / "model.safetensors").string());
+  const nlohmann::json report = train::run_training(options, quiet());
+  const models::Model model = models::load_model(options.out);
+  EXPECT_EQ(model.metadata.data_hash, report["data_hash"].get<std::string>());
+  EXPECT_LT(model.metadata.theta_low, model.metadata.theta_high);
+  EXPECT_EQ(model.metadata.horizon, 10);
+
+  models::torch_reference::WorldModel reloaded(options.architecture);
+  models::torch_reference::load_weights(reloaded, model);
+  const models::Model again = models::torch_reference::export_weights(reloaded, model.metadata);
+  for (const auto& [name, tensor] : model.tensors) EXPECT_EQ(tensor.values, again.tensor(name).values) << name;
+
+  const train::FrameCache cache(options.dataset, {"school_bus_2"}, cache_options());
+  const train::CachedClip& clip = cache.clips()[0];
+  const train::ClipLatents latents =
+      train::filter_clip(reloaded, options.architecture, cache, clip, model.metadata.normalisation);
+  const torch::Tensor margins = train::clip_margins(reloaded, latents);
+  const torch::Tensor values = train::clip_values(reloaded, options.architecture, latents, 10, model.metadata.gamma);
+
+  models::MonitorConfig config;
+  config.counterfactual_plans.clear();
+  models::Monitor monitor(model, config);
+  for (int t = 0; t < clip.meta.frames; ++t) {
+    std::array<const std::uint8_t*, 4> views{};
+    for (std::size_t v = 0; v < 4; ++v) views[v] = cache.frame(clip.first_frame + t) + v * 16 * 16 * 3;
+    const auto& sample = clip.ego[static_cast<std::size_t>(t)];
+    models::Observation observation;
+    observation.views = views;
+    observation.ego = sample.ego;
+    observation.action = sample.action;
+    const models::RiskReport r = monitor.step(observation);
+    EXPECT_NEAR(r.margin, margins[t].item<float>(), 1e-4F * (1.0F + std::abs(r.margin))) << "frame " << t;
+    EXPECT_NEAR(r.value, values[t].item<float>(), 1e-4F * (1.0F + std::abs(r.value))) << "frame " << t;
+  }
+}
+
+// Six steps in one run, or three and then three more resumed from the
+// checkpoint: the same model, bit for bit (same machine, same threads).
+TEST(Training, ResumingGivesTheSameModelAsOneRun) {
+  const fs::path out = scratch("resume");
+  train::TrainingOptions whole = small_options((out / "whole.safetensors").string());
+  (void)train::run_training(whole, quiet());
+  train::TrainingOptions halves = small_options((out / "halves.safetensors").string());
+  halves.steps = 3;
+  (void)train::run_training(halves, quiet());
+  halves.steps = 6;
+  halves.resume = true;
+  const nlohmann::json report = train::run_training(halves, quiet());
+  EXPECT_EQ(report["stage1"]["steps_this_run"].get<int>(), 3);
+  const models::Model a = models::load_model(whole.out);
+  const models::Model b = models::load_model(halves.out);
+  for (const auto& [name, tensor] : a.tensors) EXPECT_EQ(tensor.values, b.tensor(name).values) << name;
+
+  // A checkpoint of another run is refused, not silently mixed in.
+  halves.seed = 99;
+  try {
+    (void)train::run_training(halves, quiet());
+    FAIL() << "a checkpoint of another seed must be refused";
+  } catch (const std::runtime_error& error) {
+    EXPECT_NE(std::string(error.what()).find("made for another dataset or other options"), std::string::npos);
+  }
+}

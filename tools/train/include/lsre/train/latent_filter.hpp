@@ -1,0 +1,34 @@
+// The trained world model run over whole clips exactly as Monitor::step runs
+// it on the vehicle: from a zero state, h_t = GRU(h_{t-1}, z_{t-1}, a_t),
+// z_t = the posterior mean; then the margin g_t and the rollout value V_t
+// (K prior-mean steps with a_t held, discounted mean of g). Stage 2 trains
+// on these features and calibration chooses thresholds on these signals, so
+// both see what the daemon will see, not the training windows.
+#pragma once
+
+#include <torch/torch.h>
+
+#include "lsre/models/model_metadata.hpp"
+#include "lsre/models/torch/world_model.hpp"
+#include "lsre/train/frame_cache.hpp"
+
+namespace lsre::train {
+
+struct ClipLatents {
+  torch::Tensor feature;  ///< [frames, deter + stoch] = [h_t, z_t]
+  torch::Tensor action;   ///< [frames, action_dim], normalised a_t
+};
+
+/// No gradients; `world_model` in its trained state.
+ClipLatents filter_clip(models::torch_reference::WorldModel& world_model, const models::ModelArchitecture& architecture,
+                        const FrameCache& cache, const CachedClip& clip, const models::Normalisation& normalisation);
+
+/// g_t of every frame: [frames].
+torch::Tensor clip_margins(models::torch_reference::WorldModel& world_model, const ClipLatents& latents);
+
+/// V_t of every frame (DESIGN.md section 4): [frames].
+torch::Tensor clip_values(models::torch_reference::WorldModel& world_model,
+                          const models::ModelArchitecture& architecture, const ClipLatents& latents, int horizon,
+                          float gamma);
+
+}  // namespace lsre::train

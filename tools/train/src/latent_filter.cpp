@@ -1,0 +1,65 @@
+// Whole-clip filtering and rollouts (see latent_filter.hpp).
+#include "lsre/train/latent_filter.hpp"
+
+#include "lsre/train/sequence_loader.hpp"
+
+#include <vector>
+
+namespace lsre::train {
+namespace {
+
+constexpr int kEncodeChunk = 128;  // frames encoded at once
+
+}  // namespace
+
+ClipLatents filter_clip(models::torch_reference::WorldModel& world_model, const models::ModelArchitecture& a,
+                        const FrameCache& cache, const CachedClip& clip, const models::Normalisation& normalisation) {
+  torch::NoGradGuard no_grad;
+  const int frames = clip.meta.frames;
+  torch::Tensor ego = torch::empty({frames, a.ego_dim});
+  torch::Tensor action = torch::empty({frames, a.action_dim});
+  normalised_ego_and_action(clip, 0, frames, normalisation, ego.data_ptr<float>(), action.data_ptr<float>());
+  std::vector<torch::Tensor> embeds;
+  for (int first = 0; first < frames; first += kEncodeChunk) {
+    const int count = std::min(kEncodeChunk, frames - first);
+    const torch::Tensor bytes = torch::from_blob(const_cast<std::uint8_t*>(cache.frame(clip.first_frame + first)),
+                                                 {count, a.view_count(), a.image_size, a.image_size, 3}, torch::kUInt8);
+    embeds.push_back(world_model->encoder->forward(models::torch_reference::normalise_views(bytes),
+                                                   ego.slice(0, first, first + count)));
+  }
+  const torch::Tensor embed = torch::cat(embeds);
+  torch::Tensor h = torch::zeros({1, a.deter});
+  torch::Tensor z = torch::zeros({1, a.stoch});
+  std::vector<torch::Tensor> features;
+  for (int t = 0; t < frames; ++t) {
+    h = world_model->rssm->transition(h, z, action.slice(0, t, t + 1));
+    z = world_model->rssm->posterior(h, embed.slice(0, t, t + 1)).mean;
+    features.push_back(torch::cat({h, z}, 1));
+  }
+  return {torch::cat(features), action};
+}
+
+torch::Tensor clip_margins(models::torch_reference::WorldModel& world_model, const ClipLatents& latents) {
+  torch::NoGradGuard no_grad;
+  return world_model->classifier->forward(latents.feature);
+}
+
+torch::Tensor clip_values(models::torch_reference::WorldModel& world_model, const models::ModelArchitecture& a,
+                          const ClipLatents& latents, int horizon, float gamma) {
+  torch::NoGradGuard no_grad;
+  torch::Tensor h = latents.feature.slice(1, 0, a.deter);
+  torch::Tensor z = latents.feature.slice(1, a.deter);
+  torch::Tensor weighted = world_model->classifier->forward(latents.feature);
+  double discount = 1.0;
+  double discount_sum = 1.0;
+  for (int k = 0; k < horizon; ++k) {
+    h = world_model->rssm->transition(h, z, latents.action);
+    z = world_model->rssm->prior(h).mean;
+    discount *= gamma;
+    discount_sum += discount;
+    weighted = weighted + discount * world_model->classifier->forward(torch::cat({h, z}, 1));
+  }
+  return weighted / discount_sum;
+}
+
+}  // namespace lsre::train

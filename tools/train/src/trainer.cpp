@@ -1,0 +1,370 @@
+// run_training (see trainer.hpp).
+#include "lsre/train/trainer.hpp"
+
+#include <ATen/Parallel.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <stdexcept>
+
+#include "lsre/dataset/splits.hpp"
+#include "lsre/models/model_file.hpp"
+#include "lsre/models/torch/world_model.hpp"
+#include "lsre/train/frame_cache.hpp"
+#include "lsre/train/latent_filter.hpp"
+#include "lsre/train/sequence_loader.hpp"
+
+namespace lsre::train {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+using models::torch_reference::WorldModel;
+
+double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+/// Mean and standard deviation of the ego state and the action over the training frames.
+models::Normalisation normalisation_of(const FrameCache& cache, const std::vector<std::size_t>& clips) {
+  std::array<double, 6> sum{}, square{};
+  double count = 0.0;
+  for (const std::size_t index : clips) {
+    for (const dataset::EgoSample& sample : cache.clips()[index].ego) {
+      for (std::size_t k = 0; k < 6; ++k) {
+        const double value = k < 4 ? sample.ego[k] : sample.action[k - 4];
+        sum[k] += value;
+        square[k] += value * value;
+      }
+      count += 1.0;
+    }
+  }
+  models::Normalisation n;
+  for (std::size_t k = 0; k < 6; ++k) {
+    const double mean = sum[k] / count;
+    const double deviation = std::sqrt(std::max(0.0, square[k] / count - mean * mean));
+    // A quantity that never changes in the data (a steering command always 0) is left unscaled.
+    const auto spread = static_cast<float>(deviation > 1e-3 ? deviation : 1.0);
+    (k < 4 ? n.ego_mean : n.action_mean).push_back(static_cast<float>(mean));
+    (k < 4 ? n.ego_std : n.action_std).push_back(spread);
+  }
+  return n;
+}
+
+/// What a checkpoint must agree on to be resumed. Not the step count: a
+/// finished run can be resumed with more steps.
+std::string fingerprint_of(const TrainingOptions& o, const std::string& data_hash) {
+  return data_hash + "/seed " + std::to_string(o.seed) + "/" + std::to_string(o.batch) + "x" +
+         std::to_string(o.length) + "/decoder " + std::to_string(o.world_model.decoder_side);
+}
+
+void save_checkpoint(const TrainingOptions& options, const std::string& fingerprint, std::int64_t step,
+                     WorldModelStage& stage) {
+  torch::serialize::OutputArchive archive, stage_archive;
+  archive.write("fingerprint", c10::IValue(fingerprint));
+  archive.write("step", torch::tensor(static_cast<std::int64_t>(step)));
+  archive.write("torch_rng", at::detail::getDefaultCPUGenerator().get_state());
+  stage.save(stage_archive);
+  archive.write("stage1", stage_archive);
+  const std::string partial = options.checkpoint_path() + ".partial";
+  archive.save_to(partial);
+  fs::rename(partial, options.checkpoint_path());
+}
+
+std::int64_t load_checkpoint(const TrainingOptions& options, const std::string& fingerprint, WorldModelStage& stage) {
+  torch::serialize::InputArchive archive, stage_archive;
+  archive.load_from(options.checkpoint_path());
+  c10::IValue saved;
+  archive.read("fingerprint", saved);
+  if (saved.toStringRef() != fingerprint) {
+    throw std::runtime_error(options.checkpoint_path() + ": made for another dataset or other options (" +
+                             saved.toStringRef() + ", now " + fingerprint + "); remove it or drop --resume");
+  }
+  torch::Tensor step, rng;
+  archive.read("step", step);
+  archive.read("torch_rng", rng);
+  archive.read("stage1", stage_archive);
+  stage.load(stage_archive);
+  at::Generator generator = at::detail::getDefaultCPUGenerator();
+  generator.set_state(rng);
+  return step.item<std::int64_t>();
+}
+
+float signed_label(const std::optional<bool>& unsafe) { return unsafe ? (*unsafe ? -1.0F : 1.0F) : 0.0F; }
+
+struct ClipResults {
+  std::vector<ClipLatents> latents;
+  LabelledFeatures features;
+};
+
+ClipResults filter_clips(WorldModel& model, const TrainingOptions& options, const FrameCache& cache,
+                         const std::vector<std::size_t>& clips, const models::Normalisation& normalisation) {
+  ClipResults results;
+  std::vector<torch::Tensor> features, teacher, truth;
+  for (const std::size_t index : clips) {
+    const CachedClip& clip = cache.clips()[index];
+    results.latents.push_back(filter_clip(model, options.architecture, cache, clip, normalisation));
+    features.push_back(results.latents.back().feature);
+    std::vector<float> t, g;
+    for (const dataset::FrameLabel& label : clip.labels) {
+      t.push_back(signed_label(label.teacher_unsafe));
+      g.push_back(signed_label(label.gt_unsafe));
+    }
+    teacher.push_back(torch::tensor(t));
+    truth.push_back(torch::tensor(g));
+  }
+  results.features = {torch::cat(features), torch::cat(teacher), torch::cat(truth)};
+  return results;
+}
+
+nlohmann::json scores_json(const DetectionScores& s) {
+  return {{"accuracy", s.accuracy}, {"recall", s.recall}, {"frames", s.frames}};
+}
+
+const char* signal_name(models::HysteresisSignal signal) {
+  return signal == models::HysteresisSignal::value ? "value" : "margin";
+}
+
+struct Stage1Result {
+  std::vector<WorldModelLosses> history;  ///< this run's steps
+  double seconds = 0.0;
+  double frames_per_second = 0.0;
+};
+
+Stage1Result run_stage1(WorldModel& model, const TrainingOptions& options, const FrameCache& cache,
+                        const std::vector<std::size_t>& train_clips, const models::Normalisation& normalisation,
+                        const TrainingObserver& observer) {
+  const std::string fingerprint = fingerprint_of(options, cache.data_hash());
+  WorldModelStage stage(model, options.architecture, options.world_model);
+  std::int64_t step = 0;
+  if (options.resume && fs::exists(options.checkpoint_path())) {
+    step = load_checkpoint(options, fingerprint, stage);
+    observer.on_message("resumed from " + options.checkpoint_path() + " at step " + std::to_string(step));
+  }
+  const auto started = Clock::now();
+  const std::int64_t first_step = step;
+  const double frames_per_step = static_cast<double>(options.batch) * options.length;
+  Stage1Result result;
+  SequenceLoader loader(cache, train_clips, normalisation, options.batch, options.length, options.seed,
+                        static_cast<std::uint64_t>(step));
+  while (step < options.steps) {
+    const SequenceBatch batch = loader.next();
+    result.history.push_back(stage.train_step(batch, step));
+    ++step;
+    result.seconds = seconds_since(started);
+    result.frames_per_second = frames_per_step * static_cast<double>(step - first_step) / result.seconds;
+    observer.on_step(step, options.steps, result.history.back(), result.frames_per_second);
+    if (step % options.checkpoint_every == 0 || step == options.steps)
+      save_checkpoint(options, fingerprint, step, stage);
+  }
+  return result;
+}
+
+/// Loads the world model (encoder and RSSM) of an existing model file for a
+/// new stage 2 and calibration; the classifier starts afresh. Returns the
+/// normalisation the world model was trained with.
+models::Normalisation reuse_world_model(WorldModel& model, const TrainingOptions& options) {
+  const models::Model source = models::load_model(options.world_model_file);
+  if (models::metadata_to_json(models::ModelMetadata::with_identity_normalisation(source.metadata.architecture)) !=
+      models::metadata_to_json(models::ModelMetadata::with_identity_normalisation(options.architecture))) {
+    throw std::runtime_error(options.world_model_file + ": its architecture is not the one being trained");
+  }
+  const models::torch_reference::Classifier fresh(options.architecture);
+  models::torch_reference::load_weights(model, source);
+  torch::NoGradGuard no_grad;
+  auto target = model->classifier->parameters();
+  const auto initial = fresh->parameters();
+  for (std::size_t i = 0; i < target.size(); ++i) target[i].copy_(initial[i]);
+  return source.metadata.normalisation;
+}
+
+}  // namespace
+
+TrainingOptions preset_options(const std::string& preset) {
+  TrainingOptions options;
+  options.preset = preset;
+  if (preset == "tiny") {
+    options.batch = 8;
+    options.length = 16;
+    options.steps = 150;
+    options.checkpoint_every = 50;
+    options.classifier.epochs = 30;
+  } else if (preset == "paper") {
+    options.batch = 16;
+    options.length = 32;
+    options.steps = 2200;
+    options.checkpoint_every = 250;
+    options.classifier.epochs = 40;
+  } else {
+    throw std::invalid_argument("--preset " + preset + ": expected tiny or paper");
+  }
+  return options;
+}
+
+nlohmann::json run_training(const TrainingOptions& options, const TrainingObserver& observer) {
+  const auto started = Clock::now();
+  if (!fs::path(options.out).parent_path().empty()) fs::create_directories(fs::path(options.out).parent_path());
+  at::set_num_threads(options.threads);
+  torch::manual_seed(options.seed);
+  const models::ModelArchitecture& a = options.architecture;
+  const dataset::DatasetSplits splits = dataset::load_splits(options.dataset);
+  if (splits.all.train.empty()) throw std::runtime_error(options.dataset + "/splits.json: the train split is empty");
+  if (splits.all.val.empty()) throw std::runtime_error(options.dataset + "/splits.json: the val split is empty");
+  std::vector<std::string> names = splits.all.train;
+  names.insert(names.end(), splits.all.val.begin(), splits.all.val.end());
+  std::vector<std::size_t> train_clips, val_clips;
+  for (std::size_t i = 0; i < names.size(); ++i) (i < splits.all.train.size() ? train_clips : val_clips).push_back(i);
+
+  FrameCacheOptions cache_options;
+  cache_options.views = a.views;
+  cache_options.image_size = a.image_size;
+  cache_options.dbc_path = options.dbc_path;
+  cache_options.threads = options.threads;
+  cache_options.on_progress = observer.on_cache;
+  const FrameCache cache(options.dataset, names, cache_options);
+  const double cache_seconds = seconds_since(started);
+  observer.on_message(std::string(cache.rebuilt() ? "frame cache built: " : "frame cache reused: ") + cache.path() +
+                      " (" + std::to_string(cache.frame_count()) + " frames)");
+  WorldModel model(a);
+  models::Normalisation normalisation;
+  Stage1Result stage1;
+  if (!options.world_model_file.empty()) {
+    normalisation = reuse_world_model(model, options);
+    observer.on_message("stage 1 skipped: world model of " + options.world_model_file);
+  } else {
+    normalisation = normalisation_of(cache, train_clips);
+    stage1 = run_stage1(model, options, cache, train_clips, normalisation, observer);
+  }
+  model->eval();
+
+  // Stage 2, on features filtered over whole clips as the daemon computes them.
+  const auto stage2_started = Clock::now();
+  const ClipResults train = filter_clips(model, options, cache, train_clips, normalisation);
+  const ClipResults val = filter_clips(model, options, cache, val_clips, normalisation);
+  ClassifierOptions classifier_options = options.classifier;
+  classifier_options.seed = options.seed;
+  const ClassifierEpoch best =
+      train_classifier(model, train.features, val.features, classifier_options, observer.on_epoch);
+  const double stage2_seconds = seconds_since(stage2_started);
+
+  // Calibration on the val clips.
+  const auto calibration_started = Clock::now();
+  std::vector<ClipSignals> signals;
+  std::map<std::string, std::vector<std::size_t>> val_by_category;
+  for (std::size_t i = 0; i < val_clips.size(); ++i) {
+    const CachedClip& clip = cache.clips()[val_clips[i]];
+    ClipSignals s;
+    s.name = clip.name;
+    const torch::Tensor g = clip_margins(model, val.latents[i]);
+    const torch::Tensor v = clip_values(model, a, val.latents[i], options.horizon, options.gamma);
+    s.margin.assign(g.data_ptr<float>(), g.data_ptr<float>() + g.numel());
+    s.value.assign(v.data_ptr<float>(), v.data_ptr<float>() + v.numel());
+    for (const dataset::FrameLabel& label : clip.labels) {
+      s.unsafe.push_back(label.gt_unsafe ? *label.gt_unsafe : label.teacher_unsafe.value_or(false));
+    }
+    for (const dataset::ClipEvent& event : clip.meta.events) {
+      s.events.push_back({static_cast<int>(std::lround(event.onset_s * clip.meta.fps)),
+                          static_cast<int>(std::lround(event.end_s * clip.meta.fps))});
+    }
+    signals.push_back(std::move(s));
+    val_by_category[clip.meta.category + "/" + clip.meta.variant].push_back(i);
+  }
+  const Calibration calibration = calibrate(signals, options.calibration);
+  const double calibration_seconds = seconds_since(calibration_started);
+
+  // Export, and read back through the loader the daemon uses.
+  models::ModelMetadata metadata = models::ModelMetadata::with_identity_normalisation(a);
+  metadata.name = options.model_name;
+  metadata.normalisation = normalisation;
+  metadata.horizon = options.horizon;
+  metadata.gamma = options.gamma;
+  metadata.margin = options.classifier.margin;
+  metadata.signal = calibration.signal;
+  metadata.theta_low = calibration.theta_low;
+  metadata.theta_high = calibration.theta_high;
+  metadata.data_hash = cache.data_hash();
+  metadata.source_revision = options.source_revision;
+  models::save_model(options.out, models::torch_reference::export_weights(model, metadata));
+  (void)models::load_model(options.out);
+
+  nlohmann::json per_category = nlohmann::json::object();
+  for (const auto& [category, indices] : val_by_category) {
+    std::vector<float> margins, labels;
+    std::vector<ClipSignals> subset;
+    for (const std::size_t i : indices) {
+      margins.insert(margins.end(), signals[i].margin.begin(), signals[i].margin.end());
+      for (const bool unsafe : signals[i].unsafe) labels.push_back(unsafe ? -1.0F : 1.0F);
+      subset.push_back(signals[i]);
+    }
+    const DetectionScores margin_scores = detection_scores(torch::tensor(margins), torch::tensor(labels));
+    const Calibration state =
+        score(subset, calibration.signal, calibration.theta_low, calibration.theta_high, options.calibration);
+    per_category[category] = {
+        {"margin", scores_json(margin_scores)},
+        {"hysteresis",
+         {{"frame_accuracy", state.frame_accuracy},
+          {"false_alarm_rate", state.false_alarm_rate},
+          {"events", state.events},
+          {"event_recall", state.events > 0 ? nlohmann::json(state.event_recall) : nlohmann::json(nullptr)}}}};
+  }
+  const auto always_safe = [](const torch::Tensor& labels) {
+    return detection_scores(torch::ones_like(labels), labels).accuracy;
+  };
+  const std::vector<WorldModelLosses>& history = stage1.history;
+  const auto mean_of = [&](std::size_t first, std::size_t count, double WorldModelLosses::*field) {
+    double sum = 0.0;
+    for (std::size_t i = first; i < first + count; ++i) sum += history[i].*field;
+    return count > 0 ? sum / static_cast<double>(count) : 0.0;
+  };
+  const std::size_t window = std::min<std::size_t>(10, history.size());
+  nlohmann::json report = {
+      {"model", options.out},
+      {"preset", options.preset},
+      {"dataset", options.dataset},
+      {"data_hash", cache.data_hash()},
+      {"source_revision", options.source_revision},
+      {"seed", options.seed},
+      {"threads", options.threads},
+      {"world_model_from",
+       options.world_model_file.empty() ? nlohmann::json(nullptr) : nlohmann::json(options.world_model_file)},
+      {"clips", {{"train", train_clips.size()}, {"val", val_clips.size()}}},
+      {"frame_cache", {{"rebuilt", cache.rebuilt()}, {"frames", cache.frame_count()}, {"seconds", cache_seconds}}},
+      {"stage1",
+       {{"steps", options.steps},
+        {"steps_this_run", history.size()},
+        {"batch", options.batch},
+        {"length", options.length},
+        {"frames_per_second", stage1.frames_per_second},
+        {"seconds", stage1.seconds},
+        {"first_loss", mean_of(0, window, &WorldModelLosses::total)},
+        {"last_loss", mean_of(history.size() - window, window, &WorldModelLosses::total)},
+        {"last_reconstruction", mean_of(history.size() - window, window, &WorldModelLosses::reconstruction)},
+        {"last_ego", mean_of(history.size() - window, window, &WorldModelLosses::ego)},
+        {"last_kl", mean_of(history.size() - window, window, &WorldModelLosses::kl)}}},
+      {"stage2",
+       {{"best_epoch", best.epoch},
+        {"seconds", stage2_seconds},
+        {"val_against_teacher", scores_json(best.against_teacher)},
+        {"val_against_truth", scores_json(best.against_truth)},
+        {"val_always_safe_accuracy_against_truth", always_safe(val.features.truth)},
+        {"val_always_safe_accuracy_against_teacher", always_safe(val.features.teacher)}}},
+      {"calibration",
+       {{"signal", signal_name(calibration.signal)},
+        {"theta_low", calibration.theta_low},
+        {"theta_high", calibration.theta_high},
+        {"target_false_alarm_rate", options.calibration.target_false_alarm_rate},
+        {"target_met", calibration.target_met},
+        {"false_alarm_rate", calibration.false_alarm_rate},
+        {"event_recall", calibration.event_recall},
+        {"frame_accuracy", calibration.frame_accuracy},
+        {"seconds", calibration_seconds}}},
+      {"val_by_category", per_category},
+      {"total_seconds", seconds_since(started)}};
+  std::ofstream file(options.report_path());
+  file << report.dump(2) << "\n";
+  if (!file) throw std::runtime_error(options.report_path() + ": write failed");
+  return report;
+}
+
+}  // namespace lsre::train

@@ -1,0 +1,141 @@
+// Stage 1 (see world_model_stage.hpp).
+#include "lsre/train/world_model_stage.hpp"
+
+#include <cmath>
+
+namespace lsre::train {
+namespace {
+
+using models::torch_reference::Gaussian;
+
+std::vector<torch::Tensor> all_parameters(torch::nn::Module& a, torch::nn::Module& b, torch::nn::Module& c) {
+  std::vector<torch::Tensor> parameters = a.parameters();
+  for (auto* module : {&b, &c}) {
+    for (const torch::Tensor& parameter : module->parameters()) parameters.push_back(parameter);
+  }
+  return parameters;
+}
+
+/// Convolution weights channel-last, like the views: oneDNN then runs the
+/// encoder's forward and backward on its fast path (2x on this machine).
+void use_channels_last(torch::nn::Module& module) {
+  torch::NoGradGuard no_grad;
+  for (torch::Tensor& parameter : module.parameters()) {
+    if (parameter.dim() == 4) parameter.set_data(parameter.contiguous(torch::MemoryFormat::ChannelsLast));
+  }
+}
+
+Gaussian detached(const Gaussian& g) { return {g.mean.detach(), g.std.detach()}; }
+
+void check_finite(double value, const char* name, std::int64_t step) {
+  if (!std::isfinite(value)) {
+    throw TrainingDiverged("stage 1 step " + std::to_string(step) + ": the " + name + " loss is " +
+                           (std::isnan(value) ? "NaN" : "infinite") + "; lower the learning rate or check the data");
+  }
+}
+
+}  // namespace
+
+torch::Tensor gaussian_kl(const Gaussian& q, const Gaussian& p) {
+  const torch::Tensor variance_ratio = (q.std / p.std).pow(2);
+  const torch::Tensor mean_term = ((q.mean - p.mean) / p.std).pow(2);
+  return (0.5 * (variance_ratio + mean_term - 1.0) - torch::log(q.std / p.std)).sum(-1);
+}
+
+WorldModelStage::WorldModelStage(models::torch_reference::WorldModel& model,
+                                 const models::ModelArchitecture& architecture, const WorldModelOptions& options)
+    : model_(model),
+      architecture_(architecture),
+      options_(options),
+      decoder_(architecture, options.decoder_side),
+      ego_head_(architecture),
+      parameters_(all_parameters(*model_->encoder, *model_->rssm, *decoder_)),
+      optimizer_(std::vector<torch::Tensor>{}, torch::optim::AdamOptions(options.learning_rate).eps(1e-5)) {
+  for (const torch::Tensor& parameter : ego_head_->parameters()) parameters_.push_back(parameter);
+  use_channels_last(*model_->encoder);
+  optimizer_.add_param_group(torch::optim::OptimizerParamGroup(parameters_));
+}
+
+WorldModelLosses WorldModelStage::forward(const SequenceBatch& batch, torch::Tensor& total) {
+  const models::ModelArchitecture& a = architecture_;
+  const std::int64_t length = batch.views.size(0);
+  const std::int64_t count = batch.views.size(1);
+  const std::int64_t frames = length * count;
+  const std::int64_t views = a.view_count();
+  const torch::Tensor pixels =
+      models::torch_reference::normalise_views(batch.views.reshape({frames, views, a.image_size, a.image_size, 3}));
+  const torch::Tensor embed =
+      model_->encoder->forward(pixels, batch.ego.reshape({frames, a.ego_dim})).reshape({length, count, a.embed});
+
+  torch::Tensor h = torch::zeros({count, a.deter});
+  torch::Tensor z = torch::zeros({count, a.stoch});
+  std::vector<torch::Tensor> features, kl_dynamics, kl_representation, kl_raw;
+  for (std::int64_t t = 0; t < length; ++t) {
+    h = model_->rssm->transition(h, z, batch.action[t]);
+    const Gaussian prior = model_->rssm->prior(h);
+    const Gaussian posterior = model_->rssm->posterior(h, embed[t]);
+    z = posterior.mean + posterior.std * torch::randn_like(posterior.std);
+    features.push_back(torch::cat({h, z}, 1));
+    const torch::Tensor kl = gaussian_kl(posterior, prior);
+    kl_raw.push_back(kl.detach());
+    kl_dynamics.push_back(gaussian_kl(detached(posterior), prior).clamp_min(options_.free_nats));
+    kl_representation.push_back(gaussian_kl(posterior, detached(prior)).clamp_min(options_.free_nats));
+  }
+  const torch::Tensor feature = torch::stack(features);  // [T, B, deter + stoch]
+
+  const int side = options_.decoder_side;
+  torch::Tensor target = pixels.flatten(0, 1);
+  if (side != a.image_size) target = torch::avg_pool2d(target, a.image_size / side);
+  target = target.reshape({frames, views, 3, side, side});
+  const torch::Tensor reconstruction =
+      (decoder_->forward(feature.reshape({frames, -1})) - target).pow(2).sum({1, 2, 3, 4}).mean();
+  const torch::Tensor next_ego = batch.ego.slice(0, 1);
+  const torch::Tensor ego = (ego_head_->forward(feature.slice(0, 0, length - 1)) - next_ego).pow(2).sum(-1).mean();
+  const torch::Tensor kl = options_.kl_dynamics * torch::stack(kl_dynamics).mean() +
+                           options_.kl_representation * torch::stack(kl_representation).mean();
+  total = reconstruction + options_.ego_weight * ego + kl;
+  return {total.item<double>(), reconstruction.item<double>(), ego.item<double>(),
+          torch::stack(kl_raw).mean().item<double>()};
+}
+
+WorldModelLosses WorldModelStage::train_step(const SequenceBatch& batch, std::int64_t step) {
+  torch::Tensor total;
+  const WorldModelLosses losses = forward(batch, total);
+  check_finite(losses.reconstruction, "reconstruction", step);
+  check_finite(losses.ego, "ego-state", step);
+  check_finite(losses.kl, "KL", step);
+  check_finite(losses.total, "total", step);
+  optimizer_.zero_grad();
+  total.backward();
+  const double norm = torch::nn::utils::clip_grad_norm_(parameters_, options_.gradient_clip);
+  check_finite(norm, "gradient norm of the", step);
+  optimizer_.step();
+  return losses;
+}
+
+void WorldModelStage::save(torch::serialize::OutputArchive& archive) {
+  torch::serialize::OutputArchive model, decoder, ego_head, optimizer;
+  model_->save(model);
+  decoder_->save(decoder);
+  ego_head_->save(ego_head);
+  optimizer_.save(optimizer);
+  archive.write("model", model);
+  archive.write("decoder", decoder);
+  archive.write("ego_head", ego_head);
+  archive.write("optimizer", optimizer);
+}
+
+void WorldModelStage::load(torch::serialize::InputArchive& archive) {
+  torch::serialize::InputArchive model, decoder, ego_head, optimizer;
+  archive.read("model", model);
+  archive.read("decoder", decoder);
+  archive.read("ego_head", ego_head);
+  archive.read("optimizer", optimizer);
+  model_->load(model);
+  decoder_->load(decoder);
+  ego_head_->load(ego_head);
+  use_channels_last(*model_->encoder);
+  optimizer_.load(optimizer);
+}
+
+}  // namespace lsre::train
