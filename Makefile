@@ -29,10 +29,14 @@ test-tsan: deps
 	cmake --build $(TSAN_BUILD_DIR) -j $(JOBS) --target rt_tests
 	ctest --test-dir $(TSAN_BUILD_DIR) --output-on-failure -j $(JOBS) -L rt
 
-# The main job. Until lsred exists this is the closest thing that runs: the
-# daemon's deadline loop on this machine, with a synthetic load.
+# The main job: lsred with the committed reference model on a simulated drive
+# (a school bus stopped ahead, unsafe from 4.5 s to 6.4 s), replayed in real
+# time, stopped with SIGINT once the clip is over. `lsre monitor` in another
+# terminal shows the DDS reports as they come.
 run: build
-	$(BUILD_DIR)/tools/lsre bench scheduler --period-ms 100 --seconds 10 --work-ms 2
+	$(BUILD_DIR)/tools/lsre sim --scenario school_bus --seed 4 --out $(BUILD_DIR)/demo --force > /dev/null
+	timeout --signal=INT 13 $(BUILD_DIR)/daemon/lsred --config config/demo.toml --replay $(BUILD_DIR)/demo/school_bus_indist_0000; \
+	  status=$$?; test $$status -eq 0 || test $$status -eq 124
 
 bench: build
 	cmake --build $(BUILD_DIR) --target bench

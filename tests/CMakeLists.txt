@@ -180,6 +180,14 @@ if(LSRE_WITH_TORCH)
   set_tests_properties(lsre.train.tiny_preset_learns PROPERTIES LABELS "train;tools" TIMEOUT 900)
 endif()
 
+# The demo of `make run`: config/demo.toml is valid with the committed model
+# (its SHA-256 included), and the reference model, replayed in lockstep on the
+# demo clip, flags the school bus (onset 4.5 s, end 6.4 s) and nothing in its
+# first two seconds.
+add_test(NAME lsred.demo.reference_model_flags_the_school_bus
+  COMMAND sh -c "rm -rf demo_check && $<TARGET_FILE:lsre> sim --scenario school_bus --seed 4 --out demo_check > /dev/null && $<TARGET_FILE:lsred> --check-config --config ${PROJECT_SOURCE_DIR}/config/demo.toml --replay demo_check/school_bus_indist_0000 && $<TARGET_FILE:lsred> --config ${PROJECT_SOURCE_DIR}/config/demo.toml --replay demo_check/school_bus_indist_0000 --lockstep --no-dds --output demo_check/reports.csv 2> /dev/null && awk -F, 'NR > 1 && $1 >= 45 && $1 <= 65 && $2 == 2 { unsafe++ } NR > 1 && $1 >= 1 && $1 <= 20 && $2 == 2 { early++ } END { exit !(unsafe >= 10 && early == 0) }' demo_check/reports.csv && rm -rf demo_check")
+set_tests_properties(lsred.demo.reference_model_flags_the_school_bus PROPERTIES LABELS "daemon;tools")
+
 # `lsre label` as a user runs it: labels written into each clip, stride honoured, a broken labels.csv named.
 add_test(NAME lsre.label.writes_teacher_labels_every_nth_frame
   COMMAND sh -c "rm -rf label_cli && $<TARGET_FILE:lsre> sim --scenario school_bus --clips 2 --duration 2 --size 16 --out label_cli > /dev/null && $<TARGET_FILE:lsre> label --dataset label_cli --every 5 > label_cli.txt && grep -q '| school_bus/indist | 40 | 8 |' label_cli.txt && grep -Eq '^5,0.500,[01],[01],0[.][0-9]+,1$' label_cli/school_bus_indist_0001/labels.csv && grep -Eq '^6,0.600,[01],[01],0[.][0-9]+,0$' label_cli/school_bus_indist_0001/labels.csv && test -f label_cli/teacher.json && sed -i '3s/.*/1,0.1,7,,,/' label_cli/school_bus_indist_0000/labels.csv && $<TARGET_FILE:lsre> label --dataset label_cli 2> label_cli.txt; test $? -eq 2 && grep -q 'labels.csv:3: gt_unsafe must be 0, 1 or empty' label_cli.txt && rm -rf label_cli label_cli.txt")

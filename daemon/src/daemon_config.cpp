@@ -206,6 +206,12 @@ DaemonConfig load_daemon_config(const std::string& path) {
   resolve(config.can.dbc, base);
   if (config.can.interface.rfind(kReplayPrefix, 0) == 0) resolve(config.can.interface, base);
   for (CameraConfig& camera : config.cameras) resolve(camera.source, base);
+  // A plain file name (not inline XML, not a URL) is a file next to the config.
+  std::string& dds = config.dds.cyclonedds_config;
+  if (!dds.empty() && dds.front() != '<' && dds.find("://") == std::string::npos) {
+    resolve(dds, base);
+    dds = "file://" + std::filesystem::absolute(dds).lexically_normal().string();
+  }
   return config;
 }
 

@@ -78,6 +78,25 @@ TEST(DaemonConfig, RelativePathsAreRelativeToTheConfigFile) {
   std::remove(path.c_str());
 }
 
+// A Cyclone DDS config given as a file name is the file next to lsred.toml, as a
+// file:// URL; a URL or inline XML is passed on unchanged.
+TEST(DaemonConfig, ACycloneDdsFileNameIsRelativeToTheConfigFile) {
+  const std::string path = testing::TempDir() + "/lsre_dds_relative.toml";
+  const auto load_with = [&](const std::string& value) {
+    std::FILE* file = std::fopen(path.c_str(), "w");
+    std::fputs(kMinimal, file);
+    std::fputs(("[dds]\ncyclonedds_config = '" + value + "'\n").c_str(), file);
+    std::fclose(file);
+    return load_daemon_config(path).dds.cyclonedds_config;
+  };
+  const std::string folder =
+      std::filesystem::absolute(std::filesystem::path(path).parent_path()).lexically_normal().string();
+  EXPECT_EQ(load_with("cyclonedds.xml"), "file://" + folder + "/cyclonedds.xml");
+  EXPECT_EQ(load_with("file:///etc/lsre/cyclonedds.xml"), "file:///etc/lsre/cyclonedds.xml");
+  EXPECT_EQ(load_with("<CycloneDDS/>"), "<CycloneDDS/>");
+  std::remove(path.c_str());
+}
+
 TEST(DaemonConfig, EveryMistakeNamesItsPlaceAndWhatWasExpected) {
   struct Case {
     std::string text;

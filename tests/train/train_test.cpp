@@ -261,6 +261,7 @@ TEST(Training, ExportedModelRunsInMonitorAsInTraining) {
   const models::Model model = models::load_model(options.out);
   EXPECT_EQ(model.metadata.data_hash, report["data_hash"].get<std::string>());
   EXPECT_LT(model.metadata.theta_low, model.metadata.theta_high);
+  EXPECT_NEAR(model.metadata.theta_low + model.metadata.theta_high, 0.0F, 1e-5F) << "the band is recentred on zero";
   EXPECT_EQ(model.metadata.horizon, 10);
 
   models::torch_reference::WorldModel reloaded(options.architecture);

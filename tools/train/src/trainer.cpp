@@ -179,6 +179,25 @@ models::Normalisation reuse_world_model(WorldModel& model, const TrainingOptions
   return source.metadata.normalisation;
 }
 
+/// Shifts the classifier's output so that the calibrated band sits around
+/// zero: decisions stay the same (V_t is a weighted mean of g, so it shifts
+/// alike), but g_t < 0 means unsafe again and the risk r_t = (delta - signal)
+/// / 2 delta is 0.5 at the band's centre. Returns the shift subtracted.
+float recentre(WorldModel& model, const models::ModelArchitecture& a, Calibration& calibration,
+               std::vector<ClipSignals>& signals) {
+  const float centre = 0.5F * (calibration.theta_low + calibration.theta_high);
+  torch::NoGradGuard no_grad;
+  const std::string last_bias = "layer" + std::to_string(a.classifier_hidden.size() + 1) + ".bias";
+  model->classifier->named_parameters()[last_bias].sub_(centre);
+  calibration.theta_low -= centre;
+  calibration.theta_high -= centre;
+  for (ClipSignals& clip : signals) {
+    for (float& g : clip.margin) g -= centre;
+    for (float& v : clip.value) v -= centre;
+  }
+  return centre;
+}
+
 }  // namespace
 
 TrainingOptions preset_options(const std::string& preset) {
@@ -270,7 +289,8 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
     signals.push_back(std::move(s));
     val_by_category[clip.meta.category + "/" + clip.meta.variant].push_back(i);
   }
-  const Calibration calibration = calibrate(signals, options.calibration);
+  Calibration calibration = calibrate(signals, options.calibration);
+  const float centre = recentre(model, options.architecture, calibration, signals);
   const double calibration_seconds = seconds_since(calibration_started);
 
   // Export, and read back through the loader the daemon uses.
@@ -358,6 +378,7 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
         {"false_alarm_rate", calibration.false_alarm_rate},
         {"event_recall", calibration.event_recall},
         {"frame_accuracy", calibration.frame_accuracy},
+        {"classifier_output_shifted_by", -centre},
         {"seconds", calibration_seconds}}},
       {"val_by_category", per_category},
       {"total_seconds", seconds_since(started)}};
