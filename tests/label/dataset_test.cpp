@@ -94,6 +94,14 @@ TEST(Splits, RefusesAClipThatIsNotThere) {
   write_text(folder / "splits.json", R"({"train": ["a"], "val": ["b"], "test": []})");
   EXPECT_NE(error_of([&] { (void)lsre::dataset::load_splits(folder.string()); }).find("clip \"b\" is not a folder"),
             std::string::npos);
+  write_text(folder / "splits.json", R"({"train": ["a"], "test": ["a"]})");
+  EXPECT_NE(error_of([&] {
+              (void)lsre::dataset::load_splits(folder.string());
+            }).find("clip \"a\" is listed in train and in test"),
+            std::string::npos);
+  write_text(folder / "splits.json", R"({"train": ["a"], "valid": []})");
+  EXPECT_NE(error_of([&] { (void)lsre::dataset::load_splits(folder.string()); }).find("unknown key \"valid\""),
+            std::string::npos);
   write_text(folder / "splits.json", R"({"train": ["a"], "by_category": {"normal/indist": {"train": ["a"]}}})");
   const lsre::dataset::DatasetSplits splits = lsre::dataset::load_splits(folder.string());
   EXPECT_EQ(splits.all.train, std::vector<std::string>{"a"});
@@ -123,6 +131,18 @@ TEST(ClipEgo, DecodesOneSamplePerFrameFromCanLog) {
   EXPECT_TRUE(changes) << "one sample per frame, not one for the whole clip";
   EXPECT_EQ(lsre::dataset::view_image_path(meta.folder, "rear", 39), (folder / "clip/cam/rear/000039.png").string());
 
+  // A log that stops after 1 s: frame 12 (1.2 s) is 220 ms after the last value, stale as the daemon judges it.
+  {
+    std::ifstream in(folder / "clip/can.log");
+    std::string kept, line;
+    for (int i = 0; i < 150 && std::getline(in, line); ++i) kept += line + "\n";
+    in.close();
+    std::ofstream(folder / "clip/can.log", std::ios::trunc) << kept;
+  }
+  EXPECT_NE(error_of([&] {
+              (void)lsre::dataset::read_clip_ego(meta, options.dbc_path);
+            }).find("frame 12: no valid speed logged in the 200 ms before it"),
+            std::string::npos);
   // A log that stops early leaves later frames without a value: refused, not guessed.
   std::ofstream(folder / "clip/can.log", std::ios::trunc) << "";
   EXPECT_NE(

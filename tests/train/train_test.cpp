@@ -5,6 +5,7 @@
 // trained model run through Monitor giving what training computed.
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -14,6 +15,7 @@
 #include "lsre/dataset/labels_csv.hpp"
 #include "lsre/label/emulated_teacher.hpp"
 #include "lsre/label/key_frames.hpp"
+#include "lsre/models/hysteresis.hpp"
 #include "lsre/models/model_file.hpp"
 #include "lsre/models/monitor.hpp"
 #include "lsre/sim/clip_writer.hpp"
@@ -106,6 +108,20 @@ train::TrainingObserver quiet() {
   return observer;
 }
 
+/// The simulated dataset and the outputs go when the tests are done.
+class RemoveScratch : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    for (const auto& entry : fs::directory_iterator(fs::temp_directory_path())) {
+      const std::string name = entry.path().filename().string();
+      if (name.find("lsre_train_test_") == 0 && name.find(std::to_string(::getpid())) != std::string::npos) {
+        fs::remove_all(entry.path());
+      }
+    }
+  }
+};
+[[maybe_unused]] const auto* const kRemoveScratch = ::testing::AddGlobalTestEnvironment(new RemoveScratch);
+
 train::FrameCacheOptions cache_options() {
   train::FrameCacheOptions options;
   options.image_size = 16;
@@ -168,8 +184,20 @@ TEST(SequenceLoader, BatchIDependsOnlyOnTheSeedAndI) {
   EXPECT_TRUE(torch::equal(third.action, first[2].action));
   train::SequenceLoader other(cache, {0, 1}, normalisation, 3, 5, 12, 0);
   EXPECT_FALSE(torch::equal(other.next().views, first[0].views));
-  // Consecutive frames: the ego speed of one sequence is that of its clip's frames in order.
-  EXPECT_FALSE(torch::equal(first[0].ego[0], first[0].ego[4]));
+  // Each sequence is consecutive frames of one clip, views and ego state aligned:
+  // find where the first sequence starts in the cache and compare every step.
+  const std::size_t bytes = cache.frame_bytes();
+  std::size_t start = cache.frame_count();
+  for (std::size_t f = 0; f < cache.frame_count(); ++f) {
+    if (std::memcmp(cache.frame(f), first[0].views[0][0].data_ptr<std::uint8_t>(), bytes) == 0) start = f;
+  }
+  ASSERT_LT(start, cache.frame_count());
+  const train::CachedClip& clip = cache.clips()[start >= cache.clips()[1].first_frame ? 1 : 0];
+  for (int t = 0; t < 5; ++t) {
+    EXPECT_EQ(std::memcmp(cache.frame(start + t), first[0].views[t][0].data_ptr<std::uint8_t>(), bytes), 0) << t;
+    EXPECT_EQ(first[0].ego[t][0][0].item<float>(), clip.ego[start + t - clip.first_frame].ego[0]) << t;
+    EXPECT_EQ(first[0].action[t][0][0].item<float>(), clip.ego[start + t - clip.first_frame].action[0]) << t;
+  }
 }
 
 TEST(WorldModelStage, ANaNStopsTrainingNamingTheStepAndTheLoss) {
@@ -221,9 +249,15 @@ TEST(Calibration, MeetsTheFalseAlarmTargetAndCountsEarlyFlags) {
   EXPECT_TRUE(strict.target_met);
   EXPECT_DOUBLE_EQ(strict.false_alarm_rate, 0.0);
   EXPECT_DOUBLE_EQ(strict.event_recall, 0.0);
-  options.lead_frames = 0;
+  options.lead_s = 0.0;
   const train::Calibration late = train::score({hazard, normal}, models::HysteresisSignal::value, -0.5F, 0.5F, options);
   EXPECT_DOUBLE_EQ(late.event_recall, 1.0) << "flags inside the event also count";
+  // Frames without truth count neither as right nor as false alarms.
+  normal.known.assign(100, false);
+  options.lead_s = 3.0;
+  const train::Calibration unknown =
+      train::score({hazard, normal}, models::HysteresisSignal::value, -0.5F, -0.4F, options);
+  EXPECT_NEAR(unknown.false_alarm_rate, 10.0 / 70.0, 1e-9);
 }
 
 TEST(ClassifierStage, LearnsASeparableProblemAndKeepsTheBestEpoch) {
@@ -279,6 +313,8 @@ TEST(Training, ExportedModelRunsInMonitorAsInTraining) {
   models::MonitorConfig config;
   config.counterfactual_plans.clear();
   models::Monitor monitor(model, config);
+  models::Hysteresis hysteresis(model.metadata.theta_low, model.metadata.theta_high);
+  const bool watches_value = model.metadata.signal == models::HysteresisSignal::value;
   for (int t = 0; t < clip.meta.frames; ++t) {
     std::array<const std::uint8_t*, 4> views{};
     for (std::size_t v = 0; v < 4; ++v) views[v] = cache.frame(clip.first_frame + t) + v * 16 * 16 * 3;
@@ -290,6 +326,8 @@ TEST(Training, ExportedModelRunsInMonitorAsInTraining) {
     const models::RiskReport r = monitor.step(observation);
     EXPECT_NEAR(r.margin, margins[t].item<float>(), 1e-4F * (1.0F + std::abs(r.margin))) << "frame " << t;
     EXPECT_NEAR(r.value, values[t].item<float>(), 1e-4F * (1.0F + std::abs(r.value))) << "frame " << t;
+    EXPECT_EQ(r.unsafe, hysteresis.update(watches_value ? values[t].item<float>() : margins[t].item<float>()))
+        << "the state calibration scored, frame " << t;
   }
 }
 

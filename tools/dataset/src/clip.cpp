@@ -2,6 +2,7 @@
 #include "lsre/dataset/clip.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -27,7 +28,17 @@ T required(const nlohmann::json& object, const char* key, const std::string& fil
   }
 }
 
-std::vector<ClipEvent> events_of(const nlohmann::json& meta, const std::string& file) {
+/// An integer key: a JSON float (40.7 frames) is refused, not truncated.
+template <typename T>
+T required_integer(const nlohmann::json& object, const char* key, const std::string& file) {
+  const auto item = object.find(key);
+  if (item != object.end() && !item->is_number_integer()) {
+    throw std::runtime_error(file + ": key \"" + key + "\" must be a whole number (" + item->dump() + ")");
+  }
+  return required<T>(object, key, file);
+}
+
+std::vector<ClipEvent> events_of(const nlohmann::json& meta, const std::string& file, double duration_s) {
   std::vector<ClipEvent> events;
   if (!meta.contains("events")) return events;
   for (const nlohmann::json& event : required<nlohmann::json::array_t>(meta, "events", file)) {
@@ -35,6 +46,10 @@ std::vector<ClipEvent> events_of(const nlohmann::json& meta, const std::string& 
     ClipEvent parsed{required<double>(event, "onset_s", where), required<double>(event, "end_s", where),
                      required<std::string>(event, "rule", where)};
     if (!(parsed.end_s > parsed.onset_s)) throw std::runtime_error(where + ": end_s must be after onset_s");
+    if (parsed.onset_s < 0.0 || parsed.end_s > duration_s + 1e-6) {
+      throw std::runtime_error(where + ": the event must lie within the clip's 0.." + std::to_string(duration_s) +
+                               " s");
+    }
     events.push_back(std::move(parsed));
   }
   return events;
@@ -56,18 +71,23 @@ ClipMeta load_clip_meta(const std::string& folder) {
   clip.folder = folder;
   clip.source = required<std::string>(meta, "source", file);
   clip.category = required<std::string>(meta, "category", file);
-  clip.variant = meta.value("variant", std::string("indist"));
-  clip.seed = meta.value("seed", std::uint64_t{0});
   clip.fps = required<double>(meta, "fps", file);
-  clip.frames = required<int>(meta, "frames", file);
-  clip.duration_s = meta.value("duration_s", clip.frames / clip.fps);
-  clip.can_log_start_ns = required<std::int64_t>(meta, "can_log_start_ns", file);
+  clip.frames = required_integer<int>(meta, "frames", file);
+  clip.can_log_start_ns = required_integer<std::int64_t>(meta, "can_log_start_ns", file);
   if (!(clip.fps > 0.0 && clip.fps <= 1000.0)) throw std::runtime_error(file + ": fps must be in (0, 1000]");
   if (clip.frames <= 0) throw std::runtime_error(file + ": frames must be positive");
+  clip.duration_s = meta.contains("duration_s") ? required<double>(meta, "duration_s", file) : clip.frames / clip.fps;
+  if (std::abs(clip.duration_s * clip.fps - clip.frames) > 0.5) {
+    throw std::runtime_error(file + ": duration_s and frames / fps disagree");
+  }
+  // A simulated clip is re-simulated from its seed (the emulated teacher): no default.
+  const bool simulated = clip.source == "lsre sim";
+  clip.variant = simulated || meta.contains("variant") ? required<std::string>(meta, "variant", file) : "indist";
+  clip.seed = simulated || meta.contains("seed") ? required_integer<std::uint64_t>(meta, "seed", file) : 0;
   for (const nlohmann::json& camera : required<nlohmann::json::array_t>(meta, "cameras", file)) {
     clip.views.push_back(required<std::string>(camera, "name", file + ": cameras[]"));
   }
-  clip.events = events_of(meta, file);
+  clip.events = events_of(meta, file, clip.duration_s);
   return clip;
 }
 
@@ -95,11 +115,13 @@ std::vector<EgoSample> read_clip_ego(const ClipMeta& meta, const std::string& db
       decoder.on_frame(record.frame);
     }
     const hal::EgoState state = decoder.state().load();
+    // As the daemon judges it: a quantity not logged within the timeout is stale, not held.
+    const hal::EgoCheck check = hal::check_ego_state(state, time, kEgoTimeoutNs);
     for (std::size_t quantity = 0; quantity < hal::kEgoQuantityCount; ++quantity) {
-      if (state.received_ns[quantity] == 0 || (state.out_of_range >> quantity & 1U) != 0) {
+      if (((check.stale | check.out_of_range) >> quantity & 1U) != 0) {
         throw std::runtime_error(log + ": frame " + std::to_string(frame) + ": no valid " +
                                  std::string(hal::ego_quantity_name(static_cast<hal::EgoQuantity>(quantity))) +
-                                 " logged by then");
+                                 " logged in the 200 ms before it");
       }
     }
     EgoSample sample;

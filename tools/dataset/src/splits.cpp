@@ -46,10 +46,28 @@ DatasetSplits load_splits(const std::string& folder) {
   } catch (const nlohmann::json::parse_error& error) {
     throw std::runtime_error(file + ": not JSON (" + error.what() + ")");
   }
+  if (!json.is_object()) throw std::runtime_error(file + ": expected an object with train, val and test");
+  for (const auto& [key, value] : json.items()) {
+    if (key != "train" && key != "val" && key != "test" && key != "by_category") {
+      throw std::runtime_error(file + ": unknown key \"" + key + "\" (expected train, val, test, by_category)");
+    }
+  }
   DatasetSplits splits;
   splits.folder = folder;
   splits.all = split_of(json, file, folder);
+  // A clip in two splits would leak training data into validation or test.
+  std::map<std::string, std::string> split_of_clip;
+  for (const auto& [name, list] : {std::pair{"train", &splits.all.train}, std::pair{"val", &splits.all.val},
+                                   std::pair{"test", &splits.all.test}}) {
+    for (const std::string& clip : *list) {
+      const auto [place, inserted] = split_of_clip.emplace(clip, name);
+      if (!inserted) {
+        throw std::runtime_error(file + ": clip \"" + clip + "\" is listed in " + place->second + " and in " + name);
+      }
+    }
+  }
   if (json.contains("by_category")) {
+    if (!json["by_category"].is_object()) throw std::runtime_error(file + ": by_category must be an object");
     for (const auto& [category, split] : json["by_category"].items()) {
       splits.by_category[category] = split_of(split, file + ": by_category." + category, folder);
     }

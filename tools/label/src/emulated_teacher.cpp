@@ -71,6 +71,9 @@ std::vector<TeacherJudgement> EmulatedTeacher::judge_clip(const dataset::ClipMet
       errors_.seed * 0x9E3779B97F4A7C15ULL ^ clip.seed * 0xBF58476D1CE4E5B9ULL ^ category_hash(clip);
   std::vector<TeacherJudgement> judgements;
   for (const int frame : key_frames) {
+    if (frame < 0 || static_cast<std::size_t>(frame) >= truth.unsafe.size()) {
+      throw std::invalid_argument(clip.folder + ": key frame " + std::to_string(frame) + " is outside the clip");
+    }
     const auto index = static_cast<std::size_t>(frame);
     sim::Random random(clip_key + static_cast<std::uint64_t>(frame) * 0x94D049BB133111EBULL);
     const sim::PerceptionCues& cues = truth.cues[index];

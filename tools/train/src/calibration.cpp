@@ -2,6 +2,7 @@
 #include "lsre/train/calibration.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "lsre/models/hysteresis.hpp"
@@ -17,6 +18,7 @@ Calibration score(const std::vector<ClipSignals>& clips, models::HysteresisSigna
     std::vector<bool> flagged(values.size());
     for (std::size_t t = 0; t < values.size(); ++t) {
       flagged[t] = hysteresis.update(values[t]);
+      if (!clip.known.empty() && !clip.known[t]) continue;  // no truth: neither right nor a false alarm
       ++frames;
       right += flagged[t] == clip.unsafe[t] ? 1 : 0;
       if (!clip.unsafe[t]) {
@@ -26,8 +28,9 @@ Calibration score(const std::vector<ClipSignals>& clips, models::HysteresisSigna
     }
     for (const ClipSignals::Event& event : clip.events) {
       ++events;
-      const auto first = static_cast<std::size_t>(std::max(0, event.onset - options.lead_frames));
-      const auto last = std::min(static_cast<std::size_t>(event.end), flagged.size());
+      const int lead_frames = static_cast<int>(std::lround(options.lead_s * clip.fps));
+      const auto last = std::min(static_cast<std::size_t>(std::max(0, event.end)), flagged.size());
+      const auto first = std::min(static_cast<std::size_t>(std::max(0, event.onset - lead_frames)), last);
       detected += std::any_of(flagged.begin() + static_cast<std::ptrdiff_t>(first),
                               flagged.begin() + static_cast<std::ptrdiff_t>(last), [](bool f) { return f; })
                       ? 1
@@ -48,8 +51,10 @@ Calibration score(const std::vector<ClipSignals>& clips, models::HysteresisSigna
 
 namespace {
 
-/// theta_low candidates from the signal's own distribution: its values at the
-/// quantiles 0 to 60 % in steps of 0.25 %, and one below them all (never unsafe).
+/// theta_low candidates from the signal's own distribution: midway between
+/// neighbouring values at the quantiles 0 to 60 % in steps of 0.25 % (never
+/// on a value itself, where rounding in another engine could flip a
+/// decision), and one below them all (never unsafe).
 std::vector<float> threshold_candidates(const std::vector<ClipSignals>& clips, models::HysteresisSignal signal) {
   std::vector<float> pooled;
   for (const ClipSignals& clip : clips) {
@@ -59,7 +64,8 @@ std::vector<float> threshold_candidates(const std::vector<ClipSignals>& clips, m
   std::sort(pooled.begin(), pooled.end());
   std::vector<float> candidates = {pooled.front() - 0.01F};
   for (int step = 0; step <= 240; ++step) {
-    candidates.push_back(pooled[static_cast<std::size_t>(step) * (pooled.size() - 1) / 400]);
+    const std::size_t index = static_cast<std::size_t>(step) * (pooled.size() - 1) / 400;
+    candidates.push_back(0.5F * (pooled[index] + pooled[std::min(index + 1, pooled.size() - 1)]));
   }
   candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
   return candidates;

@@ -37,6 +37,9 @@ ClassifierEpoch train_classifier(models::torch_reference::WorldModel& world_mode
   // Each class weighs as much as the other in the loss.
   const torch::Tensor weight = torch::where(label < 0, torch::full_like(label, count / (2.0 * unsafe_count)),
                                             torch::full_like(label, count / (2.0 * (count - unsafe_count))));
+  if ((validation.teacher != 0).sum().item<long>() == 0) {
+    throw std::runtime_error("stage 2: no val frame has a teacher label (run lsre label on the val clips)");
+  }
   auto& classifier = world_model->classifier;
   torch::optim::Adam optimizer(classifier->parameters(), torch::optim::AdamOptions(options.learning_rate));
   torch::manual_seed(options.seed);

@@ -6,13 +6,17 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 
@@ -34,13 +38,23 @@ struct CacheHeader {
 };
 constexpr std::size_t kHeaderBytes = 64;
 
-void hash_file_identity(dataset::StableHash& hash, const std::string& path) {
+/// Size and modification time of `path`, named relative to `root` so that
+/// however the dataset folder is spelt, the key is the same.
+void hash_file_identity(dataset::StableHash& hash, const std::string& path, const fs::path& root) {
   struct stat status {};
   if (::stat(path.c_str(), &status) != 0) throw std::runtime_error(path + ": missing (" + std::strerror(errno) + ")");
-  hash.add(path);
+  hash.add(fs::path(path).lexically_relative(root).string());
   hash.add(static_cast<std::uint64_t>(status.st_size));
   hash.add(static_cast<std::uint64_t>(status.st_mtim.tv_sec) * 1'000'000'000ULL +
            static_cast<std::uint64_t>(status.st_mtim.tv_nsec));
+}
+
+void hash_file_contents(dataset::StableHash& hash, const std::string& path) {
+  std::ifstream stream(path, std::ios::binary);
+  if (!stream) throw std::runtime_error(path + ": cannot open");
+  std::ostringstream bytes;
+  bytes << stream.rdbuf();
+  hash.add(bytes.str());
 }
 
 void decode_view(const std::string& path, int size, std::uint8_t* out) {
@@ -87,17 +101,21 @@ FrameCache::FrameCache(const std::string& dataset_folder, const std::vector<std:
     set.add(name);
     images.add(name);
     for (int frame = 0; frame < clip.meta.frames; ++frame) {
-      for (const std::string& view : options.views)
-        hash_file_identity(images, dataset::view_image_path(folder, view, frame));
+      for (const std::string& view : options.views) {
+        hash_file_identity(images, dataset::view_image_path(folder, view, frame), dataset_folder);
+      }
     }
-    hash_file_identity(everything, (fs::path(folder) / "labels.csv").string());
-    hash_file_identity(everything, (fs::path(folder) / "can.log").string());
+    hash_file_contents(everything, (fs::path(folder) / "labels.csv").string());
+    hash_file_contents(everything, (fs::path(folder) / "can.log").string());
     clips_.push_back(std::move(clip));
   }
+  hash_file_contents(everything, options.dbc_path);
   everything.add(images.value());
   data_hash_ = everything.hex();
   const fs::path cache_folder = fs::path(dataset_folder) / ".lsre-cache";
   fs::create_directories(cache_folder);
+  set.add(static_cast<std::uint64_t>(options.image_size));
+  for (const std::string& view : options.views) set.add(view);
   path_ = (cache_folder / ("frames-" + set.hex() + ".u8")).string();
   if (!map_if_valid(images.value())) {
     build(options, images.value());
@@ -133,13 +151,16 @@ bool FrameCache::map_if_valid(std::uint64_t key) {
 }
 
 void FrameCache::build(const FrameCacheOptions& options, std::uint64_t key) {
-  const std::string partial = path_ + ".partial";
+  const std::string partial = path_ + "." + std::to_string(::getpid()) + ".partial";
   const int fd = ::open(partial.c_str(), O_RDWR | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) throw std::runtime_error(partial + ": cannot create (" + std::strerror(errno) + ")");
   const std::size_t bytes = kHeaderBytes + frame_count_ * frame_bytes_;
-  if (::ftruncate(fd, static_cast<off_t>(bytes)) != 0) {
+  // Reserve the blocks now: a full disk is an error here, not a SIGBUS while writing through the mapping.
+  if (const int error = ::posix_fallocate(fd, 0, static_cast<off_t>(bytes)); error != 0) {
     ::close(fd);
-    throw std::runtime_error(partial + ": cannot size to " + std::to_string(bytes) + " bytes");
+    std::filesystem::remove(partial);
+    throw std::runtime_error(partial + ": cannot reserve " + std::to_string(bytes) + " bytes (" + std::strerror(error) +
+                             ")");
   }
   void* mapping = ::mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
   ::close(fd);
@@ -165,13 +186,16 @@ void FrameCache::build(const FrameCacheOptions& options, std::uint64_t key) {
         const std::lock_guard lock(failure_mutex);
         if (!failed.exchange(true)) failure = error.what();
       }
-      const std::size_t done = frames_done += static_cast<std::size_t>(clip.meta.frames);
-      if (options.on_progress && index % 4 == 0) options.on_progress(done, frame_count_);
+      frames_done += static_cast<std::size_t>(clip.meta.frames);
     }
   };
   std::vector<std::thread> workers;
-  for (int i = 1; i < std::max(1, options.threads); ++i) workers.emplace_back(work);
-  work();
+  for (int i = 0; i < std::max(1, options.threads); ++i) workers.emplace_back(work);
+  // Progress is reported from this thread only: the callback need not be thread-safe.
+  while (next_clip.load() < clips_.size() && !failed) {
+    if (options.on_progress) options.on_progress(frames_done.load(), frame_count_);
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
   for (std::thread& worker : workers) worker.join();
   CacheHeader header{};
   std::memcpy(header.magic, kMagic, sizeof(kMagic));

@@ -3,6 +3,7 @@
 
 #include "lsre/train/sequence_loader.hpp"
 
+#include <algorithm>
 #include <vector>
 
 namespace lsre::train {

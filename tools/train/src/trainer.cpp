@@ -3,6 +3,7 @@
 
 #include <ATen/Parallel.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -140,6 +141,10 @@ Stage1Result run_stage1(WorldModel& model, const TrainingOptions& options, const
   std::int64_t step = 0;
   if (options.resume && fs::exists(options.checkpoint_path())) {
     step = load_checkpoint(options, fingerprint, stage);
+    if (step > options.steps) {
+      throw std::runtime_error(options.checkpoint_path() + ": is at step " + std::to_string(step) +
+                               ", beyond --steps " + std::to_string(options.steps));
+    }
     observer.on_message("resumed from " + options.checkpoint_path() + " at step " + std::to_string(step));
   }
   const auto started = Clock::now();
@@ -162,19 +167,22 @@ Stage1Result run_stage1(WorldModel& model, const TrainingOptions& options, const
 }
 
 /// Loads the world model (encoder and RSSM) of an existing model file for a
-/// new stage 2 and calibration; the classifier starts afresh. Returns the
-/// normalisation the world model was trained with.
+/// new stage 2 and calibration. Returns the normalisation the world model was
+/// trained with.
 models::Normalisation reuse_world_model(WorldModel& model, const TrainingOptions& options) {
   const models::Model source = models::load_model(options.world_model_file);
   if (models::metadata_to_json(models::ModelMetadata::with_identity_normalisation(source.metadata.architecture)) !=
       models::metadata_to_json(models::ModelMetadata::with_identity_normalisation(options.architecture))) {
     throw std::runtime_error(options.world_model_file + ": its architecture is not the one being trained");
   }
-  const models::torch_reference::Classifier fresh(options.architecture);
-  models::torch_reference::load_weights(model, source);
+  // The classifier starts from the weights `model` was initialised with from
+  // the seed, as in a full run, so that both give the same stage 2.
   torch::NoGradGuard no_grad;
+  std::vector<torch::Tensor> initial;
+  for (const torch::Tensor& parameter : model->classifier->parameters()) initial.push_back(parameter.clone());
+  models::torch_reference::load_weights(model, source);
+  use_channels_last(*model->encoder);
   auto target = model->classifier->parameters();
-  const auto initial = fresh->parameters();
   for (std::size_t i = 0; i < target.size(); ++i) target[i].copy_(initial[i]);
   return source.metadata.normalisation;
 }
@@ -227,6 +235,12 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
   at::set_num_threads(options.threads);
   torch::manual_seed(options.seed);
   const models::ModelArchitecture& a = options.architecture;
+  if (a.ego_dim != 4 || a.action_dim != 2) {
+    throw std::invalid_argument(
+        "training reads 4 ego quantities and 2 actions per frame (config/ego.dbc); the "
+        "architecture has " +
+        std::to_string(a.ego_dim) + " and " + std::to_string(a.action_dim));
+  }
   const dataset::DatasetSplits splits = dataset::load_splits(options.dataset);
   if (splits.all.train.empty()) throw std::runtime_error(options.dataset + "/splits.json: the train split is empty");
   if (splits.all.val.empty()) throw std::runtime_error(options.dataset + "/splits.json: the val split is empty");
@@ -279,8 +293,11 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
     const torch::Tensor v = clip_values(model, a, val.latents[i], options.horizon, options.gamma);
     s.margin.assign(g.data_ptr<float>(), g.data_ptr<float>() + g.numel());
     s.value.assign(v.data_ptr<float>(), v.data_ptr<float>() + v.numel());
+    s.fps = clip.meta.fps;
     for (const dataset::FrameLabel& label : clip.labels) {
-      s.unsafe.push_back(label.gt_unsafe ? *label.gt_unsafe : label.teacher_unsafe.value_or(false));
+      const std::optional<bool> truth = label.gt_unsafe ? label.gt_unsafe : label.teacher_unsafe;
+      s.unsafe.push_back(truth.value_or(false));
+      s.known.push_back(truth.has_value());
     }
     for (const dataset::ClipEvent& event : clip.meta.events) {
       s.events.push_back({static_cast<int>(std::lround(event.onset_s * clip.meta.fps)),

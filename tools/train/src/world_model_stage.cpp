@@ -16,15 +16,6 @@ std::vector<torch::Tensor> all_parameters(torch::nn::Module& a, torch::nn::Modul
   return parameters;
 }
 
-/// Convolution weights channel-last, like the views: oneDNN then runs the
-/// encoder's forward and backward on its fast path (2x on this machine).
-void use_channels_last(torch::nn::Module& module) {
-  torch::NoGradGuard no_grad;
-  for (torch::Tensor& parameter : module.parameters()) {
-    if (parameter.dim() == 4) parameter.set_data(parameter.contiguous(torch::MemoryFormat::ChannelsLast));
-  }
-}
-
 Gaussian detached(const Gaussian& g) { return {g.mean.detach(), g.std.detach()}; }
 
 void check_finite(double value, const char* name, std::int64_t step) {
@@ -35,6 +26,13 @@ void check_finite(double value, const char* name, std::int64_t step) {
 }
 
 }  // namespace
+
+void use_channels_last(torch::nn::Module& module) {
+  torch::NoGradGuard no_grad;
+  for (torch::Tensor& parameter : module.parameters()) {
+    if (parameter.dim() == 4) parameter.set_data(parameter.contiguous(torch::MemoryFormat::ChannelsLast));
+  }
+}
 
 torch::Tensor gaussian_kl(const Gaussian& q, const Gaussian& p) {
   const torch::Tensor variance_ratio = (q.std / p.std).pow(2);

@@ -44,10 +44,14 @@ struct EgoSample {
   std::array<float, 2> action{};
 };
 
+/// lsred.toml's default [can] timeout_ms: a quantity older than this is stale.
+inline constexpr std::int64_t kEgoTimeoutNs = 200'000'000;
+
 /// One sample per frame: the latest value of each quantity logged at or before
 /// the frame's time (can_log_start_ns + frame / fps), as lockstep replay hands
 /// them to the daemon. Throws naming the clip and frame when a quantity has
-/// not been logged by then, or the log has lines that are not frames.
+/// not been logged in the kEgoTimeoutNs before it (the daemon would report
+/// FAULT there), or the log has lines that are not frames.
 std::vector<EgoSample> read_clip_ego(const ClipMeta& meta, const std::string& dbc_path);
 
 }  // namespace lsre::dataset

@@ -18,6 +18,8 @@ struct ClipSignals {
   std::string name;
   std::vector<float> margin, value;  ///< g_t, V_t per frame
   std::vector<bool> unsafe;          ///< truth per frame (ground truth where known, else the teacher)
+  std::vector<bool> known;           ///< whether `unsafe` is known per frame; empty: every frame
+  double fps = 10.0;
   struct Event {
     int onset = 0;  ///< first unsafe frame
     int end = 0;    ///< one past the last
@@ -27,7 +29,7 @@ struct ClipSignals {
 
 struct CalibrationOptions {
   double target_false_alarm_rate = 0.05;  ///< share of truly safe frames flagged unsafe
-  int lead_frames = 30;                   ///< a flag up to this many frames before an onset detects the event
+  double lead_s = 3.0;                    ///< a flag up to this long before an onset detects the event
 };
 
 struct Calibration {

@@ -57,6 +57,12 @@ class WorldModelStage {
   torch::optim::Adam optimizer_;
 };
 
+/// Convolution weights channel-last, like the views: oneDNN then runs the
+/// encoder's forward and backward about 2x faster. Stage 1 and every later
+/// use of a world model (whole-clip features, --world-model) share it, so
+/// they compute in the same order and give the same numbers.
+void use_channels_last(torch::nn::Module& module);
+
 /// KL(q || p) of diagonal Gaussians, summed over the last dimension.
 torch::Tensor gaussian_kl(const models::torch_reference::Gaussian& q, const models::torch_reference::Gaussian& p);
 
