@@ -31,12 +31,15 @@ test-tsan: deps
 
 # The main job: lsred with the committed reference model on a simulated drive
 # (a school bus stopped ahead, unsafe from 4.5 s to 6.4 s), replayed in real
-# time, stopped with SIGINT once the clip is over. `lsre monitor` in another
-# terminal shows the DDS reports as they come.
+# time and stopped with SIGINT once the clip is over; halfway, `lsre monitor`
+# prints the DDS report it receives. (`lsre monitor` without --once in another
+# terminal is the live view.)
 run: build
 	$(BUILD_DIR)/tools/lsre sim --scenario school_bus --seed 4 --out $(BUILD_DIR)/demo --force > /dev/null
-	timeout --signal=INT 13 $(BUILD_DIR)/daemon/lsred --config config/demo.toml --replay $(BUILD_DIR)/demo/school_bus_indist_0000; \
-	  status=$$?; test $$status -eq 0 || test $$status -eq 124
+	timeout --signal=INT 13 $(BUILD_DIR)/daemon/lsred --config config/demo.toml \
+	  --replay $(BUILD_DIR)/demo/school_bus_indist_0000 & pid=$$!; \
+	  sleep 4; $(BUILD_DIR)/tools/lsre monitor --cyclonedds-config file://$(CURDIR)/config/cyclonedds.xml --once; \
+	  wait $$pid; status=$$?; test $$status -eq 0 || test $$status -eq 124
 
 bench: build
 	cmake --build $(BUILD_DIR) --target bench
