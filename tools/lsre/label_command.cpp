@@ -128,6 +128,7 @@ int run_label(const LabelOptions& options) {
     nlohmann::json teacher_json = {{"teacher", "sim"}, {"every", options.every}, {"errors", options.errors.to_json()}};
     std::ofstream file(fs::path(options.dataset) / "teacher.json");
     file << teacher_json.dump(2) << "\n";
+    file.close();
     if (!file) throw std::runtime_error(options.dataset + "/teacher.json: write failed");
   }
   print_agreement(by_category);

@@ -4,10 +4,10 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "json_file.hpp"
 #include "lsre/hal/candump_log.hpp"
 #include "lsre/hal/dbc.hpp"
 #include "lsre/hal/ego_state.hpp"
@@ -59,14 +59,7 @@ std::vector<ClipEvent> events_of(const nlohmann::json& meta, const std::string& 
 
 ClipMeta load_clip_meta(const std::string& folder) {
   const std::string file = (fs::path(folder) / "meta.json").string();
-  std::ifstream stream(file);
-  if (!stream) throw std::runtime_error(file + ": cannot open");
-  nlohmann::json meta;
-  try {
-    meta = nlohmann::json::parse(stream);
-  } catch (const nlohmann::json::parse_error& error) {
-    throw std::runtime_error(file + ": not JSON (" + error.what() + ")");
-  }
+  const nlohmann::json meta = read_json_file(file, "(every clip has a meta.json)");
   ClipMeta clip;
   clip.folder = folder;
   clip.source = required<std::string>(meta, "source", file);

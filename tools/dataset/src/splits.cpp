@@ -2,9 +2,10 @@
 #include "lsre/dataset/splits.hpp"
 
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
+
+#include "json_file.hpp"
 
 namespace lsre::dataset {
 namespace {
@@ -38,14 +39,7 @@ std::string DatasetSplits::clip_path(const std::string& clip) const { return (fs
 
 DatasetSplits load_splits(const std::string& folder) {
   const std::string file = (fs::path(folder) / "splits.json").string();
-  std::ifstream stream(file);
-  if (!stream) throw std::runtime_error(file + ": cannot open (a dataset needs splits.json)");
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(stream);
-  } catch (const nlohmann::json::parse_error& error) {
-    throw std::runtime_error(file + ": not JSON (" + error.what() + ")");
-  }
+  const nlohmann::json json = read_json_file(file, "(a dataset needs splits.json; lsre sim dataset writes one)");
   if (!json.is_object()) throw std::runtime_error(file + ": expected an object with train, val and test");
   for (const auto& [key, value] : json.items()) {
     if (key != "train" && key != "val" && key != "test" && key != "by_category") {

@@ -401,7 +401,8 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
       {"total_seconds", seconds_since(started)}};
   std::ofstream file(options.report_path());
   file << report.dump(2) << "\n";
-  if (!file) throw std::runtime_error(options.report_path() + ": write failed");
+  file.close();
+  if (!file) throw std::runtime_error(options.report_path() + ": write failed (disk full?)");
   return report;
 }
 

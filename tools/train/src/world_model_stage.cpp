@@ -8,9 +8,9 @@ namespace {
 
 using models::torch_reference::Gaussian;
 
-std::vector<torch::Tensor> all_parameters(torch::nn::Module& a, torch::nn::Module& b, torch::nn::Module& c) {
-  std::vector<torch::Tensor> parameters = a.parameters();
-  for (auto* module : {&b, &c}) {
+std::vector<torch::Tensor> all_parameters(std::initializer_list<torch::nn::Module*> modules) {
+  std::vector<torch::Tensor> parameters;
+  for (torch::nn::Module* module : modules) {
     for (const torch::Tensor& parameter : module->parameters()) parameters.push_back(parameter);
   }
   return parameters;
@@ -47,11 +47,9 @@ WorldModelStage::WorldModelStage(models::torch_reference::WorldModel& model,
       options_(options),
       decoder_(architecture, options.decoder_side),
       ego_head_(architecture),
-      parameters_(all_parameters(*model_->encoder, *model_->rssm, *decoder_)),
-      optimizer_(std::vector<torch::Tensor>{}, torch::optim::AdamOptions(options.learning_rate).eps(1e-5)) {
-  for (const torch::Tensor& parameter : ego_head_->parameters()) parameters_.push_back(parameter);
+      parameters_(all_parameters({model_->encoder.get(), model_->rssm.get(), decoder_.get(), ego_head_.get()})),
+      optimizer_(parameters_, torch::optim::AdamOptions(options.learning_rate).eps(1e-5)) {
   use_channels_last(*model_->encoder);
-  optimizer_.add_param_group(torch::optim::OptimizerParamGroup(parameters_));
 }
 
 WorldModelLosses WorldModelStage::forward(const SequenceBatch& batch, torch::Tensor& total) {
