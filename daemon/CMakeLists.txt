@@ -13,7 +13,7 @@ add_library(lsre_daemon_core
   src/toml_table_reader.cpp)
 add_library(lsre::daemon_core ALIAS lsre_daemon_core)
 target_include_directories(lsre_daemon_core PUBLIC include)
-target_link_libraries(lsre_daemon_core PUBLIC lsre::rt lsre::hal lsre::models PRIVATE tomlplusplus::tomlplusplus lsre::project_flags)
+target_link_libraries(lsre_daemon_core PUBLIC lsre::rt lsre::hal lsre::models tomlplusplus::tomlplusplus PRIVATE lsre::project_flags)
 
 # DDS: the generated C types (compiled without the project's C++ warnings) and
 # the publisher/subscriber on Cyclone DDS's C API.

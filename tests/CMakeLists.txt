@@ -163,8 +163,13 @@ target_link_libraries(sim_tests PRIVATE lsre::sim lsre::hal_can opencv_core open
 target_compile_definitions(sim_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 gtest_discover_tests(sim_tests PROPERTIES LABELS sim DISCOVERY_TIMEOUT 60)
 
-add_executable(label_tests label/dataset_test.cpp label/label_test.cpp)
-target_link_libraries(label_tests PRIVATE lsre::dataset lsre::label lsre::sim GTest::gtest_main lsre::project_flags)
+# The local HTTP server the VLM client is tested against.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+add_executable(label_tests label/dataset_test.cpp label/label_test.cpp label/vlm_client_test.cpp)
+target_link_libraries(label_tests PRIVATE lsre::dataset lsre::label lsre::sim lsre::daemon_core PkgConfig::HTTPLIB
+  opencv_core opencv_imgcodecs GTest::gtest_main lsre::project_flags)
+target_include_directories(label_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(label_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 gtest_discover_tests(label_tests PROPERTIES LABELS label DISCOVERY_TIMEOUT 60)
 
@@ -187,6 +192,16 @@ endif()
 add_test(NAME lsred.demo.reference_model_flags_the_school_bus
   COMMAND sh -c "rm -rf demo_check && $<TARGET_FILE:lsre> sim --scenario school_bus --seed 4 --out demo_check > /dev/null && $<TARGET_FILE:lsred> --check-config --config ${PROJECT_SOURCE_DIR}/config/demo.toml --replay demo_check/school_bus_indist_0000 && $<TARGET_FILE:lsred> --config ${PROJECT_SOURCE_DIR}/config/demo.toml --replay demo_check/school_bus_indist_0000 --lockstep --no-dds --output demo_check/reports.csv 2> /dev/null && awk -F, 'NR > 1 && $1 >= 45 && $1 <= 65 && $2 == 2 { unsafe++ } NR > 1 && $1 >= 1 && $1 <= 20 && $2 == 2 { early++ } END { exit !(unsafe >= 10 && early == 0) }' demo_check/reports.csv && rm -rf demo_check")
 set_tests_properties(lsred.demo.reference_model_flags_the_school_bus PROPERTIES LABELS "daemon;tools")
+
+# `lsre label --config` against a scripted endpoint on 127.0.0.1: concurrency, cache, stop and resume.
+add_executable(scripted_vlm_server label/scripted_vlm_server_main.cpp)
+target_link_libraries(scripted_vlm_server PRIVATE PkgConfig::HTTPLIB nlohmann_json::nlohmann_json opencv_core
+  opencv_imgcodecs CLI11::CLI11 lsre::project_flags)
+target_include_directories(scripted_vlm_server SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+add_test(NAME lsre.label.vlm_endpoint_labels_caches_and_resumes
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/label/check-vlm-labelling.sh $<TARGET_FILE:lsre>
+    $<TARGET_FILE:scripted_vlm_server> ${PROJECT_SOURCE_DIR}/config label_vlm_cli)
+set_tests_properties(lsre.label.vlm_endpoint_labels_caches_and_resumes PROPERTIES LABELS "label;tools" TIMEOUT 120)
 
 # `lsre label` as a user runs it: labels written into each clip, stride honoured, a broken labels.csv named.
 add_test(NAME lsre.label.writes_teacher_labels_every_nth_frame

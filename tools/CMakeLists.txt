@@ -15,6 +15,7 @@ add_executable(lsre
   lsre/blas_tuning.cpp
   lsre/inspect_command.cpp
   lsre/label_command.cpp
+  lsre/vlm_labelling.cpp
   lsre/monitor.cpp
   lsre/progress_line.cpp
   lsre/sim_command.cpp)

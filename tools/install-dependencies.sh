@@ -9,6 +9,8 @@ packages=(
   build-essential cmake ninja-build pkg-config git
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev libboost-dev
+  # the local HTTP server the VLM client is tested against
+  libcpp-httplib-dev
   # libraries of the product
   libeigen3-dev libopencv-dev
   cyclonedds-dev cyclonedds-tools

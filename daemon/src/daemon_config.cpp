@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "lsre/daemon/config_error.hpp"
-#include "toml_table_reader.hpp"
+#include "lsre/daemon/toml_table_reader.hpp"
 
 namespace lsre::daemon {
 namespace {

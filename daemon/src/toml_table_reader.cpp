@@ -1,5 +1,5 @@
 // TomlTableReader (see toml_table_reader.hpp).
-#include "toml_table_reader.hpp"
+#include "lsre/daemon/toml_table_reader.hpp"
 
 #include <algorithm>
 #include <cmath>

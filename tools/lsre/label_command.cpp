@@ -17,6 +17,7 @@
 #include "lsre/label/emulated_teacher.hpp"
 #include "lsre/label/key_frames.hpp"
 #include "progress_line.hpp"
+#include "vlm_labelling.hpp"
 
 namespace lsre::tools {
 namespace {
@@ -26,6 +27,8 @@ namespace fs = std::filesystem;
 struct LabelOptions {
   std::string dataset;
   std::string teacher = "sim";
+  std::string config;
+  std::string dbc = LSRE_CONFIG_DIR "/ego.dbc";
   int every = 10;
   label::EmulatedTeacherErrors errors;
 };
@@ -91,34 +94,43 @@ void print_agreement(const std::map<std::string, Agreement>& by_category) {
   row("all", total);
 }
 
-int run_label(const LabelOptions& options) {
-  const std::vector<std::string> clips = clip_folders(options.dataset);
+/// A clip's labels.csv, checked against its meta.json.
+std::vector<dataset::FrameLabel> read_clip_labels(const dataset::ClipMeta& meta) {
+  const std::string labels_path = (fs::path(meta.folder) / "labels.csv").string();
+  std::vector<dataset::FrameLabel> labels = dataset::read_labels_csv(labels_path);
+  if (static_cast<int>(labels.size()) != meta.frames) {
+    throw std::runtime_error(labels_path + ": " + std::to_string(labels.size()) + " frames, meta.json says " +
+                             std::to_string(meta.frames));
+  }
+  return labels;
+}
+
+std::vector<bool> ground_truth(const dataset::ClipMeta& meta, const std::vector<dataset::FrameLabel>& labels) {
+  std::vector<bool> gt_unsafe;
+  for (const dataset::FrameLabel& frame : labels) {
+    if (!frame.gt_unsafe)
+      throw std::runtime_error(meta.folder + "/labels.csv: frame " + std::to_string(frame.frame) +
+                               " has no gt_unsafe (the emulated teacher needs simulated clips)");
+    gt_unsafe.push_back(*frame.gt_unsafe);
+  }
+  return gt_unsafe;
+}
+
+int run_emulated_teacher(const std::vector<std::string>& clips, const LabelOptions& options,
+                         std::map<std::string, Agreement>& by_category) {
   const label::EmulatedTeacher teacher(options.errors);
-  std::map<std::string, Agreement> by_category;
   ProgressLine progress("lsre label", static_cast<double>(clips.size()), "clips");
   long key_frame_total = 0;
   for (std::size_t i = 0; i < clips.size(); ++i) {
     const dataset::ClipMeta meta = dataset::load_clip_meta(clips[i]);
-    const std::string labels_path = (fs::path(clips[i]) / "labels.csv").string();
-    std::vector<dataset::FrameLabel> labels = dataset::read_labels_csv(labels_path);
-    if (static_cast<int>(labels.size()) != meta.frames) {
-      throw std::runtime_error(labels_path + ": " + std::to_string(labels.size()) + " frames, meta.json says " +
-                               std::to_string(meta.frames));
-    }
-    std::vector<bool> gt_unsafe;
-    for (const dataset::FrameLabel& frame : labels) {
-      if (!frame.gt_unsafe)
-        throw std::runtime_error(labels_path + ": frame " + std::to_string(frame.frame) +
-                                 " has no gt_unsafe (the emulated teacher needs simulated clips)");
-      gt_unsafe.push_back(*frame.gt_unsafe);
-    }
+    std::vector<dataset::FrameLabel> labels = read_clip_labels(meta);
     const std::vector<int> keys = label::key_frames(meta.frames, options.every);
     std::vector<std::optional<label::KeyFrameVerdict>> verdicts;
-    for (const label::TeacherJudgement& judgement : teacher.judge_clip(meta, gt_unsafe, keys)) {
+    for (const label::TeacherJudgement& judgement : teacher.judge_clip(meta, ground_truth(meta, labels), keys)) {
       verdicts.push_back(label::KeyFrameVerdict{judgement.unsafe, judgement.confidence});
     }
     label::apply_key_frame_verdicts(labels, verdicts, options.every);
-    dataset::write_labels_csv(labels_path, labels);
+    dataset::write_labels_csv((fs::path(meta.folder) / "labels.csv").string(), labels);
     count(by_category[meta.category + "/" + meta.variant], labels);
     key_frame_total += static_cast<long>(keys.size());
     progress.update(static_cast<double>(i + 1), fs::path(clips[i]).filename().string());
@@ -131,8 +143,27 @@ int run_label(const LabelOptions& options) {
     file.close();
     if (!file) throw std::runtime_error(options.dataset + "/teacher.json: write failed");
   }
-  print_agreement(by_category);
   return 0;
+}
+
+int run_label(const LabelOptions& options) {
+  const std::vector<std::string> clips = clip_folders(options.dataset);
+  std::map<std::string, Agreement> by_category;
+  int status = 0;
+  if (options.teacher == "sim") {
+    status = run_emulated_teacher(clips, options, by_category);
+  } else {
+    const auto labelled = [&](const dataset::ClipMeta& meta, const std::vector<dataset::FrameLabel>& labels) {
+      count(by_category[meta.category + "/" + meta.variant], labels);
+    };
+    status = run_vlm_labelling(clips, {options.dataset, options.config, options.dbc, options.every}, read_clip_labels,
+                               labelled);
+  }
+  // Recorded drives have no ground truth: the agreement table is for simulated ones.
+  long frames_with_truth = 0;
+  for (const auto& [category, agreement] : by_category) frames_with_truth += agreement.frames;
+  if (frames_with_truth > 0) print_agreement(by_category);
+  return status;
 }
 
 }  // namespace
@@ -140,15 +171,32 @@ int run_label(const LabelOptions& options) {
 void add_label_command(CLI::App& app, int& exit_code) {
   auto options = std::make_shared<LabelOptions>();
   CLI::App* command = app.add_subcommand("label", "Teacher labels on key frames into each clip's labels.csv");
-  command->add_option("--dataset", options->dataset, "A dataset (splits.json), a folder of clips, or one clip")
+  command->add_option("dataset,--dataset", options->dataset, "A dataset (splits.json), a folder of clips, or one clip")
       ->required();
-  command->add_option("--teacher", options->teacher, "sim: the emulated teacher for simulated clips")
-      ->check(CLI::IsMember({"sim"}))
+  command
+      ->add_option("--teacher", options->teacher,
+                   "sim: the emulated teacher for simulated clips; vlm: the endpoint of --config")
+      ->check(CLI::IsMember({"sim", "vlm"}))
+      ->capture_default_str();
+  command->add_option("--config", options->config, "A TOML file with a [vlm] section (implies --teacher vlm)")
+      ->check(CLI::ExistingFile);
+  command->add_option("--dbc", options->dbc, "The ego-state DBC of the clips' can.log (for the VLM's s_t and Δs)")
       ->capture_default_str();
   command->add_option("--every", options->every, "Key-frame stride")->check(CLI::Range(1, 1000))->capture_default_str();
   command->add_option("--teacher-seed", options->errors.seed, "Seed of the emulated teacher's errors")
       ->capture_default_str();
-  command->callback([options, &exit_code] {
+  command->callback([options, &exit_code, command] {
+    if (!options->config.empty() && command->count("--teacher") == 0) options->teacher = "vlm";
+    if (options->teacher == "vlm" && options->config.empty()) {
+      std::fprintf(stderr, "lsre label: --teacher vlm needs --config (a TOML file with a [vlm] section)\n");
+      exit_code = 2;
+      return;
+    }
+    if (options->teacher == "sim" && !options->config.empty()) {
+      std::fprintf(stderr, "lsre label: --config is for --teacher vlm\n");
+      exit_code = 2;
+      return;
+    }
     try {
       exit_code = run_label(*options);
     } catch (const std::exception& error) {

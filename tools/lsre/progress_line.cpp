@@ -21,6 +21,8 @@ void ProgressLine::update(double done, const std::string& detail) { draw(done, d
 
 void ProgressLine::finish(const std::string& detail) { draw(total_, detail, true); }
 
+void ProgressLine::finish_at(double done, const std::string& detail) { draw(done, detail, true); }
+
 void ProgressLine::draw(double done, const std::string& detail, bool final) {
   const auto now = std::chrono::steady_clock::now();
   if (!interactive_ && !final && now - last_plain_line_ < std::chrono::seconds(5)) return;

@@ -17,6 +17,8 @@ class ProgressLine {
   void update(double done, const std::string& detail);
   /// Draws the final state and ends the line.
   void finish(const std::string& detail);
+  /// The same for a run that ended after `done` (stopped early).
+  void finish_at(double done, const std::string& detail);
 
  private:
   void draw(double done, const std::string& detail, bool final);

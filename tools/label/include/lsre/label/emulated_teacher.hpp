@@ -18,15 +18,9 @@
 #include <vector>
 
 #include "lsre/dataset/clip.hpp"
+#include "lsre/label/teacher_judgement.hpp"
 
 namespace lsre::label {
-
-struct TeacherJudgement {
-  bool unsafe = false;
-  float confidence = 0.0F;  ///< 0..1
-  std::string rule;         ///< the rule judged broken; empty when safe
-  std::string reason;       ///< one sentence
-};
 
 struct EmulatedTeacherErrors {
   double miss_near_rate = 0.02;  ///< miss rate of a hazard at or nearer than miss_near_m

@@ -1,7 +1,8 @@
-// TomlTableReader: reads one TOML table of lsred's config strictly: each
-// value is fetched with its type and range, every key that was never asked
-// for is an error (a typo must not be silently ignored), and every error
-// names the file, line, column and the key's full path. Private to daemon/.
+// TomlTableReader: reads one TOML table of a config strictly (lsred.toml,
+// and the [vlm] section `lsre label` reads): each value is fetched with its
+// type and range, every key that was never asked for is an error (a typo must
+// not be silently ignored), and every error names the file, line, column and
+// the key's full path.
 #pragma once
 
 #include <toml++/toml.h>

@@ -1,0 +1,62 @@
+// The answer cache (see answer_cache.hpp).
+#include "lsre/label/answer_cache.hpp"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "lsre/daemon/sha256.hpp"
+
+namespace lsre::label {
+namespace {
+
+namespace fs = std::filesystem;
+
+}  // namespace
+
+AnswerCache::AnswerCache(std::string folder) : folder_(std::move(folder)) {
+  std::error_code error;
+  fs::create_directories(folder_, error);
+  if (error) throw std::runtime_error(folder_ + ": cannot create the answer cache: " + error.message());
+}
+
+std::string AnswerCache::key_of(const std::string& request_body) {
+  return daemon::sha256_hex(
+      {reinterpret_cast<const std::uint8_t*>(request_body.data()), request_body.size()});
+}
+
+std::string AnswerCache::path_of(const std::string& key) const {
+  // Two-character folders keep any one folder small on a fleet's worth of key frames.
+  return (fs::path(folder_) / key.substr(0, 2) / (key + ".json")).string();
+}
+
+std::optional<std::string> AnswerCache::find(const std::string& key) const {
+  std::ifstream file(path_of(key), std::ios::binary);
+  if (!file) return std::nullopt;
+  std::stringstream body;
+  body << file.rdbuf();
+  return body.str();
+}
+
+void AnswerCache::store(const std::string& key, const std::string& response_body) const {
+  static std::atomic<unsigned> counter{0};
+  const std::string path = path_of(key);
+  fs::create_directories(fs::path(path).parent_path());
+  const std::string temporary = path + ".partial." + std::to_string(::getpid()) + "." + std::to_string(counter++);
+  {
+    std::ofstream file(temporary, std::ios::binary | std::ios::trunc);
+    file << response_body;
+    file.close();
+    if (!file) {
+      fs::remove(temporary);
+      throw std::runtime_error(temporary + ": cannot write the cached answer");
+    }
+  }
+  fs::rename(temporary, path);
+}
+
+}  // namespace lsre::label

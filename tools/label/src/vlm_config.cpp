@@ -1,0 +1,85 @@
+// Loading the [vlm] section (see vlm_config.hpp).
+#include "lsre/label/vlm_config.hpp"
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "lsre/daemon/config_error.hpp"
+#include "lsre/daemon/toml_table_reader.hpp"
+
+namespace lsre::label {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string resolved(const std::string& path, const std::string& base_folder) {
+  if (path.empty() || fs::path(path).is_absolute()) return path;
+  return (fs::path(base_folder) / path).lexically_normal().string();
+}
+
+void check_url(daemon::TomlTableReader& vlm, const std::string& url) {
+  if (url.rfind("http://", 0) != 0 && url.rfind("https://", 0) != 0) {
+    throw daemon::ConfigError(vlm.where("base_url") + ": expected an http:// or https:// URL, got \"" + url + "\"");
+  }
+}
+
+}  // namespace
+
+VlmConfig parse_vlm_config(const std::string& text, const std::string& file, const std::string& base_folder) {
+  toml::table root;
+  try {
+    root = toml::parse(text, file);
+  } catch (const toml::parse_error& error) {
+    const auto& begin = error.source().begin;
+    throw daemon::ConfigError(file + ":" + std::to_string(begin.line) + ":" + std::to_string(begin.column) + ": " +
+                              std::string(error.description()));
+  }
+  daemon::TomlTableReader top(root, "", file);
+  if (!top.has("vlm")) throw daemon::ConfigError(file + ": no [vlm] section");
+  daemon::TomlTableReader vlm = top.table("vlm");
+  VlmConfig config;
+  config.base_url = vlm.required_string("base_url");
+  check_url(vlm, config.base_url);
+  while (!config.base_url.empty() && config.base_url.back() == '/') config.base_url.pop_back();
+  config.model = vlm.required_string("model");
+  config.api_key_env = vlm.string("api_key_env", "");
+  config.prompt_path = resolved(vlm.required_string("prompt"), base_folder);
+  config.cache_dir = resolved(vlm.string("cache", ""), base_folder);
+  config.image_size = static_cast<int>(vlm.integer("image_size", 32, 4096, config.image_size));
+  config.jpeg_quality = static_cast<int>(vlm.integer("jpeg_quality", 10, 100, config.jpeg_quality));
+  config.temperature = vlm.number("temperature", 0.0, 2.0, config.temperature);
+  config.max_tokens = static_cast<int>(vlm.integer("max_tokens", 16, 32768, config.max_tokens));
+  config.connect_timeout_s = vlm.number("connect_timeout_s", 0.01, 600.0, config.connect_timeout_s);
+  config.request_timeout_s = vlm.number("request_timeout_s", 0.01, 3600.0, config.request_timeout_s);
+  config.max_in_flight = static_cast<int>(vlm.integer("max_in_flight", 1, 256, config.max_in_flight));
+  config.max_attempts = static_cast<int>(vlm.integer("max_attempts", 1, 100, config.max_attempts));
+  config.backoff_initial_s = vlm.number("backoff_initial_s", 0.0, 600.0, config.backoff_initial_s);
+  config.backoff_max_s = vlm.number("backoff_max_s", config.backoff_initial_s, 3600.0, config.backoff_max_s);
+  vlm.finish();
+  top.finish();
+  return config;
+}
+
+VlmConfig load_vlm_config(const std::string& path) {
+  std::ifstream file(path);
+  if (!file) throw daemon::ConfigError(path + ": cannot read the file");
+  std::stringstream text;
+  text << file.rdbuf();
+  return parse_vlm_config(text.str(), path, fs::path(path).parent_path().string());
+}
+
+std::string api_key_from_environment(const VlmConfig& config) {
+  if (config.api_key_env.empty()) return {};
+  const char* key = std::getenv(config.api_key_env.c_str());
+  if (key == nullptr || *key == '\0') {
+    throw std::runtime_error("the environment variable " + config.api_key_env +
+                             " (vlm.api_key_env) is not set; export the API key there, or set api_key_env = \"\" "
+                             "for a server without one");
+  }
+  return key;
+}
+
+}  // namespace lsre::label

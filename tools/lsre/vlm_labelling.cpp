@@ -1,0 +1,213 @@
+// `lsre label` with a VLM (see vlm_labelling.hpp).
+#include "vlm_labelling.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "lsre/daemon/sha256.hpp"
+#include "lsre/label/key_frames.hpp"
+#include "lsre/label/vlm_teacher.hpp"
+#include "progress_line.hpp"
+
+namespace lsre::tools {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Set by SIGINT and SIGTERM; clients poll it during transfers and waits.
+std::atomic<bool> g_stop_requested{false};
+static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler stores into it");
+
+void request_stop(int) { g_stop_requested.store(true, std::memory_order_relaxed); }
+
+/// Installs the handlers for the run and restores the previous ones after it.
+class StopOnSignal {
+ public:
+  StopOnSignal() {
+    g_stop_requested.store(false);
+    previous_interrupt_ = std::signal(SIGINT, request_stop);
+    previous_terminate_ = std::signal(SIGTERM, request_stop);
+  }
+  ~StopOnSignal() {
+    std::signal(SIGINT, previous_interrupt_);
+    std::signal(SIGTERM, previous_terminate_);
+  }
+  StopOnSignal(const StopOnSignal&) = delete;
+  StopOnSignal& operator=(const StopOnSignal&) = delete;
+
+ private:
+  void (*previous_interrupt_)(int);
+  void (*previous_terminate_)(int);
+};
+
+/// What the worker threads share; every member but the atomics under `mutex`.
+struct SharedRun {
+  std::mutex mutex;
+  label::VlmRunStats stats;
+  std::vector<label::KeyFrameFailure> failures;
+  std::exception_ptr error;
+  std::atomic<std::size_t> next_clip{0};
+  std::atomic<long> clips_done{0};
+  std::atomic<long> key_frames_done{0};
+};
+
+void label_clips(const std::vector<std::string>& clips, const VlmLabelling& run, const label::VlmTeacher& teacher,
+                 const std::string& api_key, const ReadClipLabels& read_labels, const ClipLabelled& labelled,
+                 SharedRun& shared) {
+  try {
+    label::ChatCompletionsClient client(teacher.config(), api_key, g_stop_requested);
+    for (std::size_t i = shared.next_clip++; i < clips.size() && !g_stop_requested; i = shared.next_clip++) {
+      const dataset::ClipMeta meta = dataset::load_clip_meta(clips[i]);
+      std::vector<dataset::FrameLabel> labels = read_labels(meta);
+      const std::vector<dataset::EgoSample> ego = dataset::read_clip_ego(meta, run.dbc_path);
+      const std::vector<int> keys = label::key_frames(meta.frames, run.every);
+      label::VlmRunStats stats;
+      label::ClipJudgements judged = teacher.judge_clip(client, meta, ego, keys, stats, &shared.key_frames_done);
+      if (!judged.stopped) {
+        std::vector<std::optional<label::KeyFrameVerdict>> verdicts;
+        for (const auto& judgement : judged.judgements) {
+          verdicts.push_back(judgement ? std::optional(label::KeyFrameVerdict{judgement->unsafe, judgement->confidence})
+                                       : std::nullopt);
+        }
+        label::apply_key_frame_verdicts(labels, verdicts, run.every);
+        dataset::write_labels_csv((fs::path(meta.folder) / "labels.csv").string(), labels);
+      }
+      const std::lock_guard lock(shared.mutex);
+      shared.stats.add(stats);
+      shared.failures.insert(shared.failures.end(), judged.failures.begin(), judged.failures.end());
+      if (judged.stopped) break;
+      labelled(meta, labels);
+      ++shared.clips_done;
+    }
+  } catch (...) {
+    const std::lock_guard lock(shared.mutex);
+    if (!shared.error) shared.error = std::current_exception();
+    g_stop_requested = true;
+  }
+}
+
+double percentile(std::vector<double> values, double share) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  const auto index = static_cast<std::size_t>(share * static_cast<double>(values.size() - 1) + 0.5);
+  return values[std::min(index, values.size() - 1)];
+}
+
+std::string seconds(const std::vector<double>& latencies, double share) {
+  if (latencies.empty()) return "—";
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.2f s", percentile(latencies, share));
+  return text;
+}
+
+void print_summary(const label::VlmRunStats& stats) {
+  std::printf(
+      "| key frames | cache hits | new answers | HTTP requests | retries | reminders | failures | prompt tokens | "
+      "completion tokens | latency median | latency p95 |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+  const auto& latencies = stats.http.latencies_s;
+  std::printf("| %ld | %ld | %ld | %ld | %ld | %ld | %ld | %ld | %ld | %s | %s |\n", stats.key_frames,
+              stats.cache_hits, stats.answered, stats.http.http_requests, stats.http.http_retries, stats.reminders,
+              stats.failures, stats.tokens.prompt, stats.tokens.completion,
+              seconds(latencies, 0.5).c_str(), seconds(latencies, 0.95).c_str());
+}
+
+void print_failures(const std::vector<label::KeyFrameFailure>& failures) {
+  if (failures.empty()) return;
+  constexpr std::size_t kShown = 20;
+  for (std::size_t i = 0; i < std::min(kShown, failures.size()); ++i) {
+    std::fprintf(stderr, "lsre label: %s frame %d: not labelled: %s\n", failures[i].clip.c_str(), failures[i].frame,
+                 failures[i].problem.c_str());
+  }
+  if (failures.size() > kShown) std::fprintf(stderr, "lsre label: ... and %zu more\n", failures.size() - kShown);
+  std::fprintf(stderr,
+               "lsre label: %zu key frames could not be labelled; their frames are left empty in labels.csv. The same "
+               "command asks for them again.\n",
+               failures.size());
+}
+
+void write_teacher_json(const VlmLabelling& run, const label::VlmConfig& config) {
+  if (fs::exists(fs::path(run.dataset) / "meta.json")) return;
+  const nlohmann::json teacher = {{"teacher", "vlm"},
+                                  {"every", run.every},
+                                  {"base_url", config.base_url},
+                                  {"model", config.model},
+                                  {"prompt", config.prompt_path},
+                                  {"prompt_sha256", daemon::sha256_of_file(config.prompt_path)},
+                                  {"image_size", config.image_size},
+                                  {"jpeg_quality", config.jpeg_quality},
+                                  {"temperature", config.temperature},
+                                  {"max_tokens", config.max_tokens}};
+  const fs::path path = fs::path(run.dataset) / "teacher.json";
+  std::ofstream file(path);
+  file << teacher.dump(2) << "\n";
+  file.close();
+  if (!file) throw std::runtime_error(path.string() + ": write failed");
+}
+
+long count_key_frames(const std::vector<std::string>& clips, int every) {
+  long total = 0;
+  for (const std::string& clip : clips) {
+    total += static_cast<long>(label::key_frames(dataset::load_clip_meta(clip).frames, every).size());
+  }
+  return total;
+}
+
+}  // namespace
+
+int run_vlm_labelling(const std::vector<std::string>& clips, const VlmLabelling& run, const ReadClipLabels& read_labels,
+                      const ClipLabelled& labelled) {
+  label::VlmConfig config = label::load_vlm_config(run.config_path);
+  if (config.cache_dir.empty()) config.cache_dir = (fs::path(run.dataset) / ".lsre-vlm-cache").string();
+  const std::string api_key = label::api_key_from_environment(config);
+  const label::VlmTeacher teacher(config, label::load_prompt_template(config.prompt_path),
+                                  label::AnswerCache(config.cache_dir));
+  const long total_key_frames = count_key_frames(clips, run.every);
+  std::printf("lsre label: %zu clips, %ld key frames, %s at %s/chat/completions, %d in flight, cache %s\n",
+              clips.size(), total_key_frames, config.model.c_str(), config.base_url.c_str(), config.max_in_flight,
+              config.cache_dir.c_str());
+  std::fflush(stdout);
+
+  const StopOnSignal stop_on_signal;
+  SharedRun shared;
+  std::vector<std::thread> workers;
+  const auto threads = std::min<std::size_t>(static_cast<std::size_t>(config.max_in_flight), clips.size());
+  for (std::size_t i = 0; i < threads; ++i) {
+    workers.emplace_back(
+        [&] { label_clips(clips, run, teacher, api_key, read_labels, labelled, shared); });
+  }
+  ProgressLine progress("lsre label", static_cast<double>(total_key_frames), "key frames");
+  while (shared.clips_done < static_cast<long>(clips.size()) && !g_stop_requested) {
+    progress.update(static_cast<double>(shared.key_frames_done),
+                    std::to_string(shared.clips_done) + "/" + std::to_string(clips.size()) + " clips");
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  for (std::thread& worker : workers) worker.join();
+  const bool stopped = shared.clips_done < static_cast<long>(clips.size());
+  progress.finish_at(static_cast<double>(shared.key_frames_done),
+                     std::to_string(shared.clips_done) + "/" + std::to_string(clips.size()) + " clips" +
+                         (stopped ? ", stopped" : ""));
+  if (shared.error) std::rethrow_exception(shared.error);
+  print_summary(shared.stats);
+  print_failures(shared.failures);
+  if (stopped) {
+    std::fprintf(stderr,
+                 "lsre label: stopped after %ld of %zu clips; the answers received are cached, and the same command "
+                 "resumes\n",
+                 shared.clips_done.load(), clips.size());
+    return 130;
+  }
+  write_teacher_json(run, config);
+  return 0;
+}
+
+}  // namespace lsre::tools
