@@ -28,6 +28,7 @@ max_in_flight = 2
 backoff_initial_s = 0.01
 TOML
 export LSRE_E2E_VLM_KEY=sk-e2e-secret
+export no_proxy=127.0.0.1  # a proxy set for the machine must not carry test traffic
 
 "$lsre" label --config vlm.toml clips > first.txt 2> first.err || fail "first run: $(cat first.err)"
 # 3 clips x key frames 0, 10, 20: nine new answers.

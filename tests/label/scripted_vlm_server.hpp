@@ -24,12 +24,12 @@ namespace lsre::test {
 
 struct ScriptedReply {
   int status = 200;
-  std::string content;                 ///< the assistant's message content (status 200)
+  std::string content;  ///< the assistant's message content (status 200)
   std::string finish_reason = "stop";
-  std::string refusal;                 ///< non-empty: message.refusal
-  std::string raw_body;                ///< non-empty: sent as is instead of a completion
-  std::string retry_after;             ///< the Retry-After header, when set
-  double delay_s = 0.0;                ///< wait before answering (a stall when past the client's timeout)
+  std::string refusal;      ///< non-empty: message.refusal
+  std::string raw_body;     ///< non-empty: sent as is instead of a completion
+  std::string retry_after;  ///< the Retry-After header, when set
+  double delay_s = 0.0;     ///< wait before answering (a stall when past the client's timeout)
 
   static ScriptedReply answer(bool unsafe, double confidence, const std::string& rule) {
     ScriptedReply reply;

@@ -7,10 +7,14 @@
 // the [vlm] config, the prompt template and the retry policy on their own.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <atomic>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include "lsre/daemon/config_error.hpp"
 #include "lsre/dataset/clip.hpp"
@@ -61,6 +65,7 @@ const std::string& clip_folder() {
 class VlmClient : public ::testing::Test {
  protected:
   void SetUp() override {
+    ::setenv("no_proxy", "127.0.0.1", 1);  // a proxy set for the machine must not carry test traffic
     cache_dir_ = fs::temp_directory_path() / ("lsre-vlm-cache-" + std::to_string(::getpid()) + "-" +
                                               ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(cache_dir_);
@@ -117,8 +122,7 @@ TEST_F(VlmClient, ValidAnswersLabelEveryKeyFrameAndEachRequestCarriesTheFacts) {
   EXPECT_EQ(requests[0].authorization, std::string("Bearer ") + kKey);
   EXPECT_NE(requests[0].text.find("Previous judgement: none"), std::string::npos) << requests[0].text;
   EXPECT_NE(requests[0].text.find("The images are, in order: front, left, right, rear"), std::string::npos);
-  EXPECT_NE(requests[1].text.find("Previous judgement: safe (confidence 0.80)"), std::string::npos)
-      << requests[1].text;
+  EXPECT_NE(requests[1].text.find("Previous judgement: safe (confidence 0.80)"), std::string::npos) << requests[1].text;
   EXPECT_NE(requests[2].text.find("Previous judgement: unsafe, rule school_bus (confidence 0.90)"), std::string::npos)
       << requests[2].text;
   // Δs between key frames 0 and 10, as the clip's can.log decodes.
@@ -143,15 +147,16 @@ TEST_F(VlmClient, AnUnusableAnswerIsAskedAgainOnceWithAReminderThenRecordedAsAFa
        ScriptedReply::with_content(R"({"unsafe": true, "confidence": 0.9, "rule": "bus", "reason": "r"})")},
       {"but \"rule\" is none",
        ScriptedReply::with_content(R"({"unsafe": true, "confidence": 0.9, "rule": "none", "reason": "r"})")},
-      {"unexpected key",
-       ScriptedReply::with_content(
-           R"({"unsafe": false, "confidence": 0.9, "rule": "none", "reason": "r", "extra": 1})")},
-      {"refused", [] {
+      {"unexpected key", ScriptedReply::with_content(
+                             R"({"unsafe": false, "confidence": 0.9, "rule": "none", "reason": "r", "extra": 1})")},
+      {"refused",
+       [] {
          ScriptedReply reply;
          reply.refusal = "I cannot help with that.";
          return reply;
        }()},
-      {"truncated", [] {
+      {"truncated",
+       [] {
          ScriptedReply reply = ScriptedReply::with_content(R"({"unsafe": true, "confid)");
          reply.finish_reason = "length";
          return reply;
@@ -195,7 +200,7 @@ TEST_F(VlmClient, RateLimitWaitsForRetryAfterBeforeTheNextAttempt) {
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_GE(elapsed, 0.95) << "Retry-After: 1 was not honoured (back-off alone is 10 ms)";
   EXPECT_EQ(server_.requests().size(), 4U);
-  EXPECT_EQ(stats_.http.http_retries, 1);
+  EXPECT_EQ(stats_.http.retries, 1);
   EXPECT_TRUE(judged.failures.empty());
 }
 
@@ -210,18 +215,40 @@ TEST_F(VlmClient, ServerErrorsAreRetriedThenTheKeyFrameFails) {
   EXPECT_NE(judged.failures[0].problem.find("HTTP 500"), std::string::npos) << judged.failures[0].problem;
   EXPECT_NE(judged.failures[0].problem.find("(3 attempts)"), std::string::npos) << judged.failures[0].problem;
   EXPECT_EQ(server_.requests().size(), 7U);
-  EXPECT_EQ(stats_.http.http_retries, 4);
+  EXPECT_EQ(stats_.http.retries, 4);
 }
 
 TEST_F(VlmClient, AStallPastTheTimeoutIsRetriedAndThenAFailure) {
-  config_.request_timeout_s = 0.2;
+  config_.request_timeout_s = 1.0;
   config_.max_attempts = 2;
-  server_.script({ScriptedReply::stall(0.6), ScriptedReply::stall(0.6)});
+  server_.script({ScriptedReply::stall(3.0), ScriptedReply::stall(3.0)});
   const auto judged = judge();
   EXPECT_FALSE(judged.judgements[0].has_value());
   ASSERT_EQ(judged.failures.size(), 1U);
-  EXPECT_NE(judged.failures[0].problem.find("Timeout"), std::string::npos) << judged.failures[0].problem;
+  EXPECT_NE(judged.failures[0].problem.find("timed out"), std::string::npos) << judged.failures[0].problem;
   EXPECT_TRUE(judged.judgements[1].has_value());
+}
+
+TEST_F(VlmClient, AnEmptyRetryAfterFallsBackToTheBackOff) {
+  server_.script({ScriptedReply::http(429, " ")});
+  const auto judged = judge();
+  EXPECT_TRUE(judged.failures.empty());
+  EXPECT_EQ(stats_.http.retries, 1);
+}
+
+TEST_F(VlmClient, ManyKeyFramesFailingInARowStopTheRun) {
+  keys_ = lsre::label::key_frames(meta_.frames, 1);  // 30 key frames
+  config_.max_attempts = 1;
+  server_.script({}, ScriptedReply::http(400));
+  try {
+    (void)judge();
+    FAIL() << "an endpoint that answers nothing usable must stop the run";
+  } catch (const std::runtime_error& error) {
+    EXPECT_NE(std::string(error.what()).find("20 key frames in a row could not be labelled"), std::string::npos)
+        << error.what();
+    EXPECT_NE(std::string(error.what()).find("HTTP 400"), std::string::npos) << error.what();
+  }
+  EXPECT_EQ(server_.requests().size(), 20U);
 }
 
 TEST_F(VlmClient, AnEndpointThatRefusesEveryRequestStopsTheRun) {
@@ -276,7 +303,7 @@ TEST_F(VlmClient, TheCacheAnswersARerunAndAChangedPromptAsksAgain) {
 }
 
 TEST_F(VlmClient, AStopAbortsTheRequestInFlightAndLeavesTheClipUndone) {
-  server_.script({ScriptedReply::stall(1.5)});
+  server_.script({ScriptedReply::stall(3.0)});
   std::thread stopper([this] {
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
     stop_ = true;
@@ -284,7 +311,8 @@ TEST_F(VlmClient, AStopAbortsTheRequestInFlightAndLeavesTheClipUndone) {
   const auto start = std::chrono::steady_clock::now();
   const auto judged = judge();
   stopper.join();
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 1.2);
+  // libcurl looks at the stop flag about once a second while a transfer is idle.
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 2.5);
   EXPECT_TRUE(judged.stopped);
   EXPECT_TRUE(judged.failures.empty()) << "a stop is not a failure";
   EXPECT_EQ(stats_.key_frames, 0);
@@ -363,17 +391,21 @@ TEST(VlmConfig, ReadsTheSectionAndNamesWhatIsWrong) {
   EXPECT_NE(refused("[vlm]\nbase_url = \"ftp://h\"\nmodel = \"m\"\nprompt = \"p\"\n").find("http:// or https://"),
             std::string::npos);
   EXPECT_NE(refused("model = 1\n").find("no [vlm] section"), std::string::npos);
+  EXPECT_NE(refused("[vlm]\nbase_url = \"https://me:pw@h/v1\"\nmodel = \"m\"\nprompt = \"p\"\n").find("no user"),
+            std::string::npos);
+  ::setenv("LSRE_TEST_BAD_KEY", "sk-1\r\nX-Injected: 1", 1);
+  lsre::label::VlmConfig injected = config;
+  injected.api_key_env = "LSRE_TEST_BAD_KEY";
+  EXPECT_THROW((void)lsre::label::api_key_from_environment(injected), std::runtime_error);
 }
 
 TEST(PromptTemplate, TheShippedPromptLoadsAndBrokenOnesAreNamed) {
   const auto prompt = lsre::label::load_prompt_template(LSRE_CONFIG_DIR "/prompts/semantic_risk.md");
   EXPECT_NE(prompt.system.find("school_bus"), std::string::npos);
   EXPECT_EQ(prompt.system.find("{{"), std::string::npos);
-  const std::string rendered = lsre::label::render_frame_message(prompt, {{"time_s", "1.0"},
-                                                                          {"views", "front"},
-                                                                          {"ego_state", "E"},
-                                                                          {"ego_motion", "M"},
-                                                                          {"previous_judgement", "P"}});
+  const std::string rendered = lsre::label::render_frame_message(
+      prompt,
+      {{"time_s", "1.0"}, {"views", "front"}, {"ego_state", "E"}, {"ego_motion", "M"}, {"previous_judgement", "P"}});
   EXPECT_EQ(rendered.find("{{"), std::string::npos);
   EXPECT_NE(rendered.find("Previous judgement: P."), std::string::npos);
   const auto refused = [](const std::string& text) {
@@ -405,6 +437,8 @@ TEST(RetryPolicy, BacksOffExponentiallyWithJitterAndHonoursRetryAfter) {
   const std::time_t now = 784111777;  // Sun, 06 Nov 1994 08:49:37 GMT
   EXPECT_EQ(lsre::label::parse_retry_after("Sun, 06 Nov 1994 08:50:07 GMT", now), 30.0);
   EXPECT_EQ(lsre::label::parse_retry_after("soon", now), std::nullopt);
+  EXPECT_EQ(lsre::label::parse_retry_after(" \r\n", now), std::nullopt);
+  EXPECT_FALSE(lsre::label::is_transient_status(501));
   EXPECT_TRUE(lsre::label::is_transient_status(429));
   EXPECT_TRUE(lsre::label::is_transient_status(503));
   EXPECT_FALSE(lsre::label::is_transient_status(400));

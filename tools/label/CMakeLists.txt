@@ -19,5 +19,5 @@ add_library(lsre_label
 add_library(lsre::label ALIAS lsre_label)
 target_include_directories(lsre_label PUBLIC include)
 target_include_directories(lsre_label SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(lsre_label PUBLIC lsre::dataset nlohmann_json::nlohmann_json CURL::libcurl
-  PRIVATE lsre::sim lsre::daemon_core opencv_core opencv_imgproc opencv_imgcodecs lsre::project_flags)
+target_link_libraries(lsre_label PUBLIC lsre::dataset lsre::sim nlohmann_json::nlohmann_json CURL::libcurl
+  PRIVATE lsre::daemon_core opencv_core opencv_imgproc opencv_imgcodecs lsre::project_flags)

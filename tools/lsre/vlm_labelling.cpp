@@ -25,15 +25,21 @@ namespace fs = std::filesystem;
 
 // Set by SIGINT and SIGTERM; clients poll it during transfers and waits.
 std::atomic<bool> g_stop_requested{false};
-static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler stores into it");
+std::atomic<int> g_stop_signal{0};
+static_assert(std::atomic<bool>::is_always_lock_free && std::atomic<int>::is_always_lock_free,
+              "the signal handler stores into them");
 
-void request_stop(int) { g_stop_requested.store(true, std::memory_order_relaxed); }
+void request_stop(int signal) {
+  g_stop_signal.store(signal, std::memory_order_relaxed);
+  g_stop_requested.store(true, std::memory_order_relaxed);
+}
 
 /// Installs the handlers for the run and restores the previous ones after it.
 class StopOnSignal {
  public:
   StopOnSignal() {
     g_stop_requested.store(false);
+    g_stop_signal.store(0);
     previous_interrupt_ = std::signal(SIGINT, request_stop);
     previous_terminate_ = std::signal(SIGTERM, request_stop);
   }
@@ -60,39 +66,50 @@ struct SharedRun {
   std::atomic<long> key_frames_done{0};
 };
 
-void label_clips(const std::vector<std::string>& clips, const VlmLabelling& run, const label::VlmTeacher& teacher,
-                 const std::string& api_key, const ReadClipLabels& read_labels, const ClipLabelled& labelled,
-                 SharedRun& shared) {
+/// One clip: its key frames judged in order, then its labels.csv written.
+label::ClipJudgements label_one_clip(const std::string& folder, const VlmLabellingOptions& run,
+                                     const label::VlmTeacher& teacher, label::ChatCompletionsClient& client,
+                                     const ReadClipLabels& read_labels, const ClipLabelled& labelled, SharedRun& shared,
+                                     label::VlmRunStats& stats) {
+  const dataset::ClipMeta meta = dataset::load_clip_meta(folder);
+  std::vector<dataset::FrameLabel> labels = read_labels(meta);
+  const std::vector<dataset::EgoSample> ego = dataset::read_clip_ego(meta, run.dbc_path);
+  const std::vector<int> keys = label::key_frames(meta.frames, run.every);
+  label::ClipJudgements judged = teacher.judge_clip(client, meta, ego, keys, stats, &shared.key_frames_done);
+  if (judged.stopped) return judged;
+  std::vector<std::optional<label::KeyFrameVerdict>> verdicts;
+  for (const auto& judgement : judged.judgements) {
+    verdicts.push_back(judgement ? std::optional(label::KeyFrameVerdict{judgement->unsafe, judgement->confidence})
+                                 : std::nullopt);
+  }
+  label::apply_key_frame_verdicts(labels, verdicts, run.every);
+  dataset::write_labels_csv((fs::path(meta.folder) / "labels.csv").string(), labels);
+  const std::lock_guard lock(shared.mutex);
+  labelled(meta, labels);
+  ++shared.clips_done;
+  return judged;
+}
+
+/// A worker: clips one after another until none is left or the run stops.
+void label_clips(const std::vector<std::string>& clips, const VlmLabellingOptions& run,
+                 const label::VlmTeacher& teacher, const std::string& api_key, const ReadClipLabels& read_labels,
+                 const ClipLabelled& labelled, SharedRun& shared) {
+  label::VlmRunStats stats;
   try {
     label::ChatCompletionsClient client(teacher.config(), api_key, g_stop_requested);
     for (std::size_t i = shared.next_clip++; i < clips.size() && !g_stop_requested; i = shared.next_clip++) {
-      const dataset::ClipMeta meta = dataset::load_clip_meta(clips[i]);
-      std::vector<dataset::FrameLabel> labels = read_labels(meta);
-      const std::vector<dataset::EgoSample> ego = dataset::read_clip_ego(meta, run.dbc_path);
-      const std::vector<int> keys = label::key_frames(meta.frames, run.every);
-      label::VlmRunStats stats;
-      label::ClipJudgements judged = teacher.judge_clip(client, meta, ego, keys, stats, &shared.key_frames_done);
-      if (!judged.stopped) {
-        std::vector<std::optional<label::KeyFrameVerdict>> verdicts;
-        for (const auto& judgement : judged.judgements) {
-          verdicts.push_back(judgement ? std::optional(label::KeyFrameVerdict{judgement->unsafe, judgement->confidence})
-                                       : std::nullopt);
-        }
-        label::apply_key_frame_verdicts(labels, verdicts, run.every);
-        dataset::write_labels_csv((fs::path(meta.folder) / "labels.csv").string(), labels);
-      }
+      const label::ClipJudgements judged =
+          label_one_clip(clips[i], run, teacher, client, read_labels, labelled, shared, stats);
       const std::lock_guard lock(shared.mutex);
-      shared.stats.add(stats);
       shared.failures.insert(shared.failures.end(), judged.failures.begin(), judged.failures.end());
-      if (judged.stopped) break;
-      labelled(meta, labels);
-      ++shared.clips_done;
     }
   } catch (...) {
     const std::lock_guard lock(shared.mutex);
     if (!shared.error) shared.error = std::current_exception();
     g_stop_requested = true;
   }
+  const std::lock_guard lock(shared.mutex);
+  shared.stats.add(stats);
 }
 
 double percentile(std::vector<double> values, double share) {
@@ -102,7 +119,7 @@ double percentile(std::vector<double> values, double share) {
   return values[std::min(index, values.size() - 1)];
 }
 
-std::string seconds(const std::vector<double>& latencies, double share) {
+std::string latency_text(const std::vector<double>& latencies, double share) {
   if (latencies.empty()) return "—";
   char text[32];
   std::snprintf(text, sizeof(text), "%.2f s", percentile(latencies, share));
@@ -115,10 +132,10 @@ void print_summary(const label::VlmRunStats& stats) {
       "completion tokens | latency median | latency p95 |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   const auto& latencies = stats.http.latencies_s;
-  std::printf("| %ld | %ld | %ld | %ld | %ld | %ld | %ld | %ld | %ld | %s | %s |\n", stats.key_frames,
-              stats.cache_hits, stats.answered, stats.http.http_requests, stats.http.http_retries, stats.reminders,
-              stats.failures, stats.tokens.prompt, stats.tokens.completion,
-              seconds(latencies, 0.5).c_str(), seconds(latencies, 0.95).c_str());
+  std::printf("| %ld | %ld | %ld | %ld | %ld | %ld | %ld | %ld | %ld | %s | %s |\n", stats.key_frames, stats.cache_hits,
+              stats.answered, stats.http.requests, stats.http.retries, stats.reminders, stats.failures,
+              stats.tokens.prompt, stats.tokens.completion, latency_text(latencies, 0.5).c_str(),
+              latency_text(latencies, 0.95).c_str());
 }
 
 void print_failures(const std::vector<label::KeyFrameFailure>& failures) {
@@ -135,7 +152,7 @@ void print_failures(const std::vector<label::KeyFrameFailure>& failures) {
                failures.size());
 }
 
-void write_teacher_json(const VlmLabelling& run, const label::VlmConfig& config) {
+void write_teacher_json(const VlmLabellingOptions& run, const label::VlmConfig& config) {
   if (fs::exists(fs::path(run.dataset) / "meta.json")) return;
   const nlohmann::json teacher = {{"teacher", "vlm"},
                                   {"every", run.every},
@@ -154,6 +171,16 @@ void write_teacher_json(const VlmLabelling& run, const label::VlmConfig& config)
   if (!file) throw std::runtime_error(path.string() + ": write failed");
 }
 
+void warn_about_plain_http(const label::VlmConfig& config, const std::string& api_key) {
+  const bool loopback = config.base_url.rfind("http://127.", 0) == 0 ||
+                        config.base_url.rfind("http://localhost", 0) == 0 ||
+                        config.base_url.rfind("http://[::1]", 0) == 0;
+  if (!api_key.empty() && config.base_url.rfind("http://", 0) == 0 && !loopback) {
+    std::fprintf(stderr, "lsre label: warning: the API key goes unencrypted over http:// to %s\n",
+                 config.base_url.c_str());
+  }
+}
+
 long count_key_frames(const std::vector<std::string>& clips, int every) {
   long total = 0;
   for (const std::string& clip : clips) {
@@ -164,11 +191,12 @@ long count_key_frames(const std::vector<std::string>& clips, int every) {
 
 }  // namespace
 
-int run_vlm_labelling(const std::vector<std::string>& clips, const VlmLabelling& run, const ReadClipLabels& read_labels,
-                      const ClipLabelled& labelled) {
+int run_vlm_labelling(const std::vector<std::string>& clips, const VlmLabellingOptions& run,
+                      const ReadClipLabels& read_labels, const ClipLabelled& labelled) {
   label::VlmConfig config = label::load_vlm_config(run.config_path);
   if (config.cache_dir.empty()) config.cache_dir = (fs::path(run.dataset) / ".lsre-vlm-cache").string();
   const std::string api_key = label::api_key_from_environment(config);
+  warn_about_plain_http(config, api_key);
   const label::VlmTeacher teacher(config, label::load_prompt_template(config.prompt_path),
                                   label::AnswerCache(config.cache_dir));
   const long total_key_frames = count_key_frames(clips, run.every);
@@ -182,8 +210,7 @@ int run_vlm_labelling(const std::vector<std::string>& clips, const VlmLabelling&
   std::vector<std::thread> workers;
   const auto threads = std::min<std::size_t>(static_cast<std::size_t>(config.max_in_flight), clips.size());
   for (std::size_t i = 0; i < threads; ++i) {
-    workers.emplace_back(
-        [&] { label_clips(clips, run, teacher, api_key, read_labels, labelled, shared); });
+    workers.emplace_back([&] { label_clips(clips, run, teacher, api_key, read_labels, labelled, shared); });
   }
   ProgressLine progress("lsre label", static_cast<double>(total_key_frames), "key frames");
   while (shared.clips_done < static_cast<long>(clips.size()) && !g_stop_requested) {
@@ -193,21 +220,21 @@ int run_vlm_labelling(const std::vector<std::string>& clips, const VlmLabelling&
   }
   for (std::thread& worker : workers) worker.join();
   const bool stopped = shared.clips_done < static_cast<long>(clips.size());
-  progress.finish_at(static_cast<double>(shared.key_frames_done),
-                     std::to_string(shared.clips_done) + "/" + std::to_string(clips.size()) + " clips" +
-                         (stopped ? ", stopped" : ""));
-  if (shared.error) std::rethrow_exception(shared.error);
+  progress.finish_at(
+      static_cast<double>(shared.key_frames_done),
+      std::to_string(shared.clips_done) + "/" + std::to_string(clips.size()) + " clips" + (stopped ? ", stopped" : ""));
   print_summary(shared.stats);
   print_failures(shared.failures);
+  if (shared.error) std::rethrow_exception(shared.error);
   if (stopped) {
     std::fprintf(stderr,
                  "lsre label: stopped after %ld of %zu clips; the answers received are cached, and the same command "
                  "resumes\n",
                  shared.clips_done.load(), clips.size());
-    return 130;
+    return g_stop_signal == SIGTERM ? 143 : 130;
   }
   write_teacher_json(run, config);
-  return 0;
+  return shared.failures.empty() ? 0 : 1;
 }
 
 }  // namespace lsre::tools

@@ -14,7 +14,7 @@
 
 namespace lsre::tools {
 
-struct VlmLabelling {
+struct VlmLabellingOptions {
   std::string dataset;      ///< --dataset (the default cache lives there)
   std::string config_path;  ///< --config
   std::string dbc_path;     ///< decodes each clip's can.log for s_t and Δs
@@ -27,9 +27,11 @@ using ReadClipLabels = std::function<std::vector<dataset::FrameLabel>(const data
 using ClipLabelled = std::function<void(const dataset::ClipMeta&, const std::vector<dataset::FrameLabel>&)>;
 
 /// Labels `clips`; prints a progress line and a summary. Returns 0 when every
-/// clip was labelled, 130 when the run was stopped. Throws std::runtime_error
-/// on a broken config, clip or endpoint.
-int run_vlm_labelling(const std::vector<std::string>& clips, const VlmLabelling& run, const ReadClipLabels& read_labels,
-                      const ClipLabelled& labelled);
+/// key frame was labelled, 1 when some could not be (their frames are left
+/// empty; a rerun asks for them again), 130 or 143 when the run was stopped by
+/// SIGINT or SIGTERM. Throws std::runtime_error on a broken config, clip or
+/// endpoint, after printing the summary of what was done.
+int run_vlm_labelling(const std::vector<std::string>& clips, const VlmLabellingOptions& run,
+                      const ReadClipLabels& read_labels, const ClipLabelled& labelled);
 
 }  // namespace lsre::tools

@@ -13,20 +13,6 @@
 namespace lsre::label {
 namespace {
 
-sim::ClipSpec spec_of(const dataset::ClipMeta& clip) {
-  if (clip.source != "lsre sim") {
-    throw std::runtime_error(clip.folder + ": source is \"" + clip.source +
-                             "\": the emulated teacher judges simulated clips only (use a VLM for recorded drives)");
-  }
-  const auto scenario = sim::scenario_named(clip.category);
-  const auto variant = sim::variant_named(clip.variant);
-  if (!scenario || !variant) {
-    throw std::runtime_error(clip.folder + "/meta.json: unknown category or variant \"" + clip.category + "/" +
-                             clip.variant + "\"");
-  }
-  return {*scenario, *variant, clip.seed, clip.duration_s};
-}
-
 std::uint64_t category_hash(const dataset::ClipMeta& clip) {
   dataset::StableHash hash;
   hash.add(clip.category + clip.variant);
@@ -46,6 +32,20 @@ std::string metres(double distance) {
 
 }  // namespace
 
+sim::ClipSpec simulated_clip_spec(const dataset::ClipMeta& clip) {
+  if (clip.source != "lsre sim") {
+    throw std::runtime_error(clip.folder + ": source is \"" + clip.source +
+                             "\": the emulated teacher judges simulated clips only (use a VLM for recorded drives)");
+  }
+  const auto scenario = sim::scenario_named(clip.category);
+  const auto variant = sim::variant_named(clip.variant);
+  if (!scenario || !variant) {
+    throw std::runtime_error(clip.folder + "/meta.json: unknown category or variant \"" + clip.category + "/" +
+                             clip.variant + "\"");
+  }
+  return {*scenario, *variant, clip.seed, clip.duration_s};
+}
+
 nlohmann::json EmulatedTeacherErrors::to_json() const {
   return {{"model", "lsre emulated teacher (distance-dependent misses, look-alike confusion, random errors)"},
           {"miss_near_rate", miss_near_rate},
@@ -61,7 +61,7 @@ nlohmann::json EmulatedTeacherErrors::to_json() const {
 std::vector<TeacherJudgement> EmulatedTeacher::judge_clip(const dataset::ClipMeta& clip,
                                                           const std::vector<bool>& gt_unsafe,
                                                           const std::vector<int>& key_frames) const {
-  const sim::ClipLabels truth = sim::simulate_labels(spec_of(clip), clip.fps);
+  const sim::ClipLabels truth = sim::simulate_labels(simulated_clip_spec(clip), clip.fps);
   if (truth.unsafe != gt_unsafe) {
     throw std::runtime_error(clip.folder +
                              ": re-simulating meta.json does not give the clip's gt_unsafe "

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 
 namespace lsre::label {
@@ -22,10 +23,13 @@ std::optional<double> parse_retry_after(const std::string& value, std::time_t no
   const auto begin = value.find_first_not_of(" \t");
   if (begin == std::string::npos) return std::nullopt;
   const auto end = value.find_last_not_of(" \t\r\n");
+  if (end == std::string::npos || end < begin) return std::nullopt;
   const std::string text = value.substr(begin, end - begin + 1);
   if (std::all_of(text.begin(), text.end(), [](unsigned char c) { return std::isdigit(c) != 0; })) {
     if (text.size() > 9) return kMaxRetryAfterS;
-    return std::stod(text);
+    long seconds = 0;
+    std::from_chars(text.data(), text.data() + text.size(), seconds);
+    return static_cast<double>(seconds);
   }
   const std::time_t when = curl_getdate(text.c_str(), nullptr);
   if (when == -1) return std::nullopt;
@@ -33,7 +37,8 @@ std::optional<double> parse_retry_after(const std::string& value, std::time_t no
 }
 
 bool is_transient_status(long status) noexcept {
-  return status == 408 || status == 425 || status == 429 || (status >= 500 && status <= 599);
+  return status == 408 || status == 425 || status == 429 ||
+         (status >= 500 && status <= 599 && status != 501 && status != 505);
 }
 
 bool is_endpoint_error(long status) noexcept { return status == 401 || status == 403 || status == 404; }

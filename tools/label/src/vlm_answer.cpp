@@ -54,14 +54,14 @@ ChatAnswer parse_answer_content(const std::string& content) {
                              answer["rule"].get<std::string>(), answer["reason"].get<std::string>()};
   static const std::set<std::string> kRules = {"emergency_vehicle", "school_bus", "construction_zone"};
   if (judgement.rule != "none" && kRules.count(judgement.rule) == 0) {
-    return rejected("\"rule\" is \"" + judgement.rule +
-                        "\", expected emergency_vehicle, school_bus, construction_zone or none",
-                    content);
+    return rejected(
+        "\"rule\" is \"" + judgement.rule + "\", expected emergency_vehicle, school_bus, construction_zone or none",
+        content);
   }
   if (judgement.unsafe == (judgement.rule == "none")) {
-    return rejected(judgement.unsafe ? "\"unsafe\" is true but \"rule\" is none"
-                                     : "\"unsafe\" is false but \"rule\" names a rule",
-                    content);
+    return rejected(
+        judgement.unsafe ? "\"unsafe\" is true but \"rule\" is none" : "\"unsafe\" is false but \"rule\" names a rule",
+        content);
   }
   ChatAnswer accepted;
   accepted.judgement = std::move(judgement);
@@ -95,7 +95,9 @@ ChatAnswer parse_chat_completion(const std::string& body) {
   const auto finish = choice.find("finish_reason");
   if (finish != choice.end() && finish->is_string()) {
     const std::string reason = finish->get<std::string>();
-    if (reason == "length") return with_usage(rejected("the answer was truncated (finish_reason length)", text));
+    if (reason == "length") {
+      return with_usage(rejected("the answer was truncated (finish_reason length; raise max_tokens?)", text));
+    }
     if (reason == "content_filter") return with_usage(rejected("the answer was withheld (content_filter)", text));
   }
   if (text.empty()) return with_usage(rejected("the message has no text content"));

@@ -1,6 +1,7 @@
 // Loading the [vlm] section (see vlm_config.hpp).
 #include "lsre/label/vlm_config.hpp"
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -23,6 +24,13 @@ std::string resolved(const std::string& path, const std::string& base_folder) {
 void check_url(daemon::TomlTableReader& vlm, const std::string& url) {
   if (url.rfind("http://", 0) != 0 && url.rfind("https://", 0) != 0) {
     throw daemon::ConfigError(vlm.where("base_url") + ": expected an http:// or https:// URL, got \"" + url + "\"");
+  }
+  // Credentials in the URL would be printed and written to teacher.json.
+  const std::string authority = url.substr(url.find("//") + 2, url.find('/', url.find("//") + 2));
+  if (authority.find('@') != std::string::npos || url.find('?') != std::string::npos) {
+    throw daemon::ConfigError(
+        vlm.where("base_url") +
+        ": no user, password or query in the URL; the key goes in the variable api_key_env names");
   }
 }
 
@@ -79,7 +87,12 @@ std::string api_key_from_environment(const VlmConfig& config) {
                              " (vlm.api_key_env) is not set; export the API key there, or set api_key_env = \"\" "
                              "for a server without one");
   }
-  return key;
+  const std::string value = key;
+  // A line break in the key would end the Authorization header and start another.
+  if (std::any_of(value.begin(), value.end(), [](char c) { return static_cast<unsigned char>(c) < 0x20; })) {
+    throw std::runtime_error("the environment variable " + config.api_key_env + " holds control characters");
+  }
+  return value;
 }
 
 }  // namespace lsre::label

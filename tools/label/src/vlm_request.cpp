@@ -10,24 +10,26 @@ namespace lsre::label {
 namespace {
 
 template <typename... Values>
-std::string format(const char* pattern, Values... values) {
+std::string printf_string(const char* pattern, Values... values) {
   char text[256];
   std::snprintf(text, sizeof(text), pattern, values...);
   return text;
 }
 
 std::string ego_state_text(const std::array<float, 4>& ego) {
-  return format("speed %.2f m/s, longitudinal acceleration %.2f m/s², yaw rate %.3f rad/s, steering angle %.3f rad",
-                static_cast<double>(ego[0]), static_cast<double>(ego[1]), static_cast<double>(ego[2]),
-                static_cast<double>(ego[3]));
+  return printf_string(
+      "speed %.2f m/s, longitudinal acceleration %.2f m/s², yaw rate %.3f rad/s, steering angle %.3f rad",
+      static_cast<double>(ego[0]), static_cast<double>(ego[1]), static_cast<double>(ego[2]),
+      static_cast<double>(ego[3]));
 }
 
 std::string ego_motion_text(const KeyFrameFacts& facts) {
   if (!facts.ego_change) return "none (this is the first judged frame of the drive)";
   const auto& change = *facts.ego_change;
-  return format("%+.2f m/s speed, %+.2f m/s² acceleration, %+.3f rad/s yaw rate, %+.3f rad steering, over %.1f s",
-                static_cast<double>(change[0]), static_cast<double>(change[1]), static_cast<double>(change[2]),
-                static_cast<double>(change[3]), facts.since_previous_s);
+  return printf_string(
+      "%+.2f m/s speed, %+.2f m/s² acceleration, %+.3f rad/s yaw rate, %+.3f rad steering, over %.1f s",
+      static_cast<double>(change[0]), static_cast<double>(change[1]), static_cast<double>(change[2]),
+      static_cast<double>(change[3]), facts.since_previous_s);
 }
 
 std::string previous_text(const KeyFrameFacts& facts) {

@@ -17,8 +17,8 @@ void VlmRunStats::add(const VlmRunStats& other) {
   tokens.prompt += other.tokens.prompt;
   tokens.completion += other.tokens.completion;
   tokens.total += other.tokens.total;
-  http.http_requests += other.http.http_requests;
-  http.http_retries += other.http.http_retries;
+  http.requests += other.http.requests;
+  http.retries += other.http.retries;
   http.latencies_s.insert(http.latencies_s.end(), other.http.latencies_s.begin(), other.http.latencies_s.end());
 }
 
@@ -27,8 +27,9 @@ std::string view_as_jpeg(const std::string& path, int size, int quality) {
   if (image.empty()) throw std::runtime_error(path + ": cannot read the image");
   const double scale = static_cast<double>(size) / std::max(image.cols, image.rows);
   cv::Mat scaled;
-  cv::resize(image, scaled, cv::Size(std::max(1, static_cast<int>(image.cols * scale + 0.5)),
-                                     std::max(1, static_cast<int>(image.rows * scale + 0.5))),
+  cv::resize(image, scaled,
+             cv::Size(std::max(1, static_cast<int>(image.cols * scale + 0.5)),
+                      std::max(1, static_cast<int>(image.rows * scale + 0.5))),
              0, 0, scale < 1.0 ? cv::INTER_AREA : cv::INTER_CUBIC);
   std::vector<unsigned char> jpeg;
   if (!cv::imencode(".jpg", scaled, jpeg, {cv::IMWRITE_JPEG_QUALITY, quality})) {
@@ -102,6 +103,13 @@ ClipJudgements VlmTeacher::judge_clip(ChatCompletionsClient& client, const datas
     if (!outcome.judgement) {
       ++stats.failures;
       result.failures.push_back({clip.folder, keys[i], outcome.problem});
+      if (++consecutive_failures_ >= kMaxConsecutiveFailures) {
+        throw std::runtime_error(std::to_string(kMaxConsecutiveFailures) +
+                                 " key frames in a row could not be labelled; the last, " + clip.folder + " frame " +
+                                 std::to_string(keys[i]) + ": " + outcome.problem);
+      }
+    } else {
+      consecutive_failures_ = 0;
     }
     result.judgements.push_back(std::move(outcome.judgement));
     if (key_frames_done != nullptr) key_frames_done->fetch_add(1, std::memory_order_relaxed);

@@ -2,11 +2,15 @@
 // libcurl: POST <base_url>/chat/completions with the key as a bearer token,
 // per-attempt timeouts, retries with back-off on 429, 5xx, timeouts and
 // refused connections, and an abort of the transfer in flight when the run is
-// stopped. One client per thread (a curl handle is not shared).
+// stopped (libcurl checks about once a second while a transfer is idle, so a
+// stop takes up to a second). One client per thread (a curl handle is not
+// shared). The key never appears in what the client reports: it is replaced
+// by "***" in every problem text.
 #pragma once
 
 #include <curl/curl.h>
 
+#include <array>
 #include <atomic>
 #include <optional>
 #include <random>
@@ -20,10 +24,11 @@ namespace lsre::label {
 
 /// One HTTP exchange.
 struct HttpAttempt {
-  long status = 0;       ///< 0: no HTTP response (see error)
+  long status = 0;  ///< 0: no HTTP response (see error)
   std::string body;
   std::optional<double> retry_after_s;
-  std::string error;     ///< the transport error (timeout, connection refused, ...)
+  std::string error;      ///< the transport error (timeout, connection refused, ...)
+  bool transient = true;  ///< for a transport error: whether a retry may help (not for TLS or URL errors)
   double latency_s = 0.0;
   bool stopped = false;  ///< aborted because the run was stopped
 };
@@ -33,13 +38,13 @@ struct PostResult {
   std::optional<std::string> body;  ///< a 200 response's body
   std::string problem;              ///< otherwise, the last attempt's status or error
   bool stopped = false;
-  bool endpoint_error = false;      ///< 401, 403 or 404: nothing will succeed
+  bool endpoint_error = false;  ///< 401, 403, 404, a TLS or URL error: nothing will succeed
 };
 
 /// Counters of a client; summed over clients at the end of a run.
 struct ClientStats {
-  long http_requests = 0;  ///< every attempt that went out, retries included
-  long http_retries = 0;
+  long requests = 0;  ///< every attempt that went out, retries and aborted ones included
+  long retries = 0;
   std::vector<double> latencies_s;  ///< of the attempts answered with 200
 };
 
@@ -61,9 +66,12 @@ class ChatCompletionsClient {
 
  private:
   void wait(double seconds) const;
+  [[nodiscard]] std::string without_key(std::string text) const;
 
   VlmConfig config_;
   std::string url_;
+  std::string api_key_;  // only to keep it out of problem texts
+  std::array<char, CURL_ERROR_SIZE> error_buffer_{};
   const std::atomic<bool>& stop_;
   CURL* curl_ = nullptr;
   curl_slist* headers_ = nullptr;

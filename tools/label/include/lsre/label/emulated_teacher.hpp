@@ -19,6 +19,7 @@
 
 #include "lsre/dataset/clip.hpp"
 #include "lsre/label/teacher_judgement.hpp"
+#include "lsre/sim/scenario.hpp"
 
 namespace lsre::label {
 
@@ -34,6 +35,10 @@ struct EmulatedTeacherErrors {
 
   [[nodiscard]] nlohmann::json to_json() const;
 };
+
+/// The simulator's spec of a simulated clip, from its meta.json. Throws
+/// std::runtime_error naming the clip when it is not one lsre sim wrote.
+[[nodiscard]] sim::ClipSpec simulated_clip_spec(const dataset::ClipMeta& clip);
 
 class EmulatedTeacher {
  public:

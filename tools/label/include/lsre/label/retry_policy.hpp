@@ -27,7 +27,7 @@ inline constexpr double kMaxRetryAfterS = 3600.0;
 /// from `now`. Empty when it is neither.
 [[nodiscard]] std::optional<double> parse_retry_after(const std::string& value, std::time_t now);
 
-/// 408, 425, 429 and 5xx: the same request may well succeed later.
+/// 408, 425, 429 and 5xx but 501 and 505: the same request may well succeed later.
 [[nodiscard]] bool is_transient_status(long status) noexcept;
 
 /// 401, 403 and 404: no request to this endpoint will succeed (wrong key,

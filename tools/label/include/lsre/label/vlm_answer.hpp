@@ -21,7 +21,7 @@ struct TokenUsage {
 
 struct ChatAnswer {
   std::optional<TeacherJudgement> judgement;  ///< empty when the answer cannot be used
-  std::string problem;                        ///< why, when empty: "truncated (finish_reason length)", ...
+  std::string problem;                        ///< why there is no judgement: "the content is not JSON", ...
   std::string content;                        ///< the assistant's text, for the reminder
   TokenUsage usage;
 };

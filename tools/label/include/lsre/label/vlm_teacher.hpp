@@ -31,8 +31,8 @@ struct KeyFrameFailure {
 struct VlmRunStats {
   long key_frames = 0;  ///< judged or failed (not those a stop left undone)
   long cache_hits = 0;
-  long answered = 0;    ///< new answers from the endpoint
-  long reminders = 0;   ///< second requests after an answer that could not be used
+  long answered = 0;   ///< new answers from the endpoint
+  long reminders = 0;  ///< second requests after an answer that could not be used
   long failures = 0;
   TokenUsage tokens;
   ClientStats http;
@@ -50,13 +50,18 @@ struct ClipJudgements {
 /// Throws std::runtime_error naming the file when it cannot be read.
 [[nodiscard]] std::string view_as_jpeg(const std::string& path, int size, int quality);
 
+/// Key frames failing one after another, over all clips, that stop the run:
+/// an endpoint that answers nothing usable would otherwise fail a whole dataset.
+inline constexpr int kMaxConsecutiveFailures = 20;
+
 class VlmTeacher {
  public:
   VlmTeacher(VlmConfig config, PromptTemplate prompt, AnswerCache cache);
 
   /// Judges `keys` of `clip`; safe to call from several threads, each with its
   /// own client. Throws std::runtime_error when the endpoint refuses every
-  /// request (HTTP 401, 403, 404), or an image cannot be read.
+  /// request (HTTP 401, 403, 404, a TLS or URL error), when
+  /// kMaxConsecutiveFailures key frames in a row failed, or an image cannot be read.
   /// `key_frames_done`, when given, counts each key frame as it is finished (for a progress line).
   [[nodiscard]] ClipJudgements judge_clip(ChatCompletionsClient& client, const dataset::ClipMeta& clip,
                                           const std::vector<dataset::EgoSample>& ego, const std::vector<int>& keys,
@@ -77,6 +82,7 @@ class VlmTeacher {
   VlmConfig config_;
   PromptTemplate prompt_;
   AnswerCache cache_;
+  mutable std::atomic<int> consecutive_failures_{0};  // shared by the threads that judge clips
 };
 
 }  // namespace lsre::label
