@@ -193,6 +193,16 @@ add_test(NAME lsred.demo.reference_model_flags_the_school_bus
   COMMAND sh -c "rm -rf demo_check && $<TARGET_FILE:lsre> sim --scenario school_bus --seed 4 --out demo_check > /dev/null && $<TARGET_FILE:lsred> --check-config --config ${PROJECT_SOURCE_DIR}/config/demo.toml --replay demo_check/school_bus_indist_0000 && $<TARGET_FILE:lsred> --config ${PROJECT_SOURCE_DIR}/config/demo.toml --replay demo_check/school_bus_indist_0000 --lockstep --no-dds --output demo_check/reports.csv 2> /dev/null && awk -F, 'NR > 1 && $1 >= 45 && $1 <= 65 && $2 == 2 { unsafe++ } NR > 1 && $1 >= 1 && $1 <= 20 && $2 == 2 { early++ } END { exit !(unsafe >= 10 && early == 0) }' demo_check/reports.csv && rm -rf demo_check")
 set_tests_properties(lsred.demo.reference_model_flags_the_school_bus PROPERTIES LABELS "daemon;tools")
 
+add_executable(eval_tests eval/eval_test.cpp)
+target_link_libraries(eval_tests PRIVATE lsre::eval lsre::sim GTest::gtest_main lsre::project_flags)
+target_compile_definitions(eval_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config"
+  LSRE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+gtest_discover_tests(eval_tests PROPERTIES LABELS eval DISCOVERY_TIMEOUT 60)
+# `lsre eval --preset tiny` as a user runs it: the dataset made, every table, the plots, an empty split named.
+add_test(NAME lsre.eval.tiny_preset_report_and_plots
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/eval/check-eval-tiny.sh $<TARGET_FILE:lsre> eval_tiny)
+set_tests_properties(lsre.eval.tiny_preset_report_and_plots PROPERTIES LABELS "eval;tools" TIMEOUT 600)
+
 # `lsre label --config` against a scripted endpoint on 127.0.0.1: concurrency, cache, stop and resume.
 add_executable(scripted_vlm_server label/scripted_vlm_server_main.cpp)
 target_link_libraries(scripted_vlm_server PRIVATE PkgConfig::HTTPLIB nlohmann_json::nlohmann_json opencv_core

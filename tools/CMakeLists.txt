@@ -1,6 +1,7 @@
 add_subdirectory(sim)
 add_subdirectory(dataset)
 add_subdirectory(label)
+add_subdirectory(eval)
 if(LSRE_WITH_TORCH)
   add_subdirectory(train)
 endif()
@@ -13,6 +14,7 @@ add_executable(lsre
   lsre/bench_model.cpp
   lsre/bench_scheduler.cpp
   lsre/blas_tuning.cpp
+  lsre/eval_command.cpp
   lsre/inspect_command.cpp
   lsre/label_command.cpp
   lsre/vlm_labelling.cpp
@@ -21,9 +23,10 @@ add_executable(lsre
   lsre/sim_command.cpp)
 target_include_directories(lsre PRIVATE lsre)
 # lsre monitor subscribes through the daemon's DDS link: only daemon/ code knows Cyclone DDS.
-target_link_libraries(lsre PRIVATE lsre::rt lsre::models lsre::daemon_core lsre::daemon_dds lsre::sim lsre::dataset lsre::label nlohmann_json::nlohmann_json
+target_link_libraries(lsre PRIVATE lsre::rt lsre::models lsre::daemon_core lsre::daemon_dds lsre::sim lsre::dataset lsre::label lsre::eval nlohmann_json::nlohmann_json
   CLI11::CLI11 lsre::project_flags)
-target_compile_definitions(lsre PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+target_compile_definitions(lsre PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config"
+  LSRE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models" LSRE_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools")
 if(LSRE_WITH_TORCH)
   target_compile_definitions(lsre PRIVATE LSRE_BENCH_WITH_TORCH=1 LSRE_WITH_TRAINING=1)
   target_sources(lsre PRIVATE lsre/train_command.cpp)

@@ -26,6 +26,8 @@ packages=(
   # training: libtorch, and an optimised BLAS so that its matrix products do
   # not fall back to the reference BLAS (about 30 times slower)
   libtorch-dev libopenblas0-pthread
+  # lsre eval's plots (tools/eval/plot_risk.py)
+  python3 python3-matplotlib
 )
 
 missing=()

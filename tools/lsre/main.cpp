@@ -5,6 +5,7 @@
 #include "bench_model.hpp"
 #include "bench_scheduler.hpp"
 #include "blas_tuning.hpp"
+#include "eval_command.hpp"
 #include "inspect_command.hpp"
 #include "label_command.hpp"
 #include "monitor.hpp"
@@ -23,6 +24,7 @@ int main(int argc, char** argv) {
   bench->require_subcommand(1);
   lsre::tools::add_bench_model_command(*bench, exit_code);
   lsre::tools::add_bench_scheduler_command(*bench, exit_code);
+  lsre::tools::add_eval_command(app, exit_code);
   lsre::tools::add_inspect_command(app, exit_code);
   lsre::tools::add_label_command(app, exit_code);
   lsre::tools::add_monitor_command(app, exit_code);

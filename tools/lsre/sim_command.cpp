@@ -243,6 +243,13 @@ void add_common_options(CLI::App* command, SimOptions& options) {
 
 }  // namespace
 
+void write_dataset_preset(const std::string& preset, const std::string& out) {
+  SimOptions options;
+  options.preset = preset;
+  options.out = out;
+  (void)run_dataset(options);
+}
+
 void add_sim_command(CLI::App& app, int& exit_code) {
   auto options = std::make_shared<SimOptions>();
   CLI::App* command = app.add_subcommand("sim", "Simulate clips: the paper's scenarios and normal driving");

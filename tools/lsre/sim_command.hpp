@@ -4,10 +4,15 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <string>
 
 namespace lsre::tools {
 
 /// Adds the `sim` subcommand to `app`; its exit status goes to `exit_code`.
 void add_sim_command(CLI::App& app, int& exit_code);
+
+/// `lsre sim dataset --preset <preset> --out <out>` with its defaults (seed 1,
+/// 64 x 64 views), for `lsre eval --preset`. Throws on failure.
+void write_dataset_preset(const std::string& preset, const std::string& out);
 
 }  // namespace lsre::tools

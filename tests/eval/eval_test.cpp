@@ -1,0 +1,119 @@
+// The evaluation's metrics on hand-made label sequences with known answers
+// (accuracy, recall, false alarms, F1, event recall, lead time with flags
+// before the onset, events never detected, clips without events), and the
+// clip evaluator's refusals of clips the model cannot judge.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "lsre/eval/clip_evaluation.hpp"
+#include "lsre/eval/metrics.hpp"
+#include "lsre/models/model_file.hpp"
+#include "lsre/sim/clip_writer.hpp"
+
+using lsre::dataset::ClipEvent;
+using lsre::eval::count_frames;
+using lsre::eval::score_events;
+
+namespace {
+
+std::vector<bool> flags(const std::string& pattern) {
+  std::vector<bool> out;
+  for (const char c : pattern) out.push_back(c == '1');
+  return out;
+}
+
+}  // namespace
+
+TEST(FrameMetrics, CountAgainstTheTruth) {
+  //                      truth: 0 0 0 0 1 1 1 1 0 0
+  const auto counts = count_frames(flags("0000111100"), flags("0100110000"));
+  EXPECT_EQ(counts.true_positives, 2);
+  EXPECT_EQ(counts.false_negatives, 2);
+  EXPECT_EQ(counts.false_positives, 1);
+  EXPECT_EQ(counts.true_negatives, 5);
+  EXPECT_DOUBLE_EQ(counts.accuracy(), 0.7);
+  EXPECT_DOUBLE_EQ(counts.recall(), 0.5);
+  EXPECT_DOUBLE_EQ(counts.false_alarm_rate(), 1.0 / 6.0);
+  EXPECT_DOUBLE_EQ(counts.precision(), 2.0 / 3.0);
+  EXPECT_DOUBLE_EQ(counts.f1(), 2.0 * (2.0 / 3.0) * 0.5 / (2.0 / 3.0 + 0.5));
+  EXPECT_THROW((void)count_frames(flags("01"), flags("0")), std::invalid_argument);
+}
+
+TEST(FrameMetrics, AlwaysSafeHasNoRecallAndNoFalseAlarms) {
+  auto counts = count_frames(flags("0011"), flags("0000"));
+  EXPECT_DOUBLE_EQ(counts.accuracy(), 0.5);
+  EXPECT_DOUBLE_EQ(counts.recall(), 0.0);
+  EXPECT_DOUBLE_EQ(counts.false_alarm_rate(), 0.0);
+  EXPECT_DOUBLE_EQ(counts.f1(), 0.0);
+  counts += count_frames(flags("11"), flags("11"));
+  EXPECT_EQ(counts.frames(), 6);
+  EXPECT_DOUBLE_EQ(counts.recall(), 0.5);
+}
+
+TEST(EventMetrics, LeadTimeCountsFlagsBeforeTheOnsetWithinTheWindow) {
+  // 10 Hz; the event runs from 1.0 s to 1.5 s (frames 10-14).
+  const std::vector<ClipEvent> events = {{1.0, 1.5, "school_bus"}};
+  // First flag at frame 7 (0.3 s early), held into the event.
+  auto outcome = score_events(events, flags("0000000111111000"), 10.0, 0.5);
+  ASSERT_EQ(outcome.size(), 1U);
+  EXPECT_TRUE(outcome[0].detected);
+  EXPECT_NEAR(*outcome[0].lead_s, 0.3, 1e-9);
+  // A flag before the window does not count as lead; the first in it does.
+  outcome = score_events(events, flags("1100000001110000"), 10.0, 0.5);
+  EXPECT_NEAR(*outcome[0].lead_s, 0.1, 1e-9);
+  // Detected late: negative lead.
+  outcome = score_events(events, flags("0000000000001100"), 10.0, 0.5);
+  EXPECT_TRUE(outcome[0].detected);
+  EXPECT_NEAR(*outcome[0].lead_s, -0.2, 1e-9);
+}
+
+TEST(EventMetrics, FlagsOnlyBeforeTheOnsetOrAfterTheEndDoNotDetect) {
+  const std::vector<ClipEvent> events = {{1.0, 1.5, "school_bus"}};
+  auto outcome = score_events(events, flags("0000000110000000"), 10.0, 0.5);
+  EXPECT_FALSE(outcome[0].detected) << "a warning that ends before the onset";
+  EXPECT_FALSE(outcome[0].lead_s.has_value());
+  outcome = score_events(events, flags("0000000000000001"), 10.0, 0.5);
+  EXPECT_FALSE(outcome[0].detected) << "frame 15 is the event's end, not in it";
+
+  lsre::eval::EventSummary summary;
+  summary.add(score_events(events, flags("0000000000110000"), 10.0, 0.5));  // lead 0.0
+  summary.add(score_events(events, flags("0000000000000000"), 10.0, 0.5));  // never detected
+  summary.add(score_events({}, flags("1111"), 10.0, 0.5));                  // a clip without events
+  summary.add(score_events(events, flags("0000001111110000"), 10.0, 0.5));  // lead 0.4 (window 0.5)
+  EXPECT_EQ(summary.events, 3);
+  EXPECT_EQ(summary.detected, 2);
+  EXPECT_NEAR(summary.recall(), 2.0 / 3.0, 1e-12);
+  EXPECT_NEAR(summary.mean_lead_s(), 0.2, 1e-9);
+}
+
+TEST(ClipEvaluator, RefusesClipsTheModelCannotJudge) {
+  const lsre::models::Model model = lsre::models::load_model(LSRE_MODELS_DIR "/lsre-v1.safetensors");
+  lsre::eval::ClipEvaluator evaluator(model, {}, LSRE_CONFIG_DIR "/ego.dbc");
+  const auto root = std::filesystem::temp_directory_path() / ("lsre-eval-test-" + std::to_string(::getpid()));
+  lsre::sim::ClipOptions options;
+  options.width = 32;
+  options.height = 32;
+  options.dbc_path = LSRE_CONFIG_DIR "/ego.dbc";
+  const std::string clip = (root / "small").string();
+  lsre::sim::write_clip({lsre::sim::Scenario::school_bus, lsre::sim::Variant::indist, 5, 2.0}, options, clip);
+  try {
+    (void)evaluator.evaluate(clip);
+    FAIL() << "32x32 views for a 64x64 model";
+  } catch (const std::runtime_error& error) {
+    EXPECT_NE(std::string(error.what()).find("cam/front/000000.png: 32x32, the model takes 64x64"), std::string::npos)
+        << error.what();
+  }
+  options.width = options.height = 64;
+  lsre::sim::write_clip({lsre::sim::Scenario::school_bus, lsre::sim::Variant::indist, 5, 2.0}, options, clip);
+  const auto result = evaluator.evaluate(clip);
+  EXPECT_EQ(result.truth.size(), 20U);
+  EXPECT_EQ(result.shipped.value.size(), 20U);
+  EXPECT_EQ(result.heuristic.size(), 20U);
+  // The same clip twice gives the same trace: the Monitor is reset per clip.
+  EXPECT_EQ(evaluator.evaluate(clip).shipped.value, result.shipped.value);
+  // Labels without ground truth are refused with the file and frame.
+  std::filesystem::resize_file(clip + "/labels.csv", 0);
+  EXPECT_THROW((void)evaluator.evaluate(clip), std::runtime_error);
+  std::filesystem::remove_all(root);
+}

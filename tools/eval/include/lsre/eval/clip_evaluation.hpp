@@ -1,0 +1,77 @@
+// One test clip through everything the evaluation compares (paper section V):
+// Monitor with the model as shipped (the daemon's code, fed frame by frame as
+// lockstep replay feeds lsred), the same model with other rollout horizons
+// and discounts (the ablations), and the baselines: the emulated teacher
+// asked on every frame ("VLM-Only") and a heuristic rule on current
+// perception. Always-Safe needs no run.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "lsre/dataset/clip.hpp"
+#include "lsre/models/model_file.hpp"
+#include "lsre/models/monitor.hpp"
+
+namespace lsre::eval {
+
+/// A variant of the model's rollout for an ablation.
+struct RolloutVariant {
+  std::string name;  ///< "K = 10", "gamma = 0.9"
+  int horizon = 50;
+  float gamma = 0.97F;
+};
+
+/// What Monitor reported on every frame of a clip.
+struct MonitorTrace {
+  std::vector<float> margin;  ///< g_t
+  std::vector<float> value;   ///< V_t
+  std::vector<bool> flagged;  ///< the reported state is UNSAFE (or FAULT: never SAFE on broken input)
+  std::vector<std::uint32_t> faults;
+  std::vector<std::array<float, models::kMaxCounterfactualPlans>> counterfactual_values;
+  std::vector<std::int64_t> step_ns;
+};
+
+struct ClipResult {
+  dataset::ClipMeta meta;
+  std::vector<bool> truth;               ///< gt_unsafe per frame
+  MonitorTrace shipped;                  ///< the model as shipped, with its counterfactual plans
+  std::vector<std::vector<float>> variant_values;  ///< V_t per RolloutVariant
+  std::vector<bool> teacher_every_frame; ///< VLM-Only
+  std::vector<bool> heuristic;           ///< the perception rule
+};
+
+/// The heuristic baseline, a geometric rule on current perception: unsafe
+/// while the ego moves (faster than this) and an active hazard (lights on,
+/// stop arm out, a closed lane) is within its rule's range. It cannot tell
+/// whether the ego already complies (yielded, merged), and it cannot look
+/// ahead: its lead time is 0 by construction.
+inline constexpr double kHeuristicMovingSpeed = 0.5;  ///< m/s
+
+/// The rule's range the heuristic uses for a clip's category (rules.hpp's RuleLimits).
+[[nodiscard]] double heuristic_range_m(const std::string& category);
+
+class ClipEvaluator {
+ public:
+  /// Throws std::invalid_argument when the model cannot run (see Monitor).
+  ClipEvaluator(const models::Model& model, std::vector<RolloutVariant> variants, std::string dbc_path);
+
+  /// Runs everything over `clip`. Throws std::runtime_error naming the clip
+  /// and file when its views or sizes do not match the model, an image cannot
+  /// be read, its labels lack gt_unsafe, or it is not a simulated clip.
+  [[nodiscard]] ClipResult evaluate(const std::string& clip_folder);
+
+  [[nodiscard]] const std::vector<RolloutVariant>& variants() const noexcept { return variants_; }
+
+ private:
+  const models::Model& model_;
+  std::vector<RolloutVariant> variants_;
+  std::string dbc_path_;
+  models::Monitor shipped_;
+  std::vector<std::unique_ptr<models::Monitor>> variant_monitors_;  // Monitor is not movable
+};
+
+}  // namespace lsre::eval

@@ -1,0 +1,58 @@
+// The paper's metrics (section V.B), as plain functions of per-frame truth and
+// flags, so that they can be checked on hand-made sequences:
+//   - frame-wise: accuracy, recall and F1 (micro over frames), false-alarm
+//     rate (flagged share of the safe frames);
+//   - events: recall (a flag between an event's onset and its end) and lead
+//     time (onset minus the first flag, where flags up to `lead_window_s`
+//     before the onset count as early warnings).
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include "lsre/dataset/clip.hpp"
+
+namespace lsre::eval {
+
+struct FrameCounts {
+  long true_positives = 0;
+  long false_positives = 0;
+  long true_negatives = 0;
+  long false_negatives = 0;
+
+  [[nodiscard]] long frames() const noexcept {
+    return true_positives + false_positives + true_negatives + false_negatives;
+  }
+  [[nodiscard]] double accuracy() const noexcept;
+  [[nodiscard]] double recall() const noexcept;            ///< of the unsafe frames; 0 when there are none
+  [[nodiscard]] double precision() const noexcept;
+  [[nodiscard]] double f1() const noexcept;
+  [[nodiscard]] double false_alarm_rate() const noexcept;  ///< of the safe frames
+  FrameCounts& operator+=(const FrameCounts& other) noexcept;
+};
+
+/// Counts `flagged` against `truth`; throws std::invalid_argument when their sizes differ.
+[[nodiscard]] FrameCounts count_frames(const std::vector<bool>& truth, const std::vector<bool>& flagged);
+
+struct EventOutcome {
+  bool detected = false;        ///< a flag in [onset, end)
+  std::optional<double> lead_s; ///< onset − first flag in [onset − window, end), for detected events
+};
+
+/// The frame at time t = frame / fps belongs to [onset, end) when onset <= t < end.
+[[nodiscard]] std::vector<EventOutcome> score_events(const std::vector<dataset::ClipEvent>& events,
+                                                     const std::vector<bool>& flagged, double fps,
+                                                     double lead_window_s);
+
+struct EventSummary {
+  long events = 0;
+  long detected = 0;
+  double lead_sum_s = 0.0;
+
+  [[nodiscard]] double recall() const noexcept;
+  [[nodiscard]] double mean_lead_s() const noexcept;  ///< over detected events; 0 when none
+  void add(const std::vector<EventOutcome>& outcomes) noexcept;
+  EventSummary& operator+=(const EventSummary& other) noexcept;
+};
+
+}  // namespace lsre::eval

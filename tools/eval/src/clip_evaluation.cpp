@@ -1,0 +1,150 @@
+// One clip through the model, its ablations and the baselines (see clip_evaluation.hpp).
+#include "lsre/eval/clip_evaluation.hpp"
+
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
+
+#include "lsre/dataset/labels_csv.hpp"
+#include "lsre/label/emulated_teacher.hpp"
+#include "lsre/sim/clip_writer.hpp"
+#include "lsre/sim/rules.hpp"
+
+namespace lsre::eval {
+namespace {
+
+namespace fs = std::filesystem;
+
+models::MonitorConfig without_plans() {
+  models::MonitorConfig config;
+  config.counterfactual_plans.clear();
+  return config;
+}
+
+std::unique_ptr<models::Monitor> variant_monitor(const models::Model& model, const RolloutVariant& variant) {
+  models::Model changed = model;  // the Monitor copies the weights; the copy goes away
+  changed.metadata.horizon = variant.horizon;
+  changed.metadata.gamma = variant.gamma;
+  return std::make_unique<models::Monitor>(changed, without_plans());
+}
+
+std::vector<bool> ground_truth(const dataset::ClipMeta& meta) {
+  const std::string path = (fs::path(meta.folder) / "labels.csv").string();
+  const std::vector<dataset::FrameLabel> labels = dataset::read_labels_csv(path);
+  if (static_cast<int>(labels.size()) != meta.frames) {
+    throw std::runtime_error(path + ": " + std::to_string(labels.size()) + " frames, meta.json says " +
+                             std::to_string(meta.frames));
+  }
+  std::vector<bool> truth;
+  for (const dataset::FrameLabel& label : labels) {
+    if (!label.gt_unsafe) {
+      throw std::runtime_error(path + ": frame " + std::to_string(label.frame) +
+                               " has no gt_unsafe; the evaluation needs labelled clips");
+    }
+    truth.push_back(*label.gt_unsafe);
+  }
+  return truth;
+}
+
+void check_views(const dataset::ClipMeta& meta, const models::ModelArchitecture& architecture) {
+  if (meta.views == architecture.views) return;
+  const auto joined = [](const std::vector<std::string>& views) {
+    std::string text;
+    for (const std::string& view : views) text += (text.empty() ? "" : ",") + view;
+    return text;
+  };
+  throw std::runtime_error(meta.folder + "/meta.json: views " + joined(meta.views) + ", the model takes " +
+                           joined(architecture.views));
+}
+
+/// The frame's views as RGB images of the model's size, in `images`.
+void load_views(const dataset::ClipMeta& meta, int frame, int image_size, std::vector<cv::Mat>& images) {
+  for (std::size_t view = 0; view < meta.views.size(); ++view) {
+    const std::string path = dataset::view_image_path(meta.folder, meta.views[view], frame);
+    const cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR);
+    if (bgr.empty()) throw std::runtime_error(path + ": cannot read the image");
+    if (bgr.cols != image_size || bgr.rows != image_size) {
+      throw std::runtime_error(path + ": " + std::to_string(bgr.cols) + "x" + std::to_string(bgr.rows) +
+                               ", the model takes " + std::to_string(image_size) + "x" + std::to_string(image_size));
+    }
+    cv::cvtColor(bgr, images[view], cv::COLOR_BGR2RGB);
+  }
+}
+
+std::vector<bool> heuristic_flags(const dataset::ClipMeta& meta, const std::vector<dataset::EgoSample>& ego) {
+  const sim::ClipLabels labels = sim::simulate_labels(label::simulated_clip_spec(meta), meta.fps);
+  const double range = heuristic_range_m(meta.category);
+  std::vector<bool> flags;
+  for (std::size_t t = 0; t < labels.cues.size(); ++t) {
+    flags.push_back(ego.at(t).ego[0] > kHeuristicMovingSpeed && labels.cues[t].hazard_distance <= range);
+  }
+  return flags;
+}
+
+std::vector<bool> teacher_flags(const dataset::ClipMeta& meta, const std::vector<bool>& truth) {
+  std::vector<int> every_frame(truth.size());
+  for (std::size_t i = 0; i < every_frame.size(); ++i) every_frame[i] = static_cast<int>(i);
+  std::vector<bool> flags;
+  for (const label::TeacherJudgement& judgement :
+       label::EmulatedTeacher(label::EmulatedTeacherErrors{}).judge_clip(meta, truth, every_frame)) {
+    flags.push_back(judgement.unsafe);
+  }
+  return flags;
+}
+
+}  // namespace
+
+double heuristic_range_m(const std::string& category) {
+  const sim::RuleLimits limits;
+  if (category == "emergency_vehicle") return limits.emergency_behind;
+  if (category == "construction_zone") return limits.closure_ahead;
+  if (category == "school_bus") return limits.school_bus_range;
+  return limits.school_bus_range;  // normal driving has no active hazard; any range gives no flag
+}
+
+ClipEvaluator::ClipEvaluator(const models::Model& model, std::vector<RolloutVariant> variants, std::string dbc_path)
+    : model_(model), variants_(std::move(variants)), dbc_path_(std::move(dbc_path)), shipped_(model) {
+  for (const RolloutVariant& variant : variants_) variant_monitors_.push_back(variant_monitor(model, variant));
+}
+
+ClipResult ClipEvaluator::evaluate(const std::string& clip_folder) {
+  ClipResult result;
+  result.meta = dataset::load_clip_meta(clip_folder);
+  const dataset::ClipMeta& meta = result.meta;
+  const models::ModelArchitecture& architecture = model_.metadata.architecture;
+  check_views(meta, architecture);
+  result.truth = ground_truth(meta);
+  result.teacher_every_frame = teacher_flags(meta, result.truth);
+  const std::vector<dataset::EgoSample> ego = dataset::read_clip_ego(meta, dbc_path_);
+  result.heuristic = heuristic_flags(meta, ego);
+
+  shipped_.reset();
+  for (auto& monitor : variant_monitors_) monitor->reset();
+  result.variant_values.assign(variant_monitors_.size(), {});
+  std::vector<cv::Mat> images(meta.views.size());
+  std::vector<const std::uint8_t*> views(meta.views.size());
+  MonitorTrace& trace = result.shipped;
+  for (int frame = 0; frame < meta.frames; ++frame) {
+    load_views(meta, frame, architecture.image_size, images);
+    for (std::size_t view = 0; view < images.size(); ++view) views[view] = images[view].ptr<std::uint8_t>();
+    const dataset::EgoSample& sample = ego[static_cast<std::size_t>(frame)];
+    models::Observation observation;
+    observation.views = views;
+    observation.ego = sample.ego;
+    observation.action = sample.action;
+    const models::RiskReport report = shipped_.step(observation);
+    trace.margin.push_back(report.margin);
+    trace.value.push_back(report.value);
+    trace.flagged.push_back(report.unsafe);
+    trace.faults.push_back(report.faults);
+    trace.counterfactual_values.push_back(report.counterfactual_values);
+    trace.step_ns.push_back(report.timings.total_ns);
+    for (std::size_t v = 0; v < variant_monitors_.size(); ++v) {
+      result.variant_values[v].push_back(variant_monitors_[v]->step(observation).value);
+    }
+  }
+  return result;
+}
+
+}  // namespace lsre::eval

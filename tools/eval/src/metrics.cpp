@@ -1,0 +1,95 @@
+// The paper's metrics (see metrics.hpp).
+#include "lsre/eval/metrics.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace lsre::eval {
+namespace {
+
+double share(long part, long whole) noexcept {
+  return whole > 0 ? static_cast<double>(part) / static_cast<double>(whole) : 0.0;
+}
+
+}  // namespace
+
+double FrameCounts::accuracy() const noexcept { return share(true_positives + true_negatives, frames()); }
+double FrameCounts::recall() const noexcept { return share(true_positives, true_positives + false_negatives); }
+double FrameCounts::precision() const noexcept { return share(true_positives, true_positives + false_positives); }
+double FrameCounts::false_alarm_rate() const noexcept {
+  return share(false_positives, false_positives + true_negatives);
+}
+double FrameCounts::f1() const noexcept {
+  const double p = precision();
+  const double r = recall();
+  return p + r > 0.0 ? 2.0 * p * r / (p + r) : 0.0;
+}
+
+FrameCounts& FrameCounts::operator+=(const FrameCounts& other) noexcept {
+  true_positives += other.true_positives;
+  false_positives += other.false_positives;
+  true_negatives += other.true_negatives;
+  false_negatives += other.false_negatives;
+  return *this;
+}
+
+FrameCounts count_frames(const std::vector<bool>& truth, const std::vector<bool>& flagged) {
+  if (truth.size() != flagged.size()) {
+    throw std::invalid_argument("count_frames: " + std::to_string(truth.size()) + " true labels, " +
+                                std::to_string(flagged.size()) + " flags");
+  }
+  FrameCounts counts;
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    if (truth[i]) {
+      ++(flagged[i] ? counts.true_positives : counts.false_negatives);
+    } else {
+      ++(flagged[i] ? counts.false_positives : counts.true_negatives);
+    }
+  }
+  return counts;
+}
+
+std::vector<EventOutcome> score_events(const std::vector<dataset::ClipEvent>& events, const std::vector<bool>& flagged,
+                                       double fps, double lead_window_s) {
+  std::vector<EventOutcome> outcomes;
+  // Frame times are compared with a small tolerance: onsets are written as frame / fps.
+  constexpr double kEpsilon = 1e-6;
+  for (const dataset::ClipEvent& event : events) {
+    EventOutcome outcome;
+    std::optional<double> first_flag_s;
+    for (std::size_t frame = 0; frame < flagged.size(); ++frame) {
+      const double t = static_cast<double>(frame) / fps;
+      if (t + kEpsilon < event.onset_s - lead_window_s || t + kEpsilon >= event.end_s) continue;
+      if (!flagged[frame]) continue;
+      if (!first_flag_s) first_flag_s = t;
+      if (t + kEpsilon >= event.onset_s) outcome.detected = true;
+    }
+    if (outcome.detected) outcome.lead_s = event.onset_s - *first_flag_s;
+    outcomes.push_back(outcome);
+  }
+  return outcomes;
+}
+
+double EventSummary::recall() const noexcept { return share(detected, events); }
+double EventSummary::mean_lead_s() const noexcept {
+  return detected > 0 ? lead_sum_s / static_cast<double>(detected) : 0.0;
+}
+
+void EventSummary::add(const std::vector<EventOutcome>& outcomes) noexcept {
+  for (const EventOutcome& outcome : outcomes) {
+    ++events;
+    if (!outcome.detected) continue;
+    ++detected;
+    lead_sum_s += *outcome.lead_s;
+  }
+}
+
+EventSummary& EventSummary::operator+=(const EventSummary& other) noexcept {
+  events += other.events;
+  detected += other.detected;
+  lead_sum_s += other.lead_sum_s;
+  return *this;
+}
+
+}  // namespace lsre::eval

@@ -1,0 +1,50 @@
+// Plot data (see risk_trace.hpp).
+#include "lsre/eval/risk_trace.hpp"
+
+#include <cstdio>
+#include <fstream>
+#include <stdexcept>
+
+#include "lsre/eval/metrics.hpp"
+
+namespace lsre::eval {
+
+void write_risk_trace_csv(const std::string& path, const ClipResult& clip, const models::ModelMetadata& model) {
+  std::ofstream file(path);
+  file << "t_s,gt_unsafe,margin,value,signal,flagged\n";
+  const bool watches_value = model.signal == models::HysteresisSignal::value;
+  char line[160];
+  for (std::size_t t = 0; t < clip.truth.size(); ++t) {
+    const float margin = clip.shipped.margin[t];
+    const float value = clip.shipped.value[t];
+    std::snprintf(line, sizeof(line), "%.3f,%d,%.6f,%.6f,%.6f,%d\n", static_cast<double>(t) / clip.meta.fps,
+                  clip.truth[t] ? 1 : 0, static_cast<double>(margin), static_cast<double>(value),
+                  static_cast<double>(watches_value ? value : margin), clip.shipped.flagged[t] ? 1 : 0);
+    file << line;
+  }
+  file.close();
+  if (!file) throw std::runtime_error(path + ": write failed");
+}
+
+nlohmann::json plot_entry(const ClipResult& clip, const models::ModelMetadata& model, const std::string& csv_path,
+                          double lead_window_s) {
+  nlohmann::json entry = {{"clip", clip.meta.folder},
+                          {"title", clip.meta.category + " / " + clip.meta.variant + " (seed " +
+                                        std::to_string(clip.meta.seed) + ")"},
+                          {"csv", csv_path},
+                          {"signal", model.signal == models::HysteresisSignal::value ? "V_t" : "g_t"},
+                          {"theta_low", model.theta_low},
+                          {"theta_high", model.theta_high},
+                          {"events", nlohmann::json::array()}};
+  const std::vector<EventOutcome> outcomes =
+      score_events(clip.meta.events, clip.shipped.flagged, clip.meta.fps, lead_window_s);
+  for (std::size_t i = 0; i < clip.meta.events.size(); ++i) {
+    const dataset::ClipEvent& event = clip.meta.events[i];
+    nlohmann::json item = {{"onset_s", event.onset_s}, {"end_s", event.end_s}, {"rule", event.rule}};
+    item["detection_s"] = outcomes[i].detected ? nlohmann::json(event.onset_s - *outcomes[i].lead_s) : nullptr;
+    entry["events"].push_back(item);
+  }
+  return entry;
+}
+
+}  // namespace lsre::eval
