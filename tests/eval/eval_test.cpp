@@ -59,9 +59,16 @@ TEST(EventMetrics, LeadTimeCountsFlagsBeforeTheOnsetWithinTheWindow) {
   ASSERT_EQ(outcome.size(), 1U);
   EXPECT_TRUE(outcome[0].detected);
   EXPECT_NEAR(*outcome[0].lead_s, 0.3, 1e-9);
-  // A flag before the window does not count as lead; the first in it does.
+  // A flag before the window does not count as lead; the run into the event does.
   outcome = score_events(events, flags("1100000001110000"), 10.0, 0.5);
   EXPECT_NEAR(*outcome[0].lead_s, 0.1, 1e-9);
+  // A run that starts before the window counts from the window's start.
+  outcome = score_events(events, flags("0011111111110000"), 10.0, 0.5);
+  EXPECT_NEAR(*outcome[0].lead_s, 0.5, 1e-9);
+  // A warning that stopped before the onset is no lead, even inside the window.
+  outcome = score_events(events, flags("0000000110011000"), 10.0, 0.5);
+  EXPECT_TRUE(outcome[0].detected);
+  EXPECT_NEAR(*outcome[0].lead_s, -0.1, 1e-9);
   // Detected late: negative lead.
   outcome = score_events(events, flags("0000000000001100"), 10.0, 0.5);
   EXPECT_TRUE(outcome[0].detected);

@@ -12,7 +12,7 @@ fail() { echo "check-vlm-labelling: $*" >&2; exit 1; }
 report() { sed -n "s/.*\"$1\":\([0-9]*\).*/\1/p" server.json; }
 
 "$lsre" sim --scenario school_bus --clips 3 --duration 3 --size 16 --out clips > /dev/null
-"$server" --key sk-e2e-secret --delay 0.15 --port-file port --report server.json &
+"$server" --key sk-e2e-secret --delay 0.5 --port-file port --report server.json &
 server_pid=$!
 trap 'kill $server_pid 2>/dev/null || true' EXIT
 for _ in $(seq 100); do [ -s port ] && [ -s server.json ] && break; sleep 0.05; done

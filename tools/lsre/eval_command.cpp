@@ -176,8 +176,7 @@ int run_eval(EvalOptions options) {
 
 void add_eval_command(CLI::App& app, int& exit_code) {
   auto options = std::make_shared<EvalOptions>();
-  CLI::App* command =
-      app.add_subcommand("eval", "The paper's tables and plots for a model on a dataset's test clips");
+  CLI::App* command = app.add_subcommand("eval", "The paper's tables and plots for a model on a dataset's test clips");
   command->add_option("--preset", options->preset, "paper or tiny: make the dataset (in --dataset) when missing")
       ->check(CLI::IsMember({"paper", "tiny"}));
   command->add_option("--dataset", options->dataset, "A dataset folder with splits.json (default data/<preset>)");

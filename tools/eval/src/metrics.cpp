@@ -55,17 +55,25 @@ std::vector<EventOutcome> score_events(const std::vector<dataset::ClipEvent>& ev
   std::vector<EventOutcome> outcomes;
   // Frame times are compared with a small tolerance: onsets are written as frame / fps.
   constexpr double kEpsilon = 1e-6;
+  const auto time_of = [fps](std::size_t frame) { return static_cast<double>(frame) / fps; };
   for (const dataset::ClipEvent& event : events) {
     EventOutcome outcome;
-    std::optional<double> first_flag_s;
-    for (std::size_t frame = 0; frame < flagged.size(); ++frame) {
-      const double t = static_cast<double>(frame) / fps;
-      if (t + kEpsilon < event.onset_s - lead_window_s || t + kEpsilon >= event.end_s) continue;
-      if (!flagged[frame]) continue;
-      if (!first_flag_s) first_flag_s = t;
-      if (t + kEpsilon >= event.onset_s) outcome.detected = true;
+    // The detection: the first flag between the onset and the end.
+    std::size_t detection = 0;
+    while (detection < flagged.size() && (time_of(detection) + kEpsilon < event.onset_s || !flagged[detection])) {
+      ++detection;
     }
-    if (outcome.detected) outcome.lead_s = event.onset_s - *first_flag_s;
+    if (detection < flagged.size() && time_of(detection) + kEpsilon < event.end_s) {
+      outcome.detected = true;
+      // Its warning starts where the unbroken run of flags leading to it
+      // starts, at most lead_window_s before the onset: a flag that stopped
+      // before the onset warned of nothing.
+      std::size_t start = detection;
+      while (start > 0 && flagged[start - 1] && time_of(start - 1) + kEpsilon >= event.onset_s - lead_window_s) {
+        --start;
+      }
+      outcome.lead_s = event.onset_s - time_of(start);
+    }
     outcomes.push_back(outcome);
   }
   return outcomes;

@@ -143,7 +143,8 @@ double percentile_ms(std::vector<std::int64_t> values, double share) {
 
 json latency(const std::vector<ClipResult>& clips, const ReportContext& context) {
   std::vector<std::int64_t> steps;
-  for (const ClipResult& clip : clips) steps.insert(steps.end(), clip.shipped.step_ns.begin(), clip.shipped.step_ns.end());
+  for (const ClipResult& clip : clips)
+    steps.insert(steps.end(), clip.shipped.step_ns.begin(), clip.shipped.step_ns.end());
   return {{"engine", context.engine},
           {"steps", steps.size()},
           {"median_ms", percentile_ms(steps, 0.5)},
@@ -207,10 +208,11 @@ json counterfactuals(const std::vector<ClipResult>& clips, const models::Monitor
         }
       }
     }
-    rows.push_back({{"plan", config.counterfactual_plans[plan].name},
-                    {"mean_change_unsafe", unsafe_frames > 0 ? unsafe_sum / static_cast<double>(unsafe_frames) : 0.0},
-                    {"mean_change_safe", safe_frames > 0 ? safe_sum / static_cast<double>(safe_frames) : 0.0},
-                    {"raised_on_unsafe", unsafe_frames > 0 ? static_cast<double>(unsafe_raised) / unsafe_frames : 0.0}});
+    rows.push_back(
+        {{"plan", config.counterfactual_plans[plan].name},
+         {"mean_change_unsafe", unsafe_frames > 0 ? unsafe_sum / static_cast<double>(unsafe_frames) : 0.0},
+         {"mean_change_safe", safe_frames > 0 ? safe_sum / static_cast<double>(safe_frames) : 0.0},
+         {"raised_on_unsafe", unsafe_frames > 0 ? static_cast<double>(unsafe_raised) / unsafe_frames : 0.0}});
   }
   return rows;
 }

@@ -36,21 +36,21 @@ std::string category_name(const std::string& category) {
 void header_section(std::string& out, const json& h) {
   out += "# lsre evaluation\n\n";
   out += "| | |\n|---|---|\n";
-  out += "| dataset | `" + h["dataset"].get<std::string>() + "` (" + h["dataset_seeds"].get<std::string>() + "), split " +
-         h["split"].get<std::string>() + ": " + std::to_string(h["clips"].get<long>()) + " clips, " +
+  out += "| dataset | `" + h["dataset"].get<std::string>() + "` (" + h["dataset_seeds"].get<std::string>() +
+         "), split " + h["split"].get<std::string>() + ": " + std::to_string(h["clips"].get<long>()) + " clips, " +
          std::to_string(h["frames"].get<long>()) + " frames |\n";
   out += "| model | `" + h["model"].get<std::string>() + "`, sha256 `" + h["model_sha256"].get<std::string>() +
          "`, source revision `" + h["model_source_revision"].get<std::string>() + "` |\n";
   out += "| flagged signal | " + h["signal"].get<std::string>() + " with hysteresis [" +
          number(h["theta_low"].get<double>(), "%.4f") + ", " + number(h["theta_high"].get<double>(), "%.4f") +
-         "], rollout K = " + std::to_string(h["horizon"].get<int>()) + ", gamma = " +
-         number(h["gamma"].get<double>(), "%.2f") + " |\n";
+         "], rollout K = " + std::to_string(h["horizon"].get<int>()) +
+         ", gamma = " + number(h["gamma"].get<double>(), "%.2f") + " |\n";
   out += "| VLM-Only | " + h["teacher"].get<std::string>() + ", asked on every frame |\n";
   out += "| Heuristic | " + h["heuristic"].get<std::string>() + " |\n";
   out += "| lead-time window | flags up to " + number(h["lead_window_s"].get<double>(), "%.1f") +
          " s before an onset count as early warnings |\n";
-  out += "| run | " + h["engine"].get<std::string>() + ", " + std::to_string(h["threads"].get<int>()) +
-         " threads, " + number(h["seconds"].get<double>(), "%.0f") + " s |\n\n";
+  out += "| run | " + h["engine"].get<std::string>() + ", " + std::to_string(h["threads"].get<int>()) + " threads, " +
+         number(h["seconds"].get<double>(), "%.0f") + " s |\n\n";
 }
 
 void frame_section(std::string& out, const json& rows, const json& paper) {
@@ -73,8 +73,10 @@ void frame_section(std::string& out, const json& rows, const json& paper) {
 
 void event_section(std::string& out, const json& rows, const json& paper, double window_s) {
   out += "## Table II: event early warning (recall / mean lead time; paper in brackets, lead in ms)\n\n";
-  out += "Lead time is the onset minus the first flag, flags up to " + number(window_s, "%.1f") +
-         " s before the onset included; an event is detected when a flag falls between its onset and its end.\n\n";
+  out +=
+      "An event is detected when a flag falls between its onset and its end. Lead time is the onset minus the "
+      "start of the unbroken run of flags that reaches the detection, counted back at most " +
+      number(window_s, "%.1f") + " s before the onset (negative: detected late).\n\n";
   out += "| method | emergency vehicle | construction zone | school bus | overall |\n|---|---|---|---|---|\n";
   for (const json& row : rows) {
     const std::string method = row["method"];
@@ -120,9 +122,9 @@ void ablation_section(std::string& out, const json& rows) {
   out += "|---|---|---|---|---|---|---|\n";
   for (const json& row : rows) {
     out += "| " + row["name"].get<std::string>() + " | " + (row["hysteresis"].get<bool>() ? "on" : "off") + " | " +
-           percent(row["accuracy"]) + " | " + percent(row["recall"]) + " | " +
-           percent(row["normal_false_alarm_rate"]) + " | " + percent(row["event_recall"]) + " | " +
-           number(1000.0 * row["mean_lead_s"].get<double>(), "%.0f ms") + " |\n";
+           percent(row["accuracy"]) + " | " + percent(row["recall"]) + " | " + percent(row["normal_false_alarm_rate"]) +
+           " | " + percent(row["event_recall"]) + " | " + number(1000.0 * row["mean_lead_s"].get<double>(), "%.0f ms") +
+           " |\n";
   }
   out += "\n";
 }

@@ -28,14 +28,14 @@ void write_risk_trace_csv(const std::string& path, const ClipResult& clip, const
 
 nlohmann::json plot_entry(const ClipResult& clip, const models::ModelMetadata& model, const std::string& csv_path,
                           double lead_window_s) {
-  nlohmann::json entry = {{"clip", clip.meta.folder},
-                          {"title", clip.meta.category + " / " + clip.meta.variant + " (seed " +
-                                        std::to_string(clip.meta.seed) + ")"},
-                          {"csv", csv_path},
-                          {"signal", model.signal == models::HysteresisSignal::value ? "V_t" : "g_t"},
-                          {"theta_low", model.theta_low},
-                          {"theta_high", model.theta_high},
-                          {"events", nlohmann::json::array()}};
+  nlohmann::json entry = {
+      {"clip", clip.meta.folder},
+      {"title", clip.meta.category + " / " + clip.meta.variant + " (seed " + std::to_string(clip.meta.seed) + ")"},
+      {"csv", csv_path},
+      {"signal", model.signal == models::HysteresisSignal::value ? "V_t" : "g_t"},
+      {"theta_low", model.theta_low},
+      {"theta_high", model.theta_high},
+      {"events", nlohmann::json::array()}};
   const std::vector<EventOutcome> outcomes =
       score_events(clip.meta.events, clip.shipped.flagged, clip.meta.fps, lead_window_s);
   for (std::size_t i = 0; i < clip.meta.events.size(); ++i) {

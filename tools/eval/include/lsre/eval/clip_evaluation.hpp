@@ -37,11 +37,11 @@ struct MonitorTrace {
 
 struct ClipResult {
   dataset::ClipMeta meta;
-  std::vector<bool> truth;               ///< gt_unsafe per frame
-  MonitorTrace shipped;                  ///< the model as shipped, with its counterfactual plans
+  std::vector<bool> truth;                         ///< gt_unsafe per frame
+  MonitorTrace shipped;                            ///< the model as shipped, with its counterfactual plans
   std::vector<std::vector<float>> variant_values;  ///< V_t per RolloutVariant
-  std::vector<bool> teacher_every_frame; ///< VLM-Only
-  std::vector<bool> heuristic;           ///< the perception rule
+  std::vector<bool> teacher_every_frame;           ///< VLM-Only
+  std::vector<bool> heuristic;                     ///< the perception rule
 };
 
 /// The heuristic baseline, a geometric rule on current perception: unsafe

@@ -3,8 +3,10 @@
 //   - frame-wise: accuracy, recall and F1 (micro over frames), false-alarm
 //     rate (flagged share of the safe frames);
 //   - events: recall (a flag between an event's onset and its end) and lead
-//     time (onset minus the first flag, where flags up to `lead_window_s`
-//     before the onset count as early warnings).
+//     time: the onset minus the start of the unbroken run of flags that
+//     reaches the detection, counted back at most `lead_window_s` before the
+//     onset (a warning must last into the event; one that stopped before the
+//     onset warned of nothing). Negative when the detection comes late.
 #pragma once
 
 #include <optional>
@@ -24,7 +26,7 @@ struct FrameCounts {
     return true_positives + false_positives + true_negatives + false_negatives;
   }
   [[nodiscard]] double accuracy() const noexcept;
-  [[nodiscard]] double recall() const noexcept;            ///< of the unsafe frames; 0 when there are none
+  [[nodiscard]] double recall() const noexcept;  ///< of the unsafe frames; 0 when there are none
   [[nodiscard]] double precision() const noexcept;
   [[nodiscard]] double f1() const noexcept;
   [[nodiscard]] double false_alarm_rate() const noexcept;  ///< of the safe frames
@@ -35,8 +37,8 @@ struct FrameCounts {
 [[nodiscard]] FrameCounts count_frames(const std::vector<bool>& truth, const std::vector<bool>& flagged);
 
 struct EventOutcome {
-  bool detected = false;        ///< a flag in [onset, end)
-  std::optional<double> lead_s; ///< onset − first flag in [onset − window, end), for detected events
+  bool detected = false;         ///< a flag in [onset, end)
+  std::optional<double> lead_s;  ///< onset − start of the flag run reaching the detection, for detected events
 };
 
 /// The frame at time t = frame / fps belongs to [onset, end) when onset <= t < end.

@@ -19,11 +19,11 @@ struct ReportContext {
   std::string split = "test";
   std::string model_path;
   std::string model_sha256;
-  std::string dataset_seeds;    ///< how the clips were made ("lsre sim dataset --preset paper, first seed 1")
+  std::string dataset_seeds;  ///< how the clips were made ("lsre sim dataset --preset paper, first seed 1")
   std::string engine = "cpu (Eigen), one thread per clip";
   int threads = 1;
-  double lead_window_s = 3.0;   ///< flags up to this long before an onset count as early warnings
-  double seconds = 0.0;         ///< the run's wall time
+  double lead_window_s = 3.0;  ///< flags up to this long before an onset count as early warnings
+  double seconds = 0.0;        ///< the run's wall time
 };
 
 [[nodiscard]] nlohmann::json build_report(const std::vector<ClipResult>& clips, const models::ModelMetadata& model,
