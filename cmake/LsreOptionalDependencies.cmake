@@ -24,6 +24,14 @@ option(LSRE_WITH_CUDA "Build the CUDA engine" ${lsre_cuda_found})
 if(LSRE_WITH_CUDA AND NOT lsre_cuda_found)
   message(FATAL_ERROR "LSRE_WITH_CUDA=ON but no working CUDA compiler was found (set CUDACXX)")
 endif()
+if(LSRE_WITH_CUDA)
+  enable_language(CUDA)
+  # CMake 3.25 knows no C++20 flag for nvcc 13; without one, every target
+  # that links a C++20 library is refused ("requires the language dialect CUDA20").
+  set(CMAKE_CUDA20_STANDARD_COMPILE_OPTION "-std=c++20")
+  set(CMAKE_CUDA20_EXTENSION_COMPILE_OPTION "-std=c++20")
+  set(CMAKE_CUDA_STANDARD 20)
+endif()
 
 function(lsre_print_summary)
   message(STATUS "")

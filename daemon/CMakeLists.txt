@@ -35,9 +35,14 @@ target_link_libraries(lsre_daemon_dds PUBLIC lsre::models PRIVATE lsre_dds_messa
 # The node: the publisher thread and the wiring, on top of the core and DDS.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
-add_library(lsre_daemon src/daemon.cpp src/report_publisher.cpp)
+add_library(lsre_daemon src/daemon.cpp src/engine_choice.cpp src/report_publisher.cpp)
 add_library(lsre::daemon ALIAS lsre_daemon)
 target_link_libraries(lsre_daemon PUBLIC lsre::daemon_core lsre::daemon_dds PRIVATE PkgConfig::SYSTEMD lsre::project_flags)
+# model.engine = "cuda" | "auto" reaches the CUDA engine only in a CUDA build.
+if(LSRE_WITH_CUDA)
+  target_link_libraries(lsre_daemon PRIVATE lsre::models_cuda)
+  target_compile_definitions(lsre_daemon PRIVATE LSRE_DAEMON_WITH_CUDA=1)
+endif()
 
 add_executable(lsred src/main.cpp)
 target_link_libraries(lsred PRIVATE lsre::daemon CLI11::CLI11 lsre::project_flags)

@@ -26,6 +26,9 @@ target_link_libraries(lsre_models
 if(LSRE_WITH_TORCH)
   add_subdirectory(torch)
 endif()
+if(LSRE_WITH_CUDA)
+  add_subdirectory(cuda)
+endif()
 # GCC 12 reports (maybe-)uninitialized inside its own AVX-512 intrinsics when
 # Eigen inlines them (GCC bug 105593, a false positive): silenced for the engine only.
 # -O3 for the kernels: it vectorises the im2col gathers (a third of the encoder's time at -O2).

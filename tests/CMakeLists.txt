@@ -193,6 +193,14 @@ add_test(NAME lsred.demo.reference_model_flags_the_school_bus
   COMMAND sh -c "rm -rf demo_check && $<TARGET_FILE:lsre> sim --scenario school_bus --seed 4 --out demo_check > /dev/null && $<TARGET_FILE:lsred> --check-config --config ${PROJECT_SOURCE_DIR}/config/demo.toml --replay demo_check/school_bus_indist_0000 && $<TARGET_FILE:lsred> --config ${PROJECT_SOURCE_DIR}/config/demo.toml --replay demo_check/school_bus_indist_0000 --lockstep --no-dds --output demo_check/reports.csv 2> /dev/null && awk -F, 'NR > 1 && $1 >= 45 && $1 <= 65 && $2 == 2 { unsafe++ } NR > 1 && $1 >= 1 && $1 <= 20 && $2 == 2 { early++ } END { exit !(unsafe >= 10 && early == 0) }' demo_check/reports.csv && rm -rf demo_check")
 set_tests_properties(lsred.demo.reference_model_flags_the_school_bus PROPERTIES LABELS "daemon;tools")
 
+# The CUDA engine: compiled in every CUDA build; its GPU tests SKIP with the reason without a GPU.
+if(LSRE_WITH_CUDA)
+  add_executable(cuda_tests cuda/cuda_engine_test.cpp)
+  target_link_libraries(cuda_tests PRIVATE lsre::models_cuda lsre_allocation_counter GTest::gtest_main
+    lsre::project_flags)
+  gtest_discover_tests(cuda_tests PROPERTIES LABELS cuda DISCOVERY_TIMEOUT 60)
+endif()
+
 add_executable(eval_tests eval/eval_test.cpp)
 target_link_libraries(eval_tests PRIVATE lsre::eval lsre::sim GTest::gtest_main lsre::project_flags)
 target_compile_definitions(eval_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config"

@@ -12,6 +12,7 @@
 
 #include "lsre/daemon/config_error.hpp"
 #include "lsre/daemon/dds_link.hpp"
+#include "lsre/daemon/engine_choice.hpp"
 #include "lsre/daemon/fault_flags.hpp"
 #include "lsre/daemon/log.hpp"
 #include "lsre/daemon/monitor_tick.hpp"
@@ -90,6 +91,7 @@ struct Daemon::Parts {
   std::string model_id;
   models::Model model;
   std::unique_ptr<models::Monitor> monitor;
+  std::string engine_note;  ///< why model.engine = auto took the CPU engine
 
   std::vector<std::unique_ptr<hal::CameraSource>> cameras;  // model view order
   std::vector<hal::ImageDirectorySource*> lockstep_cameras;
@@ -157,6 +159,10 @@ void Daemon::Parts::open_cameras() {
     return camera.width == side && camera.height == side;
   });
   if (all_model_size) monitor_config.camera_sizes.clear();  // no resizing needed
+  const int batch = 1 + static_cast<int>(monitor_config.counterfactual_plans.size());
+  EngineChoice engine = choose_engine(config.model.engine, model, batch, config.file);
+  monitor_config.accelerator = std::move(engine.accelerator);
+  engine_note = std::move(engine.note);
   monitor = std::make_unique<models::Monitor>(model, monitor_config);
 }
 
@@ -236,7 +242,7 @@ HealthReport Daemon::Parts::health(const TickReport& last) const {
   report.rollouts_cut_short = rollouts_cut_short.load(std::memory_order_relaxed);
   report.watchdog_tripped = watchdog != nullptr && watchdog->any_stalled();
   report.model_id = model_id;
-  report.engine = "cpu";
+  report.engine = std::string(monitor->engine_name());
   return report;
 }
 
@@ -245,10 +251,6 @@ Daemon::Daemon(const DaemonConfig& config, DaemonOptions options) : parts_(std::
   parts.config = config;
   parts.options = std::move(options);
   set_log_level(log_level_named(config.logging.level));
-  if (config.model.engine == "cuda") {
-    throw ConfigError(config.file +
-                      ": model.engine = \"cuda\": this build has no CUDA engine; use \"cpu\" or \"auto\"");
-  }
   parts.model = load_checked_model(config, parts.model_id);
   const models::ModelArchitecture& architecture = parts.model.metadata.architecture;
   if (architecture.ego_dim != 4 || architecture.action_dim != 2) {
@@ -268,8 +270,7 @@ Daemon::Daemon(const DaemonConfig& config, DaemonOptions options) : parts_(std::
   parts.monitor_tick = std::make_unique<MonitorTick>(*parts.monitor, *parts.inputs);
   parts.task = std::make_unique<rt::PeriodicTask>(rt::PeriodicTaskConfig{config.tick.period_ns, config.tick.budget_ns});
   if (parts.can_replay) parts.lockstep_start_ns = parts.can_replay->first_log_time_ns();
-  if (config.model.engine == "auto")
-    log(LogLevel::info, "engine auto: this build has no CUDA engine, using the CPU engine");
+  if (!parts.engine_note.empty()) log(LogLevel::info, parts.engine_note);
   log(LogLevel::info, "model " + parts.model_id + ", " + std::to_string(parts.cameras.size()) + " cameras, CAN " +
                           config.can.interface);
 }

@@ -2,6 +2,7 @@
 // layers as Eigen products over plain arrays.
 #include "lsre/models/cpu_engine.hpp"
 
+#include "lsre/models/conv_layout.hpp"
 #include "packed_linear.hpp"
 
 #include <Eigen/Dense>
@@ -45,20 +46,6 @@ struct Conv {
   int kernel = 0;
   int stride = 0;
 };
-
-/// torch's [out][in][ky][kx] -> [out][(ky, kx, in)], the order of the im2col columns.
-void rearrange_conv_weight(const float* weight, int outputs, int channels, int kernel, float* out) noexcept {
-  for (int o = 0; o < outputs; ++o) {
-    for (int c = 0; c < channels; ++c) {
-      for (int ky = 0; ky < kernel; ++ky) {
-        for (int kx = 0; kx < kernel; ++kx) {
-          out[(static_cast<std::size_t>(o) * kernel * kernel + ky * kernel + kx) * channels + c] =
-              weight[((o * channels + c) * kernel + ky) * kernel + kx];
-        }
-      }
-    }
-  }
-}
 
 /// y (column-major [outputs][batch]) = W x + b for x column-major [inputs][batch].
 /// One column: Eigen's GEMV (fastest measured). Several: the packed kernel,

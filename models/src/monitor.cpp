@@ -43,8 +43,21 @@ Monitor::Monitor(const Model& model, MonitorConfig config)
     for (const CameraSize& size : config.camera_sizes) resizers_.emplace_back(size.width, size.height, a.image_size);
   }
   model_views_.resize(static_cast<std::size_t>(a.view_count()));
+  accelerator_ = std::move(config.accelerator);
+  if (accelerator_) {
+    if (accelerator_->batch() != rollout_.batch() || accelerator_->horizon() != model.metadata.horizon) {
+      throw std::invalid_argument("Monitor: the accelerator was built for batch " +
+                                  std::to_string(accelerator_->batch()) + " and horizon " +
+                                  std::to_string(accelerator_->horizon()) + ", the Monitor needs " +
+                                  std::to_string(rollout_.batch()) + " and " + std::to_string(model.metadata.horizon));
+    }
+    rollout_actions_ = AlignedBuffer(static_cast<std::size_t>(model.metadata.horizon) * rollout_.batch() *
+                                     static_cast<std::size_t>(a.action_dim));
+  }
   reset();
 }
+
+std::string_view Monitor::engine_name() const noexcept { return accelerator_ ? accelerator_->name() : "cpu"; }
 
 void Monitor::clear_latent_state() noexcept {
   h_.fill(0.0F);
@@ -53,6 +66,7 @@ void Monitor::clear_latent_state() noexcept {
 
 void Monitor::reset() noexcept {
   clear_latent_state();
+  if (accelerator_) accelerator_->reset();
   hysteresis_.reset();
   sequence_ = 0;
 }
@@ -100,6 +114,23 @@ RiskReport Monitor::step(const Observation& observation) noexcept {
     }
     views = model_views_;
   }
+  if (!run_model(observation, views, report, started)) {
+    clear_latent_state();  // a NaN in h or z would poison every later step
+    if (accelerator_) accelerator_->reset();
+    report.faults |= kFaultModelNotFinite;
+    report.state = RiskState::fault;
+    report.unsafe = true;
+    report.risk = 1.0F;
+    return report;
+  }
+  classify(report);
+  return report;
+}
+
+bool Monitor::run_model(const Observation& observation, std::span<const std::uint8_t* const> views, RiskReport& report,
+                        std::int64_t started) noexcept {
+  if (accelerator_) return run_accelerated(observation, views, report, started);
+  const ModelMetadata& metadata = engine_.metadata();
   engine_.encode(views, ego_.data(), embed_.data());
   const std::int64_t encoded = rt::monotonic_now_ns();
 
@@ -120,18 +151,32 @@ RiskReport Monitor::step(const Observation& observation) noexcept {
   std::copy(rollout.counterfactual_values.begin(), rollout.counterfactual_values.end(),
             report.counterfactual_values.begin());
   report.timings = {encoded - started, filtered - encoded, rolled_out - filtered, rolled_out - started};
+  return std::isfinite(report.margin) && std::isfinite(report.value) && all_finite(h_.span()) &&
+         all_finite(z_.span()) && all_finite(rollout.counterfactual_values);
+}
 
-  const bool finite = std::isfinite(report.margin) && std::isfinite(report.value) && all_finite(h_.span()) &&
-                      all_finite(z_.span()) && all_finite(rollout.counterfactual_values);
-  if (!finite) {
-    clear_latent_state();  // a NaN in h or z would poison every later step
-    report.faults |= kFaultModelNotFinite;
-    report.state = RiskState::fault;
-    report.unsafe = true;
-    report.risk = 1.0F;
-    return report;
-  }
+bool Monitor::run_accelerated(const Observation& observation, std::span<const std::uint8_t* const> views,
+                              RiskReport& report, std::int64_t started) noexcept {
+  const int horizon = engine_.metadata().horizon;
+  rollout_.fill_actions(observation.action.data(), observation.planned_actions, horizon, rollout_actions_.data());
+  const AcceleratedStepInput in{views, ego_.data(), action_.data(), rollout_actions_.data()};
+  AcceleratedStepOutput out;
+  const bool ran = accelerator_->step(in, out);
+  const std::int64_t finished = rt::monotonic_now_ns();
+  report.margin = out.margin;
+  report.value = out.value;
+  report.steps = horizon;
+  report.counterfactual_count = static_cast<std::uint32_t>(rollout_.plans().size());
+  std::copy(out.counterfactual_values.begin(), out.counterfactual_values.begin() + report.counterfactual_count,
+            report.counterfactual_values.begin());
+  report.timings = {0, 0, 0, finished - started};  // one graph: the stages are not timed apart on the host
+  const std::span<const float> counterfactual(report.counterfactual_values.data(), report.counterfactual_count);
+  return ran && out.state_finite && std::isfinite(report.margin) && std::isfinite(report.value) &&
+         all_finite(counterfactual);
+}
 
+void Monitor::classify(RiskReport& report) noexcept {
+  const ModelMetadata& metadata = engine_.metadata();
   report.signal = metadata.signal == HysteresisSignal::value ? report.value : report.margin;
   report.unsafe = hysteresis_.update(report.signal);
   report.risk = std::clamp((metadata.margin - report.signal) / (2.0F * metadata.margin), 0.0F, 1.0F);
@@ -142,7 +187,6 @@ RiskReport Monitor::step(const Observation& observation) noexcept {
   } else {
     report.state = RiskState::safe;
   }
-  return report;
 }
 
 }  // namespace lsre::models

@@ -44,6 +44,25 @@ Rollout::Rollout(CpuEngine& engine, std::vector<ActionPlan> plans)
   values_ = AlignedBuffer(batch);
 }
 
+void Rollout::fill_actions(const float* action_raw, std::span<const float> planned_actions, int horizon,
+                           float* out) const noexcept {
+  const int action_dim = engine_.architecture().action_dim;
+  const bool follow_plan = planned_actions.size() >= static_cast<std::size_t>(horizon) * action_dim;
+  float raw[kMaxActionDim];
+  for (int step = 0; step < horizon; ++step) {
+    float* columns = out + static_cast<std::ptrdiff_t>(step) * batch_ * action_dim;
+    const float* own = follow_plan ? planned_actions.data() + static_cast<std::size_t>(step) * action_dim : action_raw;
+    engine_.normalise_action(own, columns);
+    for (int plan = 0; plan < batch_ - 1; ++plan) {
+      for (int i = 0; i < action_dim; ++i) {
+        const float value = plans_[plan].action[i];
+        raw[i] = std::isnan(value) ? action_raw[i] : value;
+      }
+      engine_.normalise_action(raw, columns + (plan + 1) * action_dim);
+    }
+  }
+}
+
 RolloutResult Rollout::run(const float* h, const float* z, float margin_now, const float* action_raw,
                            std::span<const float> planned_actions, int horizon, std::int64_t deadline_ns) noexcept {
   const ModelArchitecture& a = engine_.architecture();

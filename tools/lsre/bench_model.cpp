@@ -18,6 +18,9 @@
 #ifdef LSRE_BENCH_WITH_TORCH
 #include "lsre/models/torch/world_model.hpp"
 #endif
+#ifdef LSRE_BENCH_WITH_CUDA
+#include "lsre/models/cuda_engine.hpp"
+#endif
 
 namespace lsre::tools {
 namespace {
@@ -28,6 +31,7 @@ struct ModelBenchOptions {
   int plans = 3;
   int cpu = 1;  // CPU 0 takes most interrupts on the build machines
   bool with_torch = true;
+  std::string engine = "cpu";  // cpu, cuda or both
 };
 
 /// Per-stage latency of one engine.
@@ -93,14 +97,21 @@ struct SyntheticInput {
   std::vector<float> ego, action;
 };
 
-void run_lsre(const models::Model& model, const ModelBenchOptions& options, const SyntheticInput& input,
-              StageHistograms& out) {
+models::MonitorConfig bench_monitor_config(const ModelBenchOptions& options) {
   models::MonitorConfig config;
   config.counterfactual_plans.resize(0);
   const auto defaults = models::default_counterfactual_plans();
   for (int i = 0; i < options.plans; ++i) {
     config.counterfactual_plans.push_back(defaults[static_cast<std::size_t>(i) % defaults.size()]);
   }
+  return config;
+}
+
+/// Monitor::step on the CPU engine, or on `accelerator` when given.
+void run_lsre(const models::Model& model, const ModelBenchOptions& options, const SyntheticInput& input,
+              StageHistograms& out, std::shared_ptr<models::StepAccelerator> accelerator = nullptr) {
+  models::MonitorConfig config = bench_monitor_config(options);
+  config.accelerator = std::move(accelerator);
   models::Monitor monitor(model, config);
   const models::Observation observation{input.pointers, input.ego, input.action, {}, 0};
   for (int i = 0; i < 20; ++i) (void)monitor.step(observation);  // warm caches and pages
@@ -172,6 +183,31 @@ void run_torch(const models::Model& model, const ModelBenchOptions& options, con
 }
 #endif
 
+#ifdef LSRE_BENCH_WITH_CUDA
+/// The CUDA engine: Monitor::step through it (host wall time), then the
+/// engine alone for its device time between CUDA events.
+bool run_cuda(const models::Model& model, const ModelBenchOptions& options, const SyntheticInput& input,
+              StageHistograms& host, rt::LatencyHistogram& device, std::string& name) {
+  if (const auto problem = models::cuda_device_problem()) {
+    std::printf("cuda engine: not run (%s)\n", problem->c_str());
+    return false;
+  }
+  const auto engine = std::make_shared<models::CudaEngine>(model, 1 + options.plans, model.metadata.horizon);
+  name = std::string(engine->name());
+  run_lsre(model, options, input, host, engine);
+  const models::ModelArchitecture& a = model.metadata.architecture;
+  const std::vector<float> actions(
+      static_cast<std::size_t>(model.metadata.horizon) * (1 + options.plans) * a.action_dim, 0.1F);
+  const models::AcceleratedStepInput in{input.pointers, input.ego.data(), input.action.data(), actions.data()};
+  models::AcceleratedStepOutput out;
+  for (int tick = 0; tick < options.ticks; ++tick) {
+    if (!engine->step(in, out)) throw models::CudaError("CudaEngine::step failed during the benchmark");
+    device.record(static_cast<std::int64_t>(out.device_ms * 1e6F));
+  }
+  return true;
+}
+#endif
+
 void print_row(const char* engine, const char* stage, const rt::LatencyHistogram& histogram) {
   std::printf("| %-8s | %-14s | %9.3f | %9.3f |\n", engine, stage,
               static_cast<double>(histogram.quantile_ns(0.5)) / 1e6,
@@ -200,10 +236,19 @@ int run(const ModelBenchOptions& options) {
               model.metadata.horizon, options.plans, options.ticks, options.cpu);
   const double peak = measured_gemm_peak_gflops();
   StageHistograms lsre;
-  run_lsre(model, options, input, lsre);
+  const bool cpu_ran = options.engine != "cuda";
+  if (cpu_ran) run_lsre(model, options, input, lsre);
+#ifdef LSRE_BENCH_WITH_CUDA
+  StageHistograms cuda_host;
+  rt::LatencyHistogram cuda_device;
+  std::string cuda_name;
+  const bool cuda_ran = options.engine != "cpu" && run_cuda(model, options, input, cuda_host, cuda_device, cuda_name);
+#else
+  if (options.engine != "cpu") std::printf("cuda engine: not run (built without LSRE_WITH_CUDA)\n");
+#endif
 #ifdef LSRE_BENCH_WITH_TORCH
   StageHistograms torch_stages;
-  const bool torch_ran = options.with_torch;
+  const bool torch_ran = options.with_torch && cpu_ran;
   if (torch_ran) run_torch(model, options, input, torch_stages);
 #else
   const bool torch_ran = false;
@@ -212,7 +257,21 @@ int run(const ModelBenchOptions& options) {
   std::printf(
       "\n| engine   | stage          | median ms |    p99 ms "
       "|\n|----------|----------------|-----------|-----------|\n");
-  print_engine("lsre cpu", lsre);
+  if (cpu_ran) print_engine("lsre cpu", lsre);
+#ifdef LSRE_BENCH_WITH_CUDA
+  if (cuda_ran) {
+    print_row("cuda", "whole step", cuda_host.total);
+    print_row("cuda", "device (graph)", cuda_device);
+    std::printf("\ncuda engine: %s", cuda_name.c_str());
+    if (cpu_ran) {
+      std::printf(
+          ", lsre cpu / cuda, whole step median: %.2fx",
+          static_cast<double>(lsre.total.quantile_ns(0.5)) / static_cast<double>(cuda_host.total.quantile_ns(0.5)));
+    }
+    std::printf("\n");
+  }
+#endif
+  if (!cpu_ran) return 0;
 #ifdef LSRE_BENCH_WITH_TORCH
   if (torch_ran) print_engine("libtorch", torch_stages);
 #endif
@@ -246,6 +305,9 @@ void add_bench_model_command(CLI::App& bench, int& exit_code) {
       ->check(CLI::Range(0, 1023))
       ->capture_default_str();
   command->add_flag("!--no-torch", options->with_torch, "Skip the libtorch peer");
+  command->add_option("--engine", options->engine, "cpu, cuda, or both in one run")
+      ->check(CLI::IsMember({"cpu", "cuda", "both"}))
+      ->capture_default_str();
   command->callback([options, &exit_code] { exit_code = run(*options); });
 }
 

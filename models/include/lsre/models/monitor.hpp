@@ -8,12 +8,14 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
 #include "lsre/models/cpu_engine.hpp"
 #include "lsre/models/hysteresis.hpp"
 #include "lsre/models/rollout.hpp"
+#include "lsre/models/step_accelerator.hpp"
 #include "lsre/models/view_resizer.hpp"
 
 namespace lsre::models {
@@ -74,6 +76,10 @@ struct MonitorConfig {
   /// not the model's input size; Monitor then resizes each view (ViewResizer).
   /// Empty: every view already comes at the model's size.
   std::vector<CameraSize> camera_sizes;
+  /// When set, the model's step runs there (the CUDA engine) instead of on the
+  /// CPU engine; its batch and horizon must match the plans and the model.
+  /// The rollout then always covers the full horizon (no deadline).
+  std::shared_ptr<StepAccelerator> accelerator;
 };
 
 class Monitor {
@@ -87,11 +93,22 @@ class Monitor {
   RiskReport step(const Observation& observation) noexcept;
 
   [[nodiscard]] const CpuEngine& engine() const noexcept { return engine_; }
+  /// "cpu" or the accelerator's name.
+  [[nodiscard]] std::string_view engine_name() const noexcept;
   [[nodiscard]] const std::vector<ActionPlan>& counterfactual_plans() const noexcept { return rollout_.plans(); }
 
  private:
   RiskReport fault(std::uint32_t faults, std::int64_t started_ns) noexcept;
   void clear_latent_state() noexcept;
+  /// The model's part of a step on the CPU engine or the accelerator; fills
+  /// margin, value, steps, counterfactual values and timings; false when the
+  /// model's state is not finite (or the accelerator failed).
+  bool run_model(const Observation& observation, std::span<const std::uint8_t* const> views, RiskReport& report,
+                 std::int64_t started) noexcept;
+  bool run_accelerated(const Observation& observation, std::span<const std::uint8_t* const> views, RiskReport& report,
+                       std::int64_t started) noexcept;
+  /// Hysteresis, risk and state of a report whose model outputs are in.
+  void classify(RiskReport& report) noexcept;
 
   CpuEngine engine_;
   Rollout rollout_;
@@ -100,6 +117,8 @@ class Monitor {
   AlignedBuffer h_, h_next_, z_, ego_, action_, embed_;
   std::vector<ViewResizer> resizers_;             ///< one per view, or none
   std::vector<const std::uint8_t*> model_views_;  ///< what encode() reads: resized views
+  std::shared_ptr<StepAccelerator> accelerator_;
+  AlignedBuffer rollout_actions_;  ///< [horizon][batch][action_dim] for the accelerator
 };
 
 }  // namespace lsre::models

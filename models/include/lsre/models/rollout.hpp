@@ -47,7 +47,13 @@ class Rollout {
   RolloutResult run(const float* h, const float* z, float margin_now, const float* action_raw,
                     std::span<const float> planned_actions, int horizon, std::int64_t deadline_ns) noexcept;
 
+  /// The normalised action of every column at every step, [horizon][batch][action_dim],
+  /// as run() uses them: what an accelerator's rollout takes.
+  void fill_actions(const float* action_raw, std::span<const float> planned_actions, int horizon,
+                    float* out) const noexcept;
+
   [[nodiscard]] const std::vector<ActionPlan>& plans() const noexcept { return plans_; }
+  [[nodiscard]] int batch() const noexcept { return batch_; }
 
  private:
   CpuEngine& engine_;
