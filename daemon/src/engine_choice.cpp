@@ -19,8 +19,7 @@ EngineChoice choose_engine(const std::string& setting, const models::Model& mode
       return {std::make_shared<models::CudaEngine>(model, batch, model.metadata.horizon), ""};
     } catch (const models::CudaError& error) {
       if (setting == "cuda") throw ConfigError(where + ": model.engine = \"cuda\": " + error.what());
-      return {nullptr, std::string("engine auto: the CUDA engine failed (") + error.what() +
-                           "), using the CPU engine"};
+      return {nullptr, std::string("engine auto: the CUDA engine failed (") + error.what() + "), using the CPU engine"};
     }
   }
   if (setting == "cuda") throw ConfigError(where + ": model.engine = \"cuda\": " + *problem);

@@ -21,8 +21,8 @@ Model test_model(std::uint64_t seed) {
   return random_model(ModelMetadata::with_identity_normalisation(ModelArchitecture{}), seed);
 }
 
-#define SKIP_WITHOUT_GPU()                                                  \
-  do {                                                                      \
+#define SKIP_WITHOUT_GPU()                                                    \
+  do {                                                                        \
     if (const auto problem = cuda_device_problem()) GTEST_SKIP() << *problem; \
   } while (false)
 
@@ -74,8 +74,8 @@ TEST(CudaEngine, MatchesTheCpuEngineStepByStep) {
   const Model model = test_model(11);
   MonitorConfig cpu_config;
   MonitorConfig cuda_config;
-  cuda_config.accelerator = std::make_shared<CudaEngine>(model, 1 + static_cast<int>(cuda_config.counterfactual_plans.size()),
-                                                         model.metadata.horizon);
+  cuda_config.accelerator = std::make_shared<CudaEngine>(
+      model, 1 + static_cast<int>(cuda_config.counterfactual_plans.size()), model.metadata.horizon);
   Monitor cpu(model, cpu_config);
   Monitor cuda(model, cuda_config);
   RandomTicks ticks(model.metadata.architecture, 5);

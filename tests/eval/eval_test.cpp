@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 
 #include "lsre/eval/clip_evaluation.hpp"
 #include "lsre/eval/metrics.hpp"
@@ -59,6 +60,7 @@ TEST(EventMetrics, LeadTimeCountsFlagsBeforeTheOnsetWithinTheWindow) {
   ASSERT_EQ(outcome.size(), 1U);
   EXPECT_TRUE(outcome[0].detected);
   EXPECT_NEAR(*outcome[0].lead_s, 0.3, 1e-9);
+  EXPECT_NEAR(*outcome[0].detection_s, 1.0, 1e-9);
   // A flag before the window does not count as lead; the run into the event does.
   outcome = score_events(events, flags("1100000001110000"), 10.0, 0.5);
   EXPECT_NEAR(*outcome[0].lead_s, 0.1, 1e-9);
@@ -96,7 +98,8 @@ TEST(EventMetrics, FlagsOnlyBeforeTheOnsetOrAfterTheEndDoNotDetect) {
 
 TEST(ClipEvaluator, RefusesClipsTheModelCannotJudge) {
   const lsre::models::Model model = lsre::models::load_model(LSRE_MODELS_DIR "/lsre-v1.safetensors");
-  lsre::eval::ClipEvaluator evaluator(model, {}, LSRE_CONFIG_DIR "/ego.dbc");
+  lsre::eval::ClipEvaluator evaluator(model, lsre::models::default_counterfactual_plans(), {},
+                                      LSRE_CONFIG_DIR "/ego.dbc");
   const auto root = std::filesystem::temp_directory_path() / ("lsre-eval-test-" + std::to_string(::getpid()));
   lsre::sim::ClipOptions options;
   options.width = 32;
@@ -120,7 +123,17 @@ TEST(ClipEvaluator, RefusesClipsTheModelCannotJudge) {
   // The same clip twice gives the same trace: the Monitor is reset per clip.
   EXPECT_EQ(evaluator.evaluate(clip).shipped.value, result.shipped.value);
   // Labels without ground truth are refused with the file and frame.
-  std::filesystem::resize_file(clip + "/labels.csv", 0);
-  EXPECT_THROW((void)evaluator.evaluate(clip), std::runtime_error);
+  {
+    std::ofstream labels(clip + "/labels.csv");
+    labels << "frame,t_s,gt_unsafe,teacher_unsafe,teacher_conf,key_frame\n";
+    for (int frame = 0; frame < 20; ++frame) labels << frame << "," << frame / 10.0 << ",,,,0\n";
+  }
+  try {
+    (void)evaluator.evaluate(clip);
+    FAIL() << "labels without gt_unsafe";
+  } catch (const std::runtime_error& error) {
+    EXPECT_NE(std::string(error.what()).find("labels.csv: frame 0 has no gt_unsafe"), std::string::npos)
+        << error.what();
+  }
   std::filesystem::remove_all(root);
 }

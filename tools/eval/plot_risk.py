@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Draws the Fig. 3-style plots of `lsre eval`: for each clip in plots.json,
 V_t and g_t over time with the zero line, the hysteresis band, the annotated
-event (onset to end), the detection time, and the frames flagged unsafe.
+event (onset to end), where the warning that reaches the event starts and
+where the event is first flagged, and the frames flagged unsafe.
 
 Usage: plot_risk.py PLOTS_JSON OUTPUT_FOLDER
 """
@@ -56,8 +57,11 @@ def plot(entry, output_folder):
                      label="annotated event" if number == 0 else None)
         axis.axvline(event["onset_s"], color="tab:red", linewidth=1.2, label="onset" if number == 0 else None)
         if event["detection_s"] is not None:
-            axis.axvline(event["detection_s"], color="tab:green", linewidth=1.2, linestyle="-.",
-                         label=f"detected ({event['onset_s'] - event['detection_s']:+.1f} s lead)")
+            lead = event["onset_s"] - event["warning_start_s"]
+            axis.axvline(event["warning_start_s"], color="tab:green", linewidth=1.2, linestyle="-.",
+                         label=f"warning from ({lead:+.1f} s lead)")
+            axis.axvline(event["detection_s"], color="tab:green", linewidth=1.2, linestyle=":",
+                         label="detected (first flag in the event)")
     axis.set_ylabel("margin / value")
     axis.set_title(entry["title"])
     axis.legend(loc="lower left", fontsize=7, ncol=2)

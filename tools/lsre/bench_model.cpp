@@ -201,7 +201,7 @@ bool run_cuda(const models::Model& model, const ModelBenchOptions& options, cons
   const models::AcceleratedStepInput in{input.pointers, input.ego.data(), input.action.data(), actions.data()};
   models::AcceleratedStepOutput out;
   for (int tick = 0; tick < options.ticks; ++tick) {
-    if (!engine->step(in, out)) throw models::CudaError("CudaEngine::step failed during the benchmark");
+    if (!engine->step(in, out)) throw models::CudaError("CudaEngine::step: " + std::string(engine->last_error()));
     device.record(static_cast<std::int64_t>(out.device_ms * 1e6F));
   }
   return true;
@@ -308,7 +308,14 @@ void add_bench_model_command(CLI::App& bench, int& exit_code) {
   command->add_option("--engine", options->engine, "cpu, cuda, or both in one run")
       ->check(CLI::IsMember({"cpu", "cuda", "both"}))
       ->capture_default_str();
-  command->callback([options, &exit_code] { exit_code = run(*options); });
+  command->callback([options, &exit_code] {
+    try {
+      exit_code = run(*options);
+    } catch (const std::exception& error) {
+      std::fprintf(stderr, "lsre bench model: %s\n", error.what());
+      exit_code = 2;
+    }
+  });
 }
 
 }  // namespace lsre::tools

@@ -1,6 +1,11 @@
 // `lsre eval` (see eval_command.hpp).
 #include "eval_command.hpp"
 
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -61,23 +66,25 @@ std::vector<eval::ClipResult> evaluate_clips(const std::vector<std::string>& cli
   std::atomic<std::size_t> next{0};
   std::atomic<long> done{0};
   std::mutex error_mutex;
-  std::exception_ptr error;
+  std::exception_ptr error;  // read only after the workers are joined
+  std::atomic<bool> failed{false};
   const auto work = [&] {
     try {
-      eval::ClipEvaluator evaluator(model, kVariants, options.dbc);
-      for (std::size_t i = next++; i < clips.size() && !error; i = next++) {
+      eval::ClipEvaluator evaluator(model, models::default_counterfactual_plans(), kVariants, options.dbc);
+      for (std::size_t i = next++; i < clips.size() && !failed; i = next++) {
         results[i] = evaluator.evaluate(clips[i]);
         ++done;
       }
     } catch (...) {
       const std::lock_guard lock(error_mutex);
       if (!error) error = std::current_exception();
+      failed = true;
     }
   };
   std::vector<std::thread> threads;
   for (int i = 0; i < options.threads; ++i) threads.emplace_back(work);
   ProgressLine progress("lsre eval", static_cast<double>(clips.size()), "clips");
-  while (done < static_cast<long>(clips.size()) && !error) {
+  while (done < static_cast<long>(clips.size()) && !failed) {
     progress.update(static_cast<double>(done), "");
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
   }
@@ -114,6 +121,25 @@ std::vector<const eval::ClipResult*> clips_to_plot(const std::vector<eval::ClipR
   return chosen;
 }
 
+/// plot_risk.py with Debian's interpreter (which python3-matplotlib belongs
+/// to, not whatever python3 is first on PATH), its output to /dev/null; no
+/// shell, so no path needs quoting. Returns its exit status.
+int run_plot_script(const std::string& plots_json, const std::string& folder) {
+  std::string interpreter = "/usr/bin/python3", script = LSRE_TOOLS_DIR "/eval/plot_risk.py";
+  std::string json = plots_json, out = folder;
+  char* argv[] = {interpreter.data(), script.data(), json.data(), out.data(), nullptr};
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+  pid_t child = 0;
+  const int spawned = posix_spawn(&child, interpreter.c_str(), &actions, nullptr, argv, environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (spawned != 0) return -1;
+  int status = 0;
+  if (waitpid(child, &status, 0) != child) return -1;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
 void write_plots(const std::vector<eval::ClipResult>& clips, const models::Model& model, const EvalOptions& options) {
   const fs::path traces = fs::path(options.out) / "traces";
   fs::create_directories(traces);
@@ -125,10 +151,8 @@ void write_plots(const std::vector<eval::ClipResult>& clips, const models::Model
   }
   write_text(fs::path(options.out) / "plots.json", entries.dump(2) + "\n");
   if (!options.plots) return;
-  // Debian's interpreter, which python3-matplotlib belongs to (not whatever python3 is first on PATH).
-  const std::string command = "/usr/bin/python3 " LSRE_TOOLS_DIR "/eval/plot_risk.py '" + options.out +
-                              "/plots.json' '" + options.out + "/plots' > /dev/null";
-  if (std::system(command.c_str()) != 0) {
+  if (run_plot_script((fs::path(options.out) / "plots.json").string(), (fs::path(options.out) / "plots").string()) !=
+      0) {
     throw std::runtime_error(
         "plot_risk.py failed (it needs python3-matplotlib: tools/install-dependencies.sh); the tables are written, "
         "--no-plots skips the plots");
@@ -160,7 +184,8 @@ int run_eval(EvalOptions options) {
   context.threads = options.threads;
   context.lead_window_s = options.lead_window_s;
   context.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  const nlohmann::json report = eval::build_report(results, model.metadata, kVariants, context);
+  const nlohmann::json report =
+      eval::build_report(results, model.metadata, models::default_counterfactual_plans(), kVariants, context);
   fs::create_directories(options.out);
   write_text(fs::path(options.out) / "report.json", report.dump(2) + "\n");
   const std::string markdown = eval::report_markdown(report);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 #include <cstring>
@@ -55,6 +56,7 @@ struct CudaEngine::State {
   int horizon = 0;
   float gamma = 1.0F;
   std::string device_name;
+  char last_error[256] = {};  // written without allocating, inside a tick
   cudaStream_t stream = nullptr;
   cudaGraphExec_t graph = nullptr;
   cudaEvent_t started = nullptr, finished = nullptr;
@@ -301,7 +303,11 @@ void CudaEngine::State::record_step() {
   // The one download.
   cudaMemcpyAsync(host_outputs, margin, (2 + static_cast<std::size_t>(batch)) * sizeof(float), cudaMemcpyDeviceToHost,
                   stream);
-  cuda::check(cudaStreamEndCapture(stream, &captured), "cudaStreamEndCapture (a call inside the capture failed)");
+  // A launch or copy that failed during the capture shows here, before the capture ends.
+  const cudaError_t recorded = cudaGetLastError();
+  const cudaError_t ended = cudaStreamEndCapture(stream, &captured);
+  cuda::check(recorded, "recording the step (a kernel launch or copy inside the capture)");
+  cuda::check(ended, "cudaStreamEndCapture");
   const cudaError_t instantiated = cudaGraphInstantiate(&graph, captured, 0);
   cudaGraphDestroy(captured);
   cuda::check(instantiated, "cudaGraphInstantiate");
@@ -324,37 +330,64 @@ CudaEngine::CudaEngine(const Model& model, int batch, int horizon) : state_(std:
   cuda::check(cudaEventCreate(&s.finished), "cudaEventCreate");
   s.upload_weights(model);
   s.allocate_buffers();
+  // The uploads and the clearing ran on the legacy stream, which the graph's
+  // non-blocking stream does not wait for.
+  cuda::check(cudaDeviceSynchronize(), "cudaDeviceSynchronize (after the upload)");
   s.record_step();
   // One replay now, so that the first tick does not pay for lazy initialisation.
   cuda::check(cudaGraphLaunch(s.graph, s.stream), "cudaGraphLaunch (warm-up)");
   cuda::check(cudaStreamSynchronize(s.stream), "cudaStreamSynchronize (warm-up)");
+  cuda::check(cudaGetLastError(), "the warm-up step");
   reset();
 }
 
 CudaEngine::~CudaEngine() = default;
 
+namespace {
+
+/// Records the failure of `call` in `out` (no allocation) and returns false.
+bool failed(const char* call, cudaError_t status, char (&out)[256]) noexcept {
+  std::snprintf(out, sizeof(out), "%s: %s", call, cudaGetErrorString(status));
+  return false;
+}
+
+}  // namespace
+
 void CudaEngine::reset() noexcept {
   State& s = *state_;
-  cudaMemsetAsync(s.h, 0, s.architecture.deter * sizeof(float), s.stream);
-  cudaMemsetAsync(s.z, 0, s.architecture.stoch * sizeof(float), s.stream);
-  cudaStreamSynchronize(s.stream);
+  cudaError_t status = cudaMemsetAsync(s.h, 0, s.architecture.deter * sizeof(float), s.stream);
+  if (status == cudaSuccess) status = cudaMemsetAsync(s.z, 0, s.architecture.stoch * sizeof(float), s.stream);
+  if (status == cudaSuccess) status = cudaStreamSynchronize(s.stream);
+  // A failure here shows again, and is reported, at the next step.
+  if (status != cudaSuccess) (void)failed("CudaEngine::reset", status, s.last_error);
 }
 
 bool CudaEngine::step(const AcceleratedStepInput& in, AcceleratedStepOutput& out) noexcept {
   State& s = *state_;
   const ModelArchitecture& a = s.architecture;
+  if (in.views.size() != static_cast<std::size_t>(a.view_count()) || in.ego == nullptr || in.action == nullptr ||
+      (s.horizon > 0 && in.rollout_actions == nullptr)) {
+    std::snprintf(s.last_error, sizeof(s.last_error), "CudaEngine::step: missing inputs");
+    return false;
+  }
   const std::size_t view_bytes = s.pixel_bytes / static_cast<std::size_t>(a.view_count());
   for (std::size_t view = 0; view < in.views.size(); ++view) {
     std::memcpy(s.host_pixels + view * view_bytes, in.views[view], view_bytes);
   }
   std::memcpy(s.host_inputs, in.ego, a.ego_dim * sizeof(float));
   std::memcpy(s.host_inputs + a.ego_dim, in.action, a.action_dim * sizeof(float));
-  std::memcpy(s.host_inputs + a.ego_dim + a.action_dim, in.rollout_actions,
-              static_cast<std::size_t>(s.horizon) * s.batch * a.action_dim * sizeof(float));
-  if (cudaEventRecord(s.started, s.stream) != cudaSuccess) return false;
-  if (cudaGraphLaunch(s.graph, s.stream) != cudaSuccess) return false;
-  if (cudaEventRecord(s.finished, s.stream) != cudaSuccess) return false;
-  if (cudaStreamSynchronize(s.stream) != cudaSuccess) return false;
+  if (s.horizon > 0) {
+    std::memcpy(s.host_inputs + a.ego_dim + a.action_dim, in.rollout_actions,
+                static_cast<std::size_t>(s.horizon) * s.batch * a.action_dim * sizeof(float));
+  }
+  cudaError_t status = cudaEventRecord(s.started, s.stream);
+  if (status != cudaSuccess) return failed("cudaEventRecord", status, s.last_error);
+  status = cudaGraphLaunch(s.graph, s.stream);
+  if (status != cudaSuccess) return failed("cudaGraphLaunch", status, s.last_error);
+  status = cudaEventRecord(s.finished, s.stream);
+  if (status != cudaSuccess) return failed("cudaEventRecord", status, s.last_error);
+  status = cudaStreamSynchronize(s.stream);
+  if (status != cudaSuccess) return failed("cudaStreamSynchronize (the step)", status, s.last_error);
   cudaEventElapsedTime(&out.device_ms, s.started, s.finished);
   out.margin = s.host_outputs[0];
   out.value = s.host_outputs[1];
@@ -368,6 +401,7 @@ bool CudaEngine::step(const AcceleratedStepInput& in, AcceleratedStepOutput& out
 int CudaEngine::batch() const noexcept { return state_->batch; }
 int CudaEngine::horizon() const noexcept { return state_->horizon; }
 std::string_view CudaEngine::name() const noexcept { return state_->device_name; }
+std::string_view CudaEngine::last_error() const noexcept { return state_->last_error; }
 
 std::optional<std::string> cuda_device_problem() {
   int count = 0;

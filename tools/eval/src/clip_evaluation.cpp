@@ -16,6 +16,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
+models::MonitorConfig with_plans(const std::vector<models::ActionPlan>& plans) {
+  models::MonitorConfig config;
+  config.counterfactual_plans = plans;
+  return config;
+}
+
 models::MonitorConfig without_plans() {
   models::MonitorConfig config;
   config.counterfactual_plans.clear();
@@ -103,8 +109,12 @@ double heuristic_range_m(const std::string& category) {
   return limits.school_bus_range;  // normal driving has no active hazard; any range gives no flag
 }
 
-ClipEvaluator::ClipEvaluator(const models::Model& model, std::vector<RolloutVariant> variants, std::string dbc_path)
-    : model_(model), variants_(std::move(variants)), dbc_path_(std::move(dbc_path)), shipped_(model) {
+ClipEvaluator::ClipEvaluator(const models::Model& model, const std::vector<models::ActionPlan>& plans,
+                             std::vector<RolloutVariant> variants, std::string dbc_path)
+    : model_(model),
+      variants_(std::move(variants)),
+      dbc_path_(std::move(dbc_path)),
+      shipped_(model, with_plans(plans)) {
   for (const RolloutVariant& variant : variants_) variant_monitors_.push_back(variant_monitor(model, variant));
 }
 

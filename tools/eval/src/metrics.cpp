@@ -73,6 +73,7 @@ std::vector<EventOutcome> score_events(const std::vector<dataset::ClipEvent>& ev
         --start;
       }
       outcome.lead_s = event.onset_s - time_of(start);
+      outcome.detection_s = time_of(detection);
     }
     outcomes.push_back(outcome);
   }

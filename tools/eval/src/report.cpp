@@ -22,16 +22,19 @@ const std::vector<std::string> kMethods = {"Always-Safe", "Heuristic", "VLM-Only
 /// A method's flags on one clip.
 using FlagsOf = std::function<std::vector<bool>(const ClipResult&)>;
 
-std::vector<bool> hysteresis_flags(const std::vector<float>& signal, float low, float high) {
+// A FAULT frame is flagged whatever its signal says, as Monitor reports it
+// (never SAFE on broken input): its margin and value mean nothing.
+std::vector<bool> hysteresis_flags(const std::vector<float>& signal, const std::vector<std::uint32_t>& faults,
+                                   float low, float high) {
   models::Hysteresis hysteresis(low, high);
   std::vector<bool> flags;
-  for (const float value : signal) flags.push_back(hysteresis.update(value));
+  for (std::size_t t = 0; t < signal.size(); ++t) flags.push_back(hysteresis.update(signal[t]) || faults[t] != 0);
   return flags;
 }
 
-std::vector<bool> below_zero(const std::vector<float>& signal) {
+std::vector<bool> below_zero(const std::vector<float>& signal, const std::vector<std::uint32_t>& faults) {
   std::vector<bool> flags;
-  for (const float value : signal) flags.push_back(!(value >= 0.0F));  // NaN counts as unsafe
+  for (std::size_t t = 0; t < signal.size(); ++t) flags.push_back(!(signal[t] >= 0.0F) || faults[t] != 0);
   return flags;
 }
 
@@ -118,7 +121,7 @@ json false_alarms(const std::vector<ClipResult>& clips, const models::ModelMetad
   const auto normal = [](const ClipResult& clip) { return clip.meta.category == "normal"; };
   const bool watches_value = model.signal == models::HysteresisSignal::value;
   const FlagsOf unfiltered = [&](const ClipResult& clip) {
-    return below_zero(watches_value ? clip.shipped.value : clip.shipped.margin);
+    return below_zero(watches_value ? clip.shipped.value : clip.shipped.margin, clip.shipped.faults);
   };
   double minutes = 0.0;
   for (const ClipResult& clip : clips) minutes += normal(clip) ? clip.meta.frames / clip.meta.fps / 60.0 : 0.0;
@@ -158,7 +161,8 @@ json ablation_row(const std::vector<ClipResult>& clips, const std::string& name,
                   const std::function<const std::vector<float>&(const ClipResult&)>& signal, bool hysteresis,
                   const models::ModelMetadata& model, double window_s) {
   const FlagsOf flags = [&](const ClipResult& clip) {
-    return hysteresis ? hysteresis_flags(signal(clip), model.theta_low, model.theta_high) : below_zero(signal(clip));
+    return hysteresis ? hysteresis_flags(signal(clip), clip.shipped.faults, model.theta_low, model.theta_high)
+                      : below_zero(signal(clip), clip.shipped.faults);
   };
   const FrameCounts scenario = frames_of(clips, flags, is_scenario);
   const FrameCounts normal = frames_of(clips, flags, [](const ClipResult& clip) { return !is_scenario(clip); });
@@ -190,13 +194,14 @@ json ablations(const std::vector<ClipResult>& clips, const models::ModelMetadata
   return rows;
 }
 
-json counterfactuals(const std::vector<ClipResult>& clips, const models::MonitorConfig& config) {
+json counterfactuals(const std::vector<ClipResult>& clips, const std::vector<models::ActionPlan>& plans) {
   json rows = json::array();
-  for (std::size_t plan = 0; plan < config.counterfactual_plans.size(); ++plan) {
+  for (std::size_t plan = 0; plan < plans.size(); ++plan) {
     double unsafe_sum = 0.0, safe_sum = 0.0;
     long unsafe_frames = 0, safe_frames = 0, unsafe_raised = 0;
     for (const ClipResult& clip : clips) {
       for (std::size_t t = 0; t < clip.truth.size(); ++t) {
+        if (clip.shipped.faults[t] != 0) continue;  // no values on a FAULT frame
         const double change = clip.shipped.counterfactual_values[t][plan] - clip.shipped.value[t];
         if (clip.truth[t]) {
           unsafe_sum += change;
@@ -209,7 +214,7 @@ json counterfactuals(const std::vector<ClipResult>& clips, const models::Monitor
       }
     }
     rows.push_back(
-        {{"plan", config.counterfactual_plans[plan].name},
+        {{"plan", plans[plan].name},
          {"mean_change_unsafe", unsafe_frames > 0 ? unsafe_sum / static_cast<double>(unsafe_frames) : 0.0},
          {"mean_change_safe", safe_frames > 0 ? safe_sum / static_cast<double>(safe_frames) : 0.0},
          {"raised_on_unsafe", unsafe_frames > 0 ? static_cast<double>(unsafe_raised) / unsafe_frames : 0.0}});
@@ -218,13 +223,17 @@ json counterfactuals(const std::vector<ClipResult>& clips, const models::Monitor
 }
 
 json header(const std::vector<ClipResult>& clips, const models::ModelMetadata& model, const ReportContext& context) {
-  long frames = 0;
-  for (const ClipResult& clip : clips) frames += static_cast<long>(clip.truth.size());
+  long frames = 0, fault_frames = 0;
+  for (const ClipResult& clip : clips) {
+    frames += static_cast<long>(clip.truth.size());
+    for (const std::uint32_t faults : clip.shipped.faults) fault_frames += faults != 0 ? 1 : 0;
+  }
   return {{"dataset", context.dataset},
           {"dataset_seeds", context.dataset_seeds},
           {"split", context.split},
           {"clips", clips.size()},
           {"frames", frames},
+          {"fault_frames", fault_frames},
           {"model", context.model_path},
           {"model_sha256", context.model_sha256},
           {"model_source_revision", model.source_revision},
@@ -247,14 +256,15 @@ json header(const std::vector<ClipResult>& clips, const models::ModelMetadata& m
 }  // namespace
 
 json build_report(const std::vector<ClipResult>& clips, const models::ModelMetadata& model,
-                  const std::vector<RolloutVariant>& variants, const ReportContext& context) {
+                  const std::vector<models::ActionPlan>& plans, const std::vector<RolloutVariant>& variants,
+                  const ReportContext& context) {
   return {{"header", header(clips, model, context)},
           {"frame_detection", frame_detection(clips)},
           {"event_warning", event_warning(clips, context.lead_window_s)},
           {"false_alarms", false_alarms(clips, model)},
           {"latency", latency(clips, context)},
           {"ablations", ablations(clips, model, variants, context.lead_window_s)},
-          {"counterfactuals", counterfactuals(clips, models::MonitorConfig{})},
+          {"counterfactuals", counterfactuals(clips, plans)},
           {"paper", paper_figures()}};
 }
 

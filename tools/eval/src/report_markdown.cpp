@@ -38,7 +38,8 @@ void header_section(std::string& out, const json& h) {
   out += "| | |\n|---|---|\n";
   out += "| dataset | `" + h["dataset"].get<std::string>() + "` (" + h["dataset_seeds"].get<std::string>() +
          "), split " + h["split"].get<std::string>() + ": " + std::to_string(h["clips"].get<long>()) + " clips, " +
-         std::to_string(h["frames"].get<long>()) + " frames |\n";
+         std::to_string(h["frames"].get<long>()) + " frames, " + std::to_string(h["fault_frames"].get<long>()) +
+         " of them FAULT (flagged; left out of the counterfactual means) |\n";
   out += "| model | `" + h["model"].get<std::string>() + "`, sha256 `" + h["model_sha256"].get<std::string>() +
          "`, source revision `" + h["model_source_revision"].get<std::string>() + "` |\n";
   out += "| flagged signal | " + h["signal"].get<std::string>() + " with hysteresis [" +

@@ -41,7 +41,10 @@ nlohmann::json plot_entry(const ClipResult& clip, const models::ModelMetadata& m
   for (std::size_t i = 0; i < clip.meta.events.size(); ++i) {
     const dataset::ClipEvent& event = clip.meta.events[i];
     nlohmann::json item = {{"onset_s", event.onset_s}, {"end_s", event.end_s}, {"rule", event.rule}};
-    item["detection_s"] = outcomes[i].detected ? nlohmann::json(event.onset_s - *outcomes[i].lead_s) : nullptr;
+    // The warning starts with the flag run that reaches the detection (its lead), the detection is the first flag in
+    // the event.
+    item["warning_start_s"] = outcomes[i].detected ? nlohmann::json(event.onset_s - *outcomes[i].lead_s) : nullptr;
+    item["detection_s"] = outcomes[i].detected ? nlohmann::json(*outcomes[i].detection_s) : nullptr;
     entry["events"].push_back(item);
   }
   return entry;

@@ -13,7 +13,7 @@ namespace lsre::daemon {
 
 struct EngineChoice {
   std::shared_ptr<models::StepAccelerator> accelerator;  ///< null: the CPU engine
-  std::string note;  ///< why auto chose the CPU engine; empty otherwise
+  std::string note;                                      ///< why auto chose the CPU engine; empty otherwise
 };
 
 /// `setting` is model.engine; `batch` is 1 + the counterfactual plans. Throws

@@ -78,7 +78,8 @@ struct MonitorConfig {
   std::vector<CameraSize> camera_sizes;
   /// When set, the model's step runs there (the CUDA engine) instead of on the
   /// CPU engine; its batch and horizon must match the plans and the model.
-  /// The rollout then always covers the full horizon (no deadline).
+  /// The rollout then always covers the full horizon (no deadline). It holds
+  /// the latent state: give each Monitor its own.
   std::shared_ptr<StepAccelerator> accelerator;
 };
 

@@ -41,6 +41,8 @@ class StepAccelerator {
   [[nodiscard]] virtual int batch() const noexcept = 0;
   [[nodiscard]] virtual int horizon() const noexcept = 0;
   [[nodiscard]] virtual std::string_view name() const noexcept = 0;
+  /// What made the last failed step fail ("cudaGraphLaunch: an illegal memory access ..."); empty when none did.
+  [[nodiscard]] virtual std::string_view last_error() const noexcept = 0;
 };
 
 }  // namespace lsre::models

@@ -42,6 +42,7 @@ class CudaEngine final : public StepAccelerator {
   [[nodiscard]] int horizon() const noexcept override;
   /// "cuda (NVIDIA H100 80GB HBM3)"
   [[nodiscard]] std::string_view name() const noexcept override;
+  [[nodiscard]] std::string_view last_error() const noexcept override;
 
  private:
   struct State;

@@ -27,10 +27,10 @@ struct RolloutVariant {
 
 /// What Monitor reported on every frame of a clip.
 struct MonitorTrace {
-  std::vector<float> margin;  ///< g_t
-  std::vector<float> value;   ///< V_t
-  std::vector<bool> flagged;  ///< the reported state is UNSAFE (or FAULT: never SAFE on broken input)
-  std::vector<std::uint32_t> faults;
+  std::vector<float> margin;          ///< g_t
+  std::vector<float> value;           ///< V_t
+  std::vector<bool> flagged;          ///< the reported state is UNSAFE (or FAULT: never SAFE on broken input)
+  std::vector<std::uint32_t> faults;  ///< MonitorFault bits; where set, margin and value mean nothing
   std::vector<std::array<float, models::kMaxCounterfactualPlans>> counterfactual_values;
   std::vector<std::int64_t> step_ns;
 };
@@ -47,8 +47,9 @@ struct ClipResult {
 /// The heuristic baseline, a geometric rule on current perception: unsafe
 /// while the ego moves (faster than this) and an active hazard (lights on,
 /// stop arm out, a closed lane) is within its rule's range. It cannot tell
-/// whether the ego already complies (yielded, merged), and it cannot look
-/// ahead: its lead time is 0 by construction.
+/// whether the ego already complies (yielded, merged) and it does not look
+/// ahead; it flags before an onset only where a hazard is active before the
+/// rule is broken (a school bus whose arm is out while it still rolls).
 inline constexpr double kHeuristicMovingSpeed = 0.5;  ///< m/s
 
 /// The rule's range the heuristic uses for a clip's category (rules.hpp's RuleLimits).
@@ -56,8 +57,10 @@ inline constexpr double kHeuristicMovingSpeed = 0.5;  ///< m/s
 
 class ClipEvaluator {
  public:
-  /// Throws std::invalid_argument when the model cannot run (see Monitor).
-  ClipEvaluator(const models::Model& model, std::vector<RolloutVariant> variants, std::string dbc_path);
+  /// `plans` are the shipped Monitor's counterfactual plans. Throws
+  /// std::invalid_argument when the model cannot run (see Monitor).
+  ClipEvaluator(const models::Model& model, const std::vector<models::ActionPlan>& plans,
+                std::vector<RolloutVariant> variants, std::string dbc_path);
 
   /// Runs everything over `clip`. Throws std::runtime_error naming the clip
   /// and file when its views or sizes do not match the model, an image cannot

@@ -37,8 +37,9 @@ struct FrameCounts {
 [[nodiscard]] FrameCounts count_frames(const std::vector<bool>& truth, const std::vector<bool>& flagged);
 
 struct EventOutcome {
-  bool detected = false;         ///< a flag in [onset, end)
-  std::optional<double> lead_s;  ///< onset − start of the flag run reaching the detection, for detected events
+  bool detected = false;              ///< a flag in [onset, end)
+  std::optional<double> lead_s;       ///< onset − start of the flag run reaching the detection, for detected events
+  std::optional<double> detection_s;  ///< time of the first flag in [onset, end), for detected events
 };
 
 /// The frame at time t = frame / fps belongs to [onset, end) when onset <= t < end.

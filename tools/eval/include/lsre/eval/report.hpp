@@ -26,7 +26,9 @@ struct ReportContext {
   double seconds = 0.0;        ///< the run's wall time
 };
 
+/// `plans` are the counterfactual plans the clips were evaluated with.
 [[nodiscard]] nlohmann::json build_report(const std::vector<ClipResult>& clips, const models::ModelMetadata& model,
+                                          const std::vector<models::ActionPlan>& plans,
                                           const std::vector<RolloutVariant>& variants, const ReportContext& context);
 
 [[nodiscard]] std::string report_markdown(const nlohmann::json& report);
