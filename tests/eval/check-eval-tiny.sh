@@ -18,7 +18,7 @@ grep -Eq '^\| overall \| indist \| LSRE \| [0-9]+ \| \*\*[0-9.]+ %\*\*' report/r
 grep -Eq '^\| school bus \| fewshot \| VLM-Only \| 400 \|' report/report.md || fail "no few-shot teacher row"
 grep -q '"model_sha256": "[0-9a-f]\{64\}"' report/report.json || fail "no model hash in report.json"
 grep -q '"frame_detection"' report/report.json && grep -q '"event_warning"' report/report.json || fail "report.json"
-cmp -s report/report.md stdout.txt 2>/dev/null || grep -q "Table I" stdout.txt || fail "nothing on stdout"
+grep -q "^## Table I: frame-wise" stdout.txt || fail "the tables are not on stdout"
 for scenario in emergency_vehicle construction_zone school_bus normal; do
   png=$(ls report/plots/${scenario}_*.png | head -1)
   [ -n "$png" ] || fail "no plot for $scenario"

@@ -110,12 +110,9 @@ double heuristic_range_m(const std::string& category) {
 }
 
 ClipEvaluator::ClipEvaluator(const models::Model& model, const std::vector<models::ActionPlan>& plans,
-                             std::vector<RolloutVariant> variants, std::string dbc_path)
-    : model_(model),
-      variants_(std::move(variants)),
-      dbc_path_(std::move(dbc_path)),
-      shipped_(model, with_plans(plans)) {
-  for (const RolloutVariant& variant : variants_) variant_monitors_.push_back(variant_monitor(model, variant));
+                             const std::vector<RolloutVariant>& variants, std::string dbc_path)
+    : model_(model), dbc_path_(std::move(dbc_path)), shipped_(model, with_plans(plans)) {
+  for (const RolloutVariant& variant : variants) variant_monitors_.push_back(variant_monitor(model, variant));
 }
 
 ClipResult ClipEvaluator::evaluate(const std::string& clip_folder) {

@@ -50,7 +50,7 @@ class CudaEngine final : public StepAccelerator {
 };
 
 /// Empty when a CUDA device is usable; otherwise why not ("no CUDA device",
-/// "built without CUDA").
+/// "no usable CUDA device (CUDA driver version is insufficient ...)").
 [[nodiscard]] std::optional<std::string> cuda_device_problem();
 
 }  // namespace lsre::models

@@ -60,18 +60,15 @@ class ClipEvaluator {
   /// `plans` are the shipped Monitor's counterfactual plans. Throws
   /// std::invalid_argument when the model cannot run (see Monitor).
   ClipEvaluator(const models::Model& model, const std::vector<models::ActionPlan>& plans,
-                std::vector<RolloutVariant> variants, std::string dbc_path);
+                const std::vector<RolloutVariant>& variants, std::string dbc_path);
 
   /// Runs everything over `clip`. Throws std::runtime_error naming the clip
   /// and file when its views or sizes do not match the model, an image cannot
   /// be read, its labels lack gt_unsafe, or it is not a simulated clip.
   [[nodiscard]] ClipResult evaluate(const std::string& clip_folder);
 
-  [[nodiscard]] const std::vector<RolloutVariant>& variants() const noexcept { return variants_; }
-
  private:
   const models::Model& model_;
-  std::vector<RolloutVariant> variants_;
   std::string dbc_path_;
   models::Monitor shipped_;
   std::vector<std::unique_ptr<models::Monitor>> variant_monitors_;  // Monitor is not movable

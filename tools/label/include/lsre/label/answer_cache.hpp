@@ -23,8 +23,6 @@ class AnswerCache {
   /// stopped run never leaves half an answer). Throws naming the file on failure.
   void store(const std::string& key, const std::string& response_body) const;
 
-  [[nodiscard]] const std::string& folder() const noexcept { return folder_; }
-
  private:
   [[nodiscard]] std::string path_of(const std::string& key) const;
 
