@@ -5,6 +5,7 @@ find_package(nlohmann_json 3 REQUIRED)
 
 add_library(lsre_models
   src/architecture.cpp
+  src/channel_last_conv.cpp
   src/cpu_engine.cpp
   src/model_file.cpp
   src/model_metadata.cpp
@@ -15,10 +16,6 @@ add_library(lsre_models
   src/view_resizer.cpp)
 add_library(lsre::models ALIAS lsre_models)
 target_include_directories(lsre_models PUBLIC include)
-# Eigen's GEMM takes its blocking buffers on the stack up to this size instead
-# of the heap: the engine must not allocate per step. Public, so every user of
-# Eigen in the project agrees (it changes Eigen's inline functions).
-target_compile_definitions(lsre_models PUBLIC EIGEN_STACK_ALLOCATION_LIMIT=4194304)
 target_link_libraries(lsre_models
   PUBLIC lsre::rt Eigen3::Eigen
   PRIVATE nlohmann_json::nlohmann_json lsre::project_flags)
@@ -33,4 +30,4 @@ endif()
 # Eigen inlines them (GCC bug 105593, a false positive): silenced for the engine only.
 # -O3 for the kernels: it vectorises the im2col gathers (a third of the encoder's time at -O2).
 set_source_files_properties(src/cpu_engine.cpp PROPERTIES COMPILE_OPTIONS "-O3;-Wno-maybe-uninitialized;-Wno-uninitialized")
-set_source_files_properties(src/packed_linear.cpp src/view_resizer.cpp PROPERTIES COMPILE_OPTIONS "-O3")
+set_source_files_properties(src/channel_last_conv.cpp src/packed_linear.cpp src/view_resizer.cpp PROPERTIES COMPILE_OPTIONS "-O3")

@@ -83,6 +83,22 @@ std::vector<CameraConfig> cameras_in_model_order(const DaemonConfig& config, con
   return ordered;
 }
 
+/// The CPU engine's memory, and a warning when the kernel gave it no huge
+/// pages: its rollout then runs about a third slower (see rt::FixedArena).
+void log_engine_memory(const models::CpuEngine& engine) {
+  char line[160];
+  const double mebibyte = 1 << 20;
+  std::snprintf(line, sizeof line, "cpu engine: %.1f MiB of weights and buffers, %.1f MiB of it on huge pages",
+                static_cast<double>(engine.arena_bytes()) / mebibyte,
+                static_cast<double>(engine.huge_page_bytes()) / mebibyte);
+  log(LogLevel::info, line);
+  if (engine.huge_page_bytes() == 0) {
+    log(LogLevel::warning,
+        "cpu engine: no huge pages (is /sys/kernel/mm/transparent_hugepage/enabled 'never'?): "
+        "the rollout runs about a third slower than on 'madvise' or 'always'");
+  }
+}
+
 }  // namespace
 
 struct Daemon::Parts {
@@ -271,6 +287,7 @@ Daemon::Daemon(const DaemonConfig& config, DaemonOptions options) : parts_(std::
   parts.task = std::make_unique<rt::PeriodicTask>(rt::PeriodicTaskConfig{config.tick.period_ns, config.tick.budget_ns});
   if (parts.can_replay) parts.lockstep_start_ns = parts.can_replay->first_log_time_ns();
   if (!parts.engine_note.empty()) log(LogLevel::info, parts.engine_note);
+  if (parts.monitor->engine_name() == "cpu") log_engine_memory(parts.monitor->engine());
   log(LogLevel::info, "model " + parts.model_id + ", " + std::to_string(parts.cameras.size()) + " cameras, CAN " +
                           config.can.interface);
 }

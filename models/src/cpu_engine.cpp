@@ -2,7 +2,7 @@
 // layers as Eigen products over plain arrays.
 #include "lsre/models/cpu_engine.hpp"
 
-#include "lsre/models/conv_layout.hpp"
+#include "channel_last_conv.hpp"
 #include "packed_linear.hpp"
 
 #include <Eigen/Dense>
@@ -10,13 +10,13 @@
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
+#include <string_view>
 #include <vector>
 
 namespace lsre::models {
 namespace {
 
 using RowMajorMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-using ColumnMajorMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor>;
 using Vector = Eigen::VectorXf;
 
 constexpr std::size_t kAlignment = 64;
@@ -32,38 +32,29 @@ struct Linear {
   PackedLinear packed;
 };
 
-/// A conv over channel-last maps [view][row][column][channel]. In that layout
-/// the k input pixels of one kernel row are adjacent in memory, so each row of
-/// the im2col matrix is k contiguous runs of k * channels values (gathers from
-/// planar maps took half of the encoder's time).
-struct Conv {
-  const float* weight = nullptr;  ///< [out channel][(ky, kx, in channel)], rearranged at load
-  const float* bias = nullptr;
-  int in_channels = 0;
-  int out_channels = 0;
-  int in_side = 0;
-  int out_side = 0;
-  int kernel = 0;
-  int stride = 0;
-};
-
 /// y (column-major [outputs][batch]) = W x + b for x column-major [inputs][batch].
 /// One column: Eigen's GEMV (fastest measured). Several: the packed kernel,
-/// which reads the weights once for all columns (2-2.5x Eigen's GEMM at 2-9).
+/// which reads the weights once for all columns (2-2.5x Eigen's GEMM at 2-9);
+/// only the rollout's layers run on batches, and they are packed at load.
 void apply(const Linear& layer, const float* x, float* y, int batch) noexcept {
-  if (batch > 1 && layer.packed.panels != nullptr) {
+  if (batch > 1) {
     apply_packed(layer.packed, x, y, batch);
     return;
   }
   const Eigen::Map<const RowMajorMatrix> weight(layer.weight, layer.outputs, layer.inputs);
-  const Eigen::Map<const ColumnMajorMatrix> input(x, layer.inputs, batch);
-  Eigen::Map<ColumnMajorMatrix> output(y, layer.outputs, batch);
-  if (batch == 1) {
-    output.col(0).noalias() = weight * input.col(0);
-  } else {
-    output.noalias() = weight * input;
-  }
-  if (layer.bias != nullptr) output.colwise() += Eigen::Map<const Vector>(layer.bias, layer.outputs);
+  Eigen::Map<Vector> output(y, layer.outputs);
+  output.noalias() = weight * Eigen::Map<const Vector>(x, layer.inputs);
+  if (layer.bias != nullptr) output += Eigen::Map<const Vector>(layer.bias, layer.outputs);
+}
+
+/// The layer cut to its first `rows` outputs (row-major weights and 16-row
+/// panels both keep them first).
+Linear first_rows(const Linear& layer, int rows) noexcept {
+  Linear cut = layer;
+  cut.outputs = rows;
+  cut.packed.outputs = rows;
+  cut.packed.panel_count = (rows + kPanelRows - 1) / kPanelRows;
+  return cut;
 }
 
 using Array = Eigen::ArrayXf;
@@ -87,32 +78,10 @@ void concatenate(const float* a, int a_rows, const float* b, int b_rows, float* 
   }
 }
 
-/// im2col of a channel-last conv: row (view, y, x), columns (ky, kx, channel).
-void conv_im2col(const Conv& conv, const float* in, int views, float* columns) noexcept {
-  const int k = conv.kernel;
-  const int run = k * conv.in_channels;  // one kernel row: k adjacent pixels
-  const std::size_t in_row = static_cast<std::size_t>(conv.in_side) * conv.in_channels;
-  const std::size_t in_view = in_row * conv.in_side;
-  float* out = columns;
-  for (int view = 0; view < views; ++view) {
-    for (int y = 0; y < conv.out_side; ++y) {
-      for (int x = 0; x < conv.out_side; ++x) {
-        const float* patch = in + view * in_view + static_cast<std::size_t>(y * conv.stride) * in_row +
-                             static_cast<std::size_t>(x * conv.stride) * conv.in_channels;
-        for (int ky = 0; ky < k; ++ky) {
-          const float* source = patch + ky * in_row;
-          for (int i = 0; i < run; ++i) out[i] = source[i];
-          out += run;
-        }
-      }
-    }
-  }
-}
-
 }  // namespace
 
 struct CpuEngine::Weights {
-  std::vector<Conv> convs;
+  std::vector<ChannelLastConv> convs;
   Linear embed, input, gru, prior_hidden, prior_out, posterior_hidden, posterior_out;
   const float* gru_norm_weight = nullptr;
   const float* gru_norm_bias = nullptr;
@@ -121,7 +90,6 @@ struct CpuEngine::Weights {
 
 struct CpuEngine::Buffers {
   float* image = nullptr;         ///< [view][row][column][3], normalised
-  float* columns = nullptr;       ///< im2col matrix of the largest conv
   float* activation_a = nullptr;  ///< conv outputs, ping-pong
   float* activation_b = nullptr;
   float* encoder_input = nullptr;  ///< flattened maps (view-major) + ego
@@ -137,7 +105,7 @@ namespace {
 
 /// Everything the arena must hold, computed before it is created.
 struct BufferSizes {
-  std::size_t image, columns, activation, encoder_input, concat, hidden, gates, head, classifier;
+  std::size_t image, activation, encoder_input, concat, hidden, gates, head, classifier;
 };
 
 BufferSizes buffer_sizes(const ModelArchitecture& a, int max_batch) {
@@ -145,13 +113,9 @@ BufferSizes buffer_sizes(const ModelArchitecture& a, int max_batch) {
   const auto views = static_cast<std::size_t>(a.view_count());
   const auto batch = static_cast<std::size_t>(max_batch);
   sizes.image = 3 * views * static_cast<std::size_t>(a.image_size * a.image_size);
-  int in_channels = 3;
   for (std::size_t i = 0; i < a.channels.size(); ++i) {
     const auto side = static_cast<std::size_t>(a.conv_output_side(i));
-    sizes.columns =
-        std::max(sizes.columns, static_cast<std::size_t>(in_channels * a.kernel * a.kernel) * views * side * side);
     sizes.activation = std::max(sizes.activation, static_cast<std::size_t>(a.channels[i]) * views * side * side);
-    in_channels = a.channels[i];
   }
   sizes.encoder_input = static_cast<std::size_t>(a.encoder_features());
   const int widest_concat = std::max({a.stoch + a.action_dim, a.hidden + a.deter, a.deter + a.embed, a.feature_size()});
@@ -167,18 +131,29 @@ BufferSizes buffer_sizes(const ModelArchitecture& a, int max_batch) {
 
 std::size_t padded(std::size_t floats) { return (floats * sizeof(float) + kAlignment - 1) / kAlignment * kAlignment; }
 
+/// The rollout runs these layers on batches: with max_batch > 1 they also get a packed copy.
+bool runs_in_rollout(std::string_view tensor_name) {
+  return tensor_name.starts_with("rssm.input.") || tensor_name.starts_with("rssm.gru.") ||
+         tensor_name.starts_with("rssm.prior_") || tensor_name.starts_with("classifier.");
+}
+
 std::size_t arena_size(const Model& model, int max_batch) {
   std::size_t bytes = 0;
   for (const auto& [name, tensor] : model.tensors) {
+    if (tensor.shape.size() == 4) {  // a conv: weight and bias packed together
+      bytes += padded(packed_conv_floats(static_cast<int>(tensor.shape[0]), static_cast<int>(tensor.shape[1]),
+                                         static_cast<int>(tensor.shape[2])));
+      continue;
+    }
     bytes += padded(tensor.values.size());
-    if (max_batch > 1 && tensor.shape.size() == 2) {  // a linear layer's packed copy
+    if (max_batch > 1 && tensor.shape.size() == 2 && runs_in_rollout(name)) {
       bytes += padded(static_cast<std::size_t>(
           packed_floats(static_cast<int>(tensor.shape[0]), static_cast<int>(tensor.shape[1]))));
     }
   }
   const BufferSizes s = buffer_sizes(model.metadata.architecture, max_batch);
-  for (std::size_t floats : {s.image, s.columns, s.activation, s.activation, s.encoder_input, s.concat, s.hidden,
-                             s.gates, s.head, s.classifier, s.classifier}) {
+  for (std::size_t floats : {s.image, s.activation, s.activation, s.encoder_input, s.concat, s.hidden, s.gates, s.head,
+                             s.classifier, s.classifier}) {
     bytes += padded(floats);
   }
   return bytes;
@@ -205,60 +180,65 @@ CpuEngine::CpuEngine(const Model& model, int max_batch)
   };
   auto linear = [&](const std::string& name, bool bias = true) {
     const Tensor& weight = model.tensor(name + ".weight");
-    Linear layer{copy(name + ".weight"),
-                 bias ? copy(name + ".bias") : nullptr,
-                 static_cast<int>(weight.shape[0]),
-                 static_cast<int>(weight.shape[1]),
-                 {}};
-    if (max_batch_ > 1) {  // the rollout runs this layer on batches
-      float* panels =
-          arena_.allocate_array<float>(static_cast<std::size_t>(packed_floats(layer.outputs, layer.inputs)), kAlignment)
-              .data();
-      pack_weight(layer.weight, layer.outputs, layer.inputs, panels);
-      layer.packed = {panels, layer.bias, layer.outputs, layer.inputs, (layer.outputs + kPanelRows - 1) / kPanelRows};
-    }
-    return layer;
+    return Linear{copy(name + ".weight"),
+                  bias ? copy(name + ".bias") : nullptr,
+                  static_cast<int>(weight.shape[0]),
+                  static_cast<int>(weight.shape[1]),
+                  {}};
+  };
+  auto pack = [this](Linear& layer) {
+    float* panels =
+        arena_.allocate_array<float>(static_cast<std::size_t>(packed_floats(layer.outputs, layer.inputs)), kAlignment)
+            .data();
+    pack_weight(layer.weight, layer.outputs, layer.inputs, panels);
+    layer.packed = {panels, layer.bias, layer.outputs, layer.inputs, (layer.outputs + kPanelRows - 1) / kPanelRows};
   };
 
-  int in_channels = 3;
-  int in_side = a.image_size;
-  for (std::size_t i = 0; i < a.channels.size(); ++i) {
-    const std::string name = "encoder.conv" + std::to_string(i + 1);
-    const Tensor& weight = model.tensor(name + ".weight");
-    float* rearranged = arena_.allocate_array<float>(weight.values.size(), kAlignment).data();
-    rearrange_conv_weight(weight.values.data(), a.channels[i], in_channels, a.kernel, rearranged);
-    Conv conv;
-    conv.weight = rearranged;
-    conv.bias = copy(name + ".bias");
-    conv.in_channels = in_channels;
-    conv.out_channels = a.channels[i];
-    conv.in_side = in_side;
-    conv.out_side = a.conv_output_side(i);
-    conv.kernel = a.kernel;
-    conv.stride = a.stride;
-    weights_->convs.push_back(conv);
-    in_channels = a.channels[i];
-    in_side = conv.out_side;
-  }
+  // The rollout's weights first and side by side: every rollout step reads all
+  // of them, and together they only just fit the L2 cache (see FixedArena).
   Weights& w = *weights_;
-  w.embed = linear("encoder.embed");
   w.input = linear("rssm.input");
   w.gru = linear("rssm.gru", /*bias=*/false);
   w.gru_norm_weight = copy("rssm.gru_norm.weight");
   w.gru_norm_bias = copy("rssm.gru_norm.bias");
   w.prior_hidden = linear("rssm.prior_hidden");
   w.prior_out = linear("rssm.prior_out");
-  w.posterior_hidden = linear("rssm.posterior_hidden");
-  w.posterior_out = linear("rssm.posterior_out");
   for (std::size_t i = 0; i <= a.classifier_hidden.size(); ++i) {
     w.classifier.push_back(linear("classifier.layer" + std::to_string(i + 1)));
   }
+  if (max_batch_ > 1) {  // the rollout runs these layers on batches
+    for (Linear* layer : {&w.input, &w.gru, &w.prior_hidden, &w.prior_out}) pack(*layer);
+    for (Linear& layer : w.classifier) pack(layer);
+  }
+
+  int in_channels = 3;
+  int in_side = a.image_size;
+  for (std::size_t i = 0; i < a.channels.size(); ++i) {
+    const std::string name = "encoder.conv" + std::to_string(i + 1);
+    ChannelLastConv conv;
+    conv.in_channels = in_channels;
+    conv.out_channels = a.channels[i];
+    conv.in_side = in_side;
+    conv.out_side = a.conv_output_side(i);
+    conv.kernel = a.kernel;
+    conv.stride = a.stride;
+    float* packed =
+        arena_.allocate_array<float>(packed_conv_floats(a.channels[i], in_channels, a.kernel), kAlignment).data();
+    pack_conv(model.tensor(name + ".weight").values.data(), model.tensor(name + ".bias").values.data(),
+              conv.out_channels, in_channels, a.kernel, packed);
+    conv.packed = packed;
+    w.convs.push_back(conv);
+    in_channels = a.channels[i];
+    in_side = conv.out_side;
+  }
+  w.embed = linear("encoder.embed");
+  w.posterior_hidden = linear("rssm.posterior_hidden");
+  w.posterior_out = linear("rssm.posterior_out");
 
   const BufferSizes s = buffer_sizes(a, max_batch_);
   auto take = [this](std::size_t floats) { return arena_.allocate_array<float>(floats, kAlignment).data(); };
   Buffers& b = *buffers_;
   b.image = take(s.image);
-  b.columns = take(s.columns);
   b.activation_a = take(s.activation);
   b.activation_b = take(s.activation);
   b.encoder_input = take(s.encoder_input);
@@ -268,19 +248,9 @@ CpuEngine::CpuEngine(const Model& model, int max_batch)
   b.head = take(s.head);
   b.classifier_a = take(s.classifier);
   b.classifier_b = take(s.classifier);
-
-  // One encode now: Eigen's GEMM sets up its cache-size tables (a function-
-  // local static) on first use, which must not happen inside a tick.
-  const std::vector<std::uint8_t> blank(static_cast<std::size_t>(a.image_size * a.image_size * 3), 0);
-  const std::vector<const std::uint8_t*> views(static_cast<std::size_t>(a.view_count()), blank.data());
-  const std::vector<float> ego(static_cast<std::size_t>(a.ego_dim), 0.0F);
-  std::vector<float> embed(static_cast<std::size_t>(a.embed));
-  encode(views, ego.data(), embed.data());
 }
 
 CpuEngine::~CpuEngine() = default;
-
-std::size_t CpuEngine::arena_bytes() const noexcept { return arena_.capacity(); }
 
 void CpuEngine::normalise_ego(const float* raw, float* out) const noexcept {
   const Normalisation& n = metadata_.normalisation;
@@ -307,25 +277,15 @@ void CpuEngine::encode(std::span<const std::uint8_t* const> views, const float* 
 
   const float* input = b.image;
   float* output = b.activation_a;
-  for (const Conv& conv : weights_->convs) {
-    const auto positions = static_cast<Eigen::Index>(view_count) * conv.out_side * conv.out_side;
-    const int patch = conv.kernel * conv.kernel * conv.in_channels;
-    conv_im2col(conv, input, view_count, b.columns);
-    // The product as [out channel][position] = W [out][patch] x columns^T [patch][position]:
-    // column-major, that is the channel-last [position][out channel] memory the next layer
-    // reads, and it is the wide-N shape Eigen's GEMM runs fastest (N = positions, not 16).
-    const Eigen::Map<const ColumnMajorMatrix> columns(b.columns, patch, positions);
-    const Eigen::Map<const RowMajorMatrix> weight(conv.weight, conv.out_channels, patch);
-    Eigen::Map<ColumnMajorMatrix> result(output, conv.out_channels, positions);
-    result.noalias() = weight * columns;
-    result.colwise() += Eigen::Map<const Vector>(conv.bias, conv.out_channels);
-    elu(output, static_cast<std::size_t>(positions) * conv.out_channels);
+  for (const ChannelLastConv& conv : weights_->convs) {
+    run_conv(conv, input, view_count, output);
+    elu(output, static_cast<std::size_t>(view_count) * conv.out_side * conv.out_side * conv.out_channels);
     input = output;
     output = output == b.activation_a ? b.activation_b : b.activation_a;
   }
 
   // [view][y][x][channel] -> [view][channel][y][x], as torch flattens, then the ego state.
-  const Conv& last = weights_->convs.back();
+  const ChannelLastConv& last = weights_->convs.back();
   const int channels = last.out_channels;
   const int out_plane = last.out_side * last.out_side;
   float* flat = b.encoder_input;
@@ -396,6 +356,10 @@ void CpuEngine::prior(const float* h, float* mean_out, float* std_out, int batch
   Buffers& b = *buffers_;
   apply(weights_->prior_hidden, h, b.hidden, batch);
   elu(b.hidden, static_cast<std::size_t>(a.hidden) * batch);
+  if (std_out == nullptr) {  // the rollout: the head's std rows are not needed
+    apply(first_rows(weights_->prior_out, a.stoch), b.hidden, mean_out, batch);
+    return;
+  }
   apply(weights_->prior_out, b.hidden, b.head, batch);
   split_gaussian(b.head, a.stoch, batch, mean_out, std_out);
 }

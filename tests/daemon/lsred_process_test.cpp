@@ -149,6 +149,7 @@ TEST_F(LsredProcessTest, PublishesEveryPeriodAndStopsCleanlyOnSigtermWithAFinalR
   EXPECT_NE(health->model_id.find("lsre-v1 sha256:"), std::string::npos);
   EXPECT_EQ(health->engine, "cpu");
   EXPECT_GT(health->ticks, 0U);
+  EXPECT_NE(lsred->log().find("cpu engine: "), std::string::npos) << "start-up says how the engine's memory is backed";
 
   const auto stop_sent = std::chrono::steady_clock::now();
   lsred->signal(SIGTERM);

@@ -56,6 +56,41 @@ TEST_F(CpuEngineParity, EncoderMatchesLibtorch) {
   EXPECT_TRUE(test::within_relative(embed, span_of(expected)));
 }
 
+// The conv kernel's tiles and partial weight vectors: channel counts that are
+// not multiples of 16, odd sides, tiles that run across rows and views.
+TEST(CpuEngineConvParity, EncoderMatchesLibtorchForOddSizes) {
+  ModelArchitecture odd;
+  odd.views = {"front", "rear"};
+  odd.image_size = 23;
+  odd.channels = {5, 20, 33};
+  odd.kernel = 3;
+  odd.stride = 2;
+  ModelArchitecture stride_one = odd;
+  stride_one.views = {"front", "left", "right"};
+  stride_one.image_size = 12;
+  stride_one.channels = {16, 7, 48};
+  stride_one.kernel = 4;
+  stride_one.stride = 1;
+  torch::NoGradGuard no_grad;
+  for (const ModelArchitecture& a : {odd, stride_one}) {
+    ASSERT_EQ(a.problem(), "");
+    const Model model = random_model(ModelMetadata::with_identity_normalisation(a), 3);
+    CpuEngine engine(model);
+    reference::WorldModel module(a);
+    reference::load_weights(module, model);
+    module->eval();
+    const torch::Tensor views =
+        torch::randint(0, 256, {1, a.view_count(), a.image_size, a.image_size, 3}, torch::kUInt8);
+    const torch::Tensor ego = torch::randn({1, a.ego_dim});
+    const torch::Tensor expected = module->encoder->forward(reference::normalise_views(views), ego);
+    std::vector<const std::uint8_t*> view_pointers;
+    for (int view = 0; view < a.view_count(); ++view) view_pointers.push_back(views[0][view].data_ptr<std::uint8_t>());
+    std::vector<float> embed(static_cast<std::size_t>(a.embed));
+    engine.encode(view_pointers, ego.data_ptr<float>(), embed.data());
+    EXPECT_TRUE(test::within_relative(embed, span_of(expected))) << a.image_size << " px, stride " << a.stride;
+  }
+}
+
 TEST_F(CpuEngineParity, TransitionPriorAndMarginMatchLibtorchForABatch) {
   const torch::Tensor h = torch::randn({kBatch, a().deter});
   const torch::Tensor z = torch::randn({kBatch, a().stoch});
@@ -71,6 +106,14 @@ TEST_F(CpuEngineParity, TransitionPriorAndMarginMatchLibtorchForABatch) {
   engine_.prior(h.data_ptr<float>(), mean.data(), std.data(), kBatch);
   EXPECT_TRUE(test::within_relative(mean, span_of(contiguous(expected_prior.mean)))) << "prior mean";
   EXPECT_TRUE(test::within_relative(std, span_of(contiguous(expected_prior.std)))) << "prior std";
+  // The rollout asks for the mean alone, which computes only the head's mean rows.
+  std::vector<float> mean_only(mean.size());
+  engine_.prior(h.data_ptr<float>(), mean_only.data(), nullptr, kBatch);
+  EXPECT_TRUE(test::within_relative(mean_only, span_of(contiguous(expected_prior.mean)))) << "prior mean alone";
+  engine_.prior(h.data_ptr<float>(), mean_only.data(), nullptr, 1);
+  EXPECT_TRUE(test::within_relative(std::span<const float>(mean_only.data(), static_cast<std::size_t>(a().stoch)),
+                                    span_of(contiguous(expected_prior.mean[0]))))
+      << "prior mean alone, one column";
 
   const torch::Tensor expected_g = module_->classifier->forward(torch::cat({h, z}, 1));
   std::vector<float> g(kBatch);

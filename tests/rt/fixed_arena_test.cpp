@@ -4,7 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdint>
+#include <fstream>
+#include <string>
 
 #include "allocation_counter.hpp"
 
@@ -55,7 +58,7 @@ TEST(FixedArena, ArraysAreZeroedAndResetReusesTheSameMemory) {
   EXPECT_EQ(second[5], 0.0F) << "allocate_array value-initialises";
 }
 
-TEST(FixedArena, TakesOneHeapAllocationForItsWholeLife) {
+TEST(FixedArena, TakesNoHeapAllocationForItsWholeLife) {
   test::AllocationCounter counter;
   {
     FixedArena arena(1 << 20);
@@ -64,7 +67,25 @@ TEST(FixedArena, TakesOneHeapAllocationForItsWholeLife) {
       arena.reset();
     }
   }
-  EXPECT_EQ(counter.allocations_on_this_thread(), 1U);
+  EXPECT_EQ(counter.allocations_on_this_thread(), 0U) << "the block is a mapping of its own";
+}
+
+TEST(FixedArena, LargeArenasStartOnAHugePageBoundary) {
+  FixedArena arena(5 << 20);
+  auto values = arena.allocate_array<float>((5 << 20) / sizeof(float), 64);
+  ASSERT_EQ(values.size(), (5U << 20) / sizeof(float)) << "the whole capacity is usable";
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(values.data()) % (2U << 20), 0U);
+  std::fill(values.begin(), values.end(), 1.0F);  // every page is mapped, and now backed
+
+  std::ifstream setting("/sys/kernel/mm/transparent_hugepage/enabled");
+  std::string modes;
+  std::getline(setting, modes);
+  if (modes.find("[never]") != std::string::npos || modes.empty()) {
+    GTEST_SKIP() << "transparent huge pages are off here: '" << modes << "'";
+  }
+  // Two whole 2 MiB pages lie inside a 5 MiB arena that starts on a boundary.
+  EXPECT_GE(arena.huge_page_bytes(), 2U << 20) << "the kernel says '" << modes << "'";
+  EXPECT_LE(arena.huge_page_bytes(), 5U << 20) << "no more than the arena holds";
 }
 
 }  // namespace

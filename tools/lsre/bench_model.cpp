@@ -51,7 +51,7 @@ double step_flops(const models::ModelArchitecture& a, int horizon, int batch) {
   }
   macs += static_cast<double>(a.encoder_features()) * a.embed;
   const double transition = (a.stoch + a.action_dim) * a.hidden + (a.hidden + a.deter) * 3.0 * a.deter;
-  const double prior = a.deter * a.hidden + a.hidden * 2.0 * a.stoch;
+  const double prior_mean = a.deter * a.hidden + a.hidden * a.stoch;  // the rollout needs no std
   double classifier = 0;
   int inputs = a.feature_size();
   for (int width : a.classifier_hidden) {
@@ -61,7 +61,7 @@ double step_flops(const models::ModelArchitecture& a, int horizon, int batch) {
   classifier += inputs;
   const double posterior = (a.deter + a.embed) * a.hidden + a.hidden * 2.0 * a.stoch;
   macs += transition + posterior + classifier;
-  macs += static_cast<double>(horizon) * batch * (transition + prior + classifier);
+  macs += static_cast<double>(horizon) * batch * (transition + prior_mean + classifier);
   return 2.0 * macs;
 }
 
@@ -115,6 +115,12 @@ void run_lsre(const models::Model& model, const ModelBenchOptions& options, cons
   models::Monitor monitor(model, config);
   const models::Observation observation{input.pointers, input.ego, input.action, {}, 0};
   for (int i = 0; i < 20; ++i) (void)monitor.step(observation);  // warm caches and pages
+  if (!config.accelerator) {
+    const models::CpuEngine& engine = monitor.engine();
+    std::printf("cpu engine memory: %.1f MiB, %.1f MiB of it on huge pages\n",
+                static_cast<double>(engine.arena_bytes()) / (1 << 20),
+                static_cast<double>(engine.huge_page_bytes()) / (1 << 20));
+  }
   ProgressLine progress("lsre engine", options.ticks, "ticks");
   for (int tick = 0; tick < options.ticks; ++tick) {
     const models::RiskReport report = monitor.step(observation);

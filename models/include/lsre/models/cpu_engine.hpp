@@ -7,9 +7,9 @@
 //   conv activations  channel-last [view][row][column][channel]; the four
 //                     views share one im2col matrix and one GEMM per layer;
 //   batched vectors   column-major [size][batch]: column b is sample b.
-// Eigen's GEMM takes its blocking buffers on the stack (EIGEN_STACK_ALLOCATION_LIMIT
-// is raised for the whole project): the calling thread needs about 1 MiB of
-// stack beyond its own use, pre-faulted by rt::setup on the real-time thread.
+// A step uses no Eigen GEMM (whose blocking buffers would need the heap or a
+// large stack): convs run on ChannelLastConv, single columns on Eigen's GEMV,
+// batches on PackedLinear.
 #pragma once
 
 #include <cstddef>
@@ -35,7 +35,10 @@ class CpuEngine {
   [[nodiscard]] const ModelMetadata& metadata() const noexcept { return metadata_; }
   [[nodiscard]] const ModelArchitecture& architecture() const noexcept { return metadata_.architecture; }
   [[nodiscard]] int max_batch() const noexcept { return max_batch_; }
-  [[nodiscard]] std::size_t arena_bytes() const noexcept;
+  /// Memory of weights and buffers, and how much of it the kernel backs with
+  /// huge pages (reads /proc/self/smaps: for logs and benchmarks).
+  [[nodiscard]] std::size_t arena_bytes() const noexcept { return arena_.capacity(); }
+  [[nodiscard]] std::size_t huge_page_bytes() const { return arena_.huge_page_bytes(); }
 
   /// Observation embedding. `views`: one image_size x image_size RGB uint8
   /// image (rows of interleaved R, G, B) per view, in the model's view order;

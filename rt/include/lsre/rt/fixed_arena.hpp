@@ -4,6 +4,13 @@
 // never grows: a request that does not fit returns null (or an empty span),
 // and the caller reports the model as too large for the configured arena.
 //
+// An arena of 2 MiB or more is mapped on a 2 MiB boundary and advised as
+// transparent huge pages. For the engine this is worth a third of the
+// rollout: its 1.5 MB of weights are read once per rollout step from a 2 MB
+// L2 cache, and on 4 KiB pages the physical pages fall unevenly on the
+// cache's sets, so some sets overflow and those lines come from L3 each step.
+// A huge page is physically contiguous and covers every set evenly.
+//
 // Single-threaded: an arena belongs to the thread that fills it at load time.
 #pragma once
 
@@ -18,8 +25,9 @@ namespace lsre::rt {
 
 class FixedArena {
  public:
-  /// Takes `capacity_bytes` from the heap, once. Throws std::bad_alloc when the
-  /// heap cannot give it: this happens at start-up, where failing loudly is right.
+  /// Maps `capacity_bytes` of anonymous memory, once (not from the heap).
+  /// Throws std::bad_alloc when the system cannot give it: this happens at
+  /// start-up, where failing loudly is right.
   explicit FixedArena(std::size_t capacity_bytes);
   ~FixedArena();
   FixedArena(const FixedArena&) = delete;
@@ -52,11 +60,18 @@ class FixedArena {
   /// The most ever in use at once: tells how large the arena needs to be.
   [[nodiscard]] std::size_t high_water_mark() const noexcept { return high_water_mark_; }
 
- private:
-  static constexpr std::align_val_t kBlockAlignment{64};
+  /// How much of the arena the kernel backs with huge pages now, from
+  /// /proc/self/smaps (0 when it cannot tell). Reads a file: for start-up
+  /// logs and benchmarks, not for the 100 ms path. Pages are only backed once
+  /// touched, and the kernel falls back to 4 KiB pages silently when
+  /// transparent huge pages are off or memory is fragmented.
+  [[nodiscard]] std::size_t huge_page_bytes() const;
 
-  std::byte* block_;
+ private:
+  std::byte* block_ = nullptr;
   std::size_t capacity_;
+  std::byte* mapping_ = nullptr;  ///< what munmap releases: the block, page-rounded
+  std::size_t mapping_bytes_ = 0;
   std::size_t used_ = 0;
   std::size_t high_water_mark_ = 0;
 };

@@ -52,7 +52,7 @@ SetupStep set_cpu_affinity(std::span<const int> cpus);
 
 struct ProcessSetupConfig {
   bool lock_memory = true;
-  std::size_t stack_prefault_bytes = 2 * 1024 * 1024;  ///< the CPU engine's GEMMs take up to ~1 MiB of it
+  std::size_t stack_prefault_bytes = 2 * 1024 * 1024;  ///< far more than a tick uses: its deepest frames are kilobytes
   std::size_t heap_reserve_bytes = 64 * 1024 * 1024;
 };
 
