@@ -121,7 +121,8 @@ void pack_conv(const float* weight, const float* bias, int out_channels, int in_
       for (int ky = 0; ky < kernel; ++ky) {
         for (int kx = 0; kx < kernel; ++kx) {
           const int patch_index = (ky * kernel + kx) * in_channels + c;
-          packed[static_cast<long>(patch_index) * width + o] = weight[((o * in_channels + c) * kernel + ky) * kernel + kx];
+          packed[static_cast<long>(patch_index) * width + o] =
+              weight[((o * in_channels + c) * kernel + ky) * kernel + kx];
         }
       }
     }

@@ -29,7 +29,8 @@ inline int padded_channels(int out_channels) { return (out_channels + kConvLanes
 
 /// Floats pack_conv() writes for a conv of these sizes.
 inline std::size_t packed_conv_floats(int out_channels, int in_channels, int kernel) {
-  return (static_cast<std::size_t>(kernel) * kernel * in_channels + 1) * static_cast<std::size_t>(padded_channels(out_channels));
+  return (static_cast<std::size_t>(kernel) * kernel * in_channels + 1) *
+         static_cast<std::size_t>(padded_channels(out_channels));
 }
 
 /// Writes torch's weight [out][in][ky][kx] and bias [out] into `packed`

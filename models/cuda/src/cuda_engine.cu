@@ -12,7 +12,7 @@
 
 #include "cuda_check.hpp"
 #include "kernels.cuh"
-#include "lsre/models/conv_layout.hpp"
+#include "conv_layout.hpp"
 #include "lsre/models/cuda_engine.hpp"
 
 namespace lsre::models {

@@ -1,6 +1,7 @@
-// The conv weight layout both engines use: torch stores [out][in][ky][kx];
-// the engines read [out][(ky, kx, in)], the order of one channel-last patch,
-// so that a patch's k adjacent pixels of one kernel row are adjacent in memory.
+// The CUDA engine's conv weight layout: torch stores [out][in][ky][kx]; the
+// kernels read [out][(ky, kx, in)], the order of one channel-last patch, so
+// that a patch's k adjacent pixels of one kernel row are adjacent in memory.
+// (The CPU engine packs the transpose, [(ky, kx, in)][out], in channel_last_conv.)
 #pragma once
 
 namespace lsre::models {
