@@ -28,6 +28,6 @@ if(LSRE_WITH_CUDA)
 endif()
 # GCC 12 reports (maybe-)uninitialized inside its own AVX-512 intrinsics when
 # Eigen inlines them (GCC bug 105593, a false positive): silenced for the engine only.
-# -O3 for the kernels: it vectorises the im2col gathers (a third of the encoder's time at -O2).
+# -O3 for the kernels and the engine's element-wise loops (at -O2 GCC 12 vectorises only the cheapest loops).
 set_source_files_properties(src/cpu_engine.cpp PROPERTIES COMPILE_OPTIONS "-O3;-Wno-maybe-uninitialized;-Wno-uninitialized")
 set_source_files_properties(src/channel_last_conv.cpp src/packed_linear.cpp src/view_resizer.cpp PROPERTIES COMPILE_OPTIONS "-O3")

@@ -65,6 +65,7 @@ set_tests_properties(hal.socketcan_in_vm PROPERTIES LABELS "hal;vm" SKIP_RETURN_
 
 find_package(nlohmann_json 3 REQUIRED)
 add_executable(models_tests
+  models/channel_last_conv_test.cpp
   models/golden_parity_test.cpp
   models/model_file_test.cpp
   models/monitor_test.cpp
@@ -73,6 +74,8 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc)
 target_link_libraries(models_tests PRIVATE opencv_core opencv_imgproc)
 target_include_directories(models_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(models_tests PRIVATE LSRE_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models/golden")
+# The conv kernel is internal to the engine: its test reads models/src directly.
+target_include_directories(models_tests PRIVATE ${PROJECT_SOURCE_DIR}/models/src)
 target_link_libraries(models_tests PRIVATE lsre::models lsre_allocation_counter nlohmann_json::nlohmann_json
   GTest::gtest_main lsre::project_flags)
 gtest_discover_tests(models_tests PROPERTIES LABELS models DISCOVERY_TIMEOUT 60)

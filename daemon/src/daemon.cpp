@@ -88,11 +88,11 @@ std::vector<CameraConfig> cameras_in_model_order(const DaemonConfig& config, con
 void log_engine_memory(const models::CpuEngine& engine) {
   char line[160];
   const double mebibyte = 1 << 20;
+  const std::size_t huge = engine.huge_page_bytes();
   std::snprintf(line, sizeof line, "cpu engine: %.1f MiB of weights and buffers, %.1f MiB of it on huge pages",
-                static_cast<double>(engine.arena_bytes()) / mebibyte,
-                static_cast<double>(engine.huge_page_bytes()) / mebibyte);
+                static_cast<double>(engine.arena_bytes()) / mebibyte, static_cast<double>(huge) / mebibyte);
   log(LogLevel::info, line);
-  if (engine.huge_page_bytes() == 0) {
+  if (huge == 0 && engine.arena_bytes() >= (std::size_t{2} << 20)) {  // smaller arenas are not advised
     log(LogLevel::warning,
         "cpu engine: no huge pages (is /sys/kernel/mm/transparent_hugepage/enabled 'never'?): "
         "the rollout runs about a third slower than on 'madvise' or 'always'");

@@ -1,7 +1,7 @@
 // ChannelLastConv's kernel (see channel_last_conv.hpp). A tile is up to 8
 // consecutive output positions (a row runs on into the next, and the last
 // row of a view into the next view) times a block of weight vectors; its
-// accumulators (at most 24 vectors of 16 floats) stay in registers for the
+// accumulators (at most kMaxAccumulators vectors) stay in registers for the
 // whole patch. For each patch value the kernel loads the block's weight
 // vectors once and one input value per position, so a tile of T positions
 // and V vectors does T * V FMAs for T + V loads.
@@ -14,11 +14,7 @@
 namespace lsre::models {
 namespace {
 
-/// 16 floats: one AVX-512 register, two AVX2 registers, four NEON registers.
-using Vector16 = float __attribute__((vector_size(kConvLanes * sizeof(float))));
-
-constexpr int kMaxTile = 8;           // positions per tile
-constexpr int kMaxAccumulators = 24;  // of 32 vector registers: room for the weights
+constexpr int kMaxTile = 8;  // positions per tile
 
 /// One tile: `valid` output positions whose patches start at `origins` in
 /// `in`, vectors [first_vector, first_vector + Vectors) of the output
@@ -36,9 +32,9 @@ void conv_tile(const ChannelLastConv& conv, const float* in, const long* origins
   const float* source[Positions];
   for (int p = 0; p < Positions; ++p) source[p] = in + origins[p];
 
-  Vector16 accumulators[Positions][Vectors];
+  SimdFloats accumulators[Positions][Vectors];
   for (int v = 0; v < Vectors; ++v) {
-    Vector16 start;
+    SimdFloats start;
     __builtin_memcpy(&start, bias + v * kConvLanes, sizeof(start));
     for (int p = 0; p < Positions; ++p) accumulators[p][v] = start;
   }
@@ -46,7 +42,7 @@ void conv_tile(const ChannelLastConv& conv, const float* in, const long* origins
     const long row = ky * in_row;
     const float* weight_row = weights + static_cast<long>(ky) * run * width;
     for (int r = 0; r < run; ++r) {
-      Vector16 w[Vectors];
+      SimdFloats w[Vectors];
       for (int v = 0; v < Vectors; ++v) {
         __builtin_memcpy(&w[v], weight_row + static_cast<long>(r) * width + v * kConvLanes, sizeof(w[v]));
       }
@@ -113,20 +109,20 @@ TilePlan plan_tiles(const ChannelLastConv& conv, int positions) noexcept {
 
 void pack_conv(const float* weight, const float* bias, int out_channels, int in_channels, int kernel,
                float* packed) noexcept {
-  const int width = padded_channels(out_channels);
-  const int patch = kernel * kernel * in_channels;
+  const long width = padded_channels(out_channels);
+  const long patch = static_cast<long>(kernel) * kernel * in_channels;
   std::fill(packed, packed + packed_conv_floats(out_channels, in_channels, kernel), 0.0F);
+  const float* source = weight;  // torch's order: [out][in][ky][kx]
   for (int o = 0; o < out_channels; ++o) {
     for (int c = 0; c < in_channels; ++c) {
       for (int ky = 0; ky < kernel; ++ky) {
         for (int kx = 0; kx < kernel; ++kx) {
-          const int patch_index = (ky * kernel + kx) * in_channels + c;
-          packed[static_cast<long>(patch_index) * width + o] =
-              weight[((o * in_channels + c) * kernel + ky) * kernel + kx];
+          const long patch_index = (static_cast<long>(ky) * kernel + kx) * in_channels + c;
+          packed[patch_index * width + o] = *source++;
         }
       }
     }
-    packed[static_cast<long>(patch) * width + o] = bias[o];
+    packed[patch * width + o] = bias[o];
   }
 }
 

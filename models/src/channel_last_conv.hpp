@@ -1,7 +1,7 @@
 // ChannelLastConv: a convolution over channel-last maps [view][row][column][channel]
 // computed directly, with no im2col matrix: a tile of up to 8 output positions
-// reads its patches in place, each weight vector (16 output channels) is
-// loaded once per tile, and each input value once per block of output
+// reads its patches in place, each weight vector (kSimdLanes output channels)
+// is loaded once per tile, and each input value once per block of output
 // channels. The im2col version copied every input value k² / stride² times
 // (4x), and Eigen's GEMM then copied that matrix again into its packed form;
 // the direct kernel takes the encoder from 0.82 to 0.56 ms. Internal to the
@@ -10,12 +10,15 @@
 
 #include <cstddef>
 
+#include "simd_floats.hpp"
+
 namespace lsre::models {
 
-inline constexpr int kConvLanes = 16;  ///< output channels per weight vector
+inline constexpr int kConvLanes = kSimdLanes;  ///< output channels per weight vector
 
 struct ChannelLastConv {
-  const float* packed = nullptr;  ///< pack_conv() output: [(ky, kx, in)][out, padded to 16], then the bias [padded]
+  const float* packed =
+      nullptr;  ///< pack_conv() output: [(ky, kx, in)][out, padded to kConvLanes], then the bias [padded]
   int in_channels = 0;
   int out_channels = 0;
   int in_side = 0;

@@ -1,5 +1,6 @@
-// CpuEngine (see cpu_engine.hpp): weights and buffers carved from one arena,
-// layers as Eigen products over plain arrays.
+// CpuEngine (see cpu_engine.hpp): weights and buffers carved from one arena;
+// convs on ChannelLastConv, dense layers on Eigen's GEMV or PackedLinear,
+// element-wise work as Eigen array expressions over plain arrays.
 #include "lsre/models/cpu_engine.hpp"
 
 #include "channel_last_conv.hpp"
@@ -145,6 +146,7 @@ std::size_t arena_size(const Model& model, int max_batch) {
                                          static_cast<int>(tensor.shape[2])));
       continue;
     }
+    if (name.starts_with("encoder.conv")) continue;  // a conv's bias, inside the packed block
     bytes += padded(tensor.values.size());
     if (max_batch > 1 && tensor.shape.size() == 2 && runs_in_rollout(name)) {
       bytes += padded(static_cast<std::size_t>(
@@ -172,11 +174,16 @@ CpuEngine::CpuEngine(const Model& model, int max_batch)
                                 std::to_string(kMaxPackedBatch) + " (1 own plan + 8 counterfactual plans)");
   }
   const ModelArchitecture& a = metadata_.architecture;
-  auto copy = [this, &model](const std::string& name) -> const float* {
+  auto take = [this](std::size_t floats) {
+    std::span<float> span = arena_.allocate_array<float>(floats, kAlignment);
+    if (span.size() != floats) throw std::logic_error("CpuEngine: arena_size() left too little room");
+    return span.data();
+  };
+  auto copy = [&](const std::string& name) -> const float* {
     const Tensor& tensor = model.tensor(name);
-    std::span<float> target = arena_.allocate_array<float>(tensor.values.size(), kAlignment);
-    std::copy(tensor.values.begin(), tensor.values.end(), target.begin());
-    return target.data();
+    float* target = take(tensor.values.size());
+    std::copy(tensor.values.begin(), tensor.values.end(), target);
+    return target;
   };
   auto linear = [&](const std::string& name, bool bias = true) {
     const Tensor& weight = model.tensor(name + ".weight");
@@ -186,10 +193,8 @@ CpuEngine::CpuEngine(const Model& model, int max_batch)
                   static_cast<int>(weight.shape[1]),
                   {}};
   };
-  auto pack = [this](Linear& layer) {
-    float* panels =
-        arena_.allocate_array<float>(static_cast<std::size_t>(packed_floats(layer.outputs, layer.inputs)), kAlignment)
-            .data();
+  auto pack = [&](Linear& layer) {
+    float* panels = take(static_cast<std::size_t>(packed_floats(layer.outputs, layer.inputs)));
     pack_weight(layer.weight, layer.outputs, layer.inputs, panels);
     layer.packed = {panels, layer.bias, layer.outputs, layer.inputs, (layer.outputs + kPanelRows - 1) / kPanelRows};
   };
@@ -222,8 +227,7 @@ CpuEngine::CpuEngine(const Model& model, int max_batch)
     conv.out_side = a.conv_output_side(i);
     conv.kernel = a.kernel;
     conv.stride = a.stride;
-    float* packed =
-        arena_.allocate_array<float>(packed_conv_floats(a.channels[i], in_channels, a.kernel), kAlignment).data();
+    float* packed = take(packed_conv_floats(a.channels[i], in_channels, a.kernel));
     pack_conv(model.tensor(name + ".weight").values.data(), model.tensor(name + ".bias").values.data(),
               conv.out_channels, in_channels, a.kernel, packed);
     conv.packed = packed;
@@ -236,7 +240,6 @@ CpuEngine::CpuEngine(const Model& model, int max_batch)
   w.posterior_out = linear("rssm.posterior_out");
 
   const BufferSizes s = buffer_sizes(a, max_batch_);
-  auto take = [this](std::size_t floats) { return arena_.allocate_array<float>(floats, kAlignment).data(); };
   Buffers& b = *buffers_;
   b.image = take(s.image);
   b.activation_a = take(s.activation);

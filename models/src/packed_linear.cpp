@@ -1,10 +1,11 @@
-// PackedLinear's kernels (see packed_linear.hpp). GCC/Clang vector types of 16
-// floats, so the accumulator tile stays in vector registers on any SIMD: for
-// each input k, one panel row of 16 weights is loaded once and multiplied into
+// PackedLinear's kernels (see packed_linear.hpp). GCC/Clang vector types of one
+// SIMD register, so the accumulator tile stays in registers on any SIMD: for
+// each input k, one panel row of weights is loaded once and multiplied into
 // every column's accumulators. Enough independent accumulators (8 or more
 // vector chains) hide the FMA latency, and two panels per pass halve the
 // loads of x per FMA: batch 1 runs four panels at once, batches 2-6 two,
 // larger batches one (measured: batch 4 in 28 us instead of 40 for 768x384).
+// At most 12 accumulators, which AVX2's 16 registers also hold.
 #include "packed_linear.hpp"
 
 #include <algorithm>
@@ -12,18 +13,17 @@
 namespace lsre::models {
 namespace {
 
-/// 16 floats: one AVX-512 register, two AVX2 registers, four NEON registers.
-using Vector16 = float __attribute__((vector_size(kPanelRows * sizeof(float))));
+static_assert(9 <= kMaxAccumulators && 2 * 6 <= kMaxAccumulators, "apply_packed's tiles must fit the registers");
 
 template <int Batch, int Panels>
 void panel_kernel(const PackedLinear& layer, const float* x, float* y, int first_panel) noexcept {
-  Vector16 accumulators[Panels][Batch] = {};
+  SimdFloats accumulators[Panels][Batch] = {};
   const int inputs = layer.inputs;
   const float* panels[Panels];
   for (int p = 0; p < Panels; ++p) panels[p] = layer.panels + static_cast<long>(first_panel + p) * inputs * kPanelRows;
   for (int k = 0; k < inputs; ++k) {
     for (int p = 0; p < Panels; ++p) {
-      Vector16 weights;
+      SimdFloats weights;
       __builtin_memcpy(&weights, panels[p] + static_cast<long>(k) * kPanelRows, sizeof(weights));
       for (int b = 0; b < Batch; ++b) accumulators[p][b] += x[static_cast<long>(b) * inputs + k] * weights;
     }

@@ -1,14 +1,17 @@
 // PackedLinear: a dense layer's weights repacked when the model is loaded into
-// panels of 16 output rows, laid out [panel][input][16]. One pass over the
+// panels of kPanelRows output rows (one SIMD register: 16 on AVX-512, 8 on
+// AVX2, 4 on NEON), laid out [panel][input][kPanelRows]. One pass over the
 // panels serves every column of a small batch (the rollout's own plan plus its
 // counterfactual plans), so a batch of 4 costs about twice one column instead
 // of four times, and each load feeds as many FMAs as there are columns.
 // Internal to the CPU engine.
 #pragma once
 
+#include "simd_floats.hpp"
+
 namespace lsre::models {
 
-inline constexpr int kPanelRows = 16;
+inline constexpr int kPanelRows = kSimdLanes;
 inline constexpr int kMaxPackedBatch = 9;  ///< the widest batch apply_packed has a kernel for
 
 struct PackedLinear {

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <string>
 
 namespace lsre::rt {
@@ -20,6 +21,7 @@ std::size_t round_up(std::size_t bytes, std::size_t multiple) { return (bytes + 
 }  // namespace
 
 FixedArena::FixedArena(std::size_t capacity_bytes) : capacity_(capacity_bytes) {
+  if (capacity_bytes > std::numeric_limits<std::size_t>::max() / 2) throw std::bad_alloc();  // rounding would wrap
   const auto page = static_cast<std::size_t>(sysconf(_SC_PAGESIZE));
   const bool huge = capacity_bytes >= kHugePage;
   const std::size_t block_bytes = round_up(std::max<std::size_t>(capacity_bytes, 1), huge ? kHugePage : page);
@@ -36,6 +38,7 @@ FixedArena::FixedArena(std::size_t capacity_bytes) : capacity_(capacity_bytes) {
     const auto address = reinterpret_cast<std::uintptr_t>(start);
     auto* aligned = reinterpret_cast<std::byte*>(round_up(address, kHugePage));
     const auto head = static_cast<std::size_t>(aligned - start);
+    // A failed trim (at vm.max_map_count) only leaves unused address space mapped.
     if (head > 0) munmap(start, head);
     const std::size_t tail = request - head - block_bytes;
     if (tail > 0) munmap(aligned + block_bytes, tail);

@@ -2,6 +2,7 @@
 // stage within 1e-4 relative, float32, for batch 1 and for a batch of plans.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -88,6 +89,32 @@ TEST(CpuEngineConvParity, EncoderMatchesLibtorchForOddSizes) {
     std::vector<float> embed(static_cast<std::size_t>(a.embed));
     engine.encode(view_pointers, ego.data_ptr<float>(), embed.data());
     EXPECT_TRUE(test::within_relative(embed, span_of(expected))) << a.image_size << " px, stride " << a.stride;
+  }
+}
+
+// The rollout's mean-only prior cuts the head to its first stoch rows, which
+// for stoch = 17 ends inside a weight panel; nothing is written past the means.
+TEST(CpuEngineOddStochParity, PriorMeanAloneMatchesLibtorchAndStaysInItsBuffer) {
+  ModelArchitecture a;
+  a.stoch = 17;
+  const Model model = random_model(ModelMetadata::with_identity_normalisation(a), 4);
+  constexpr int kColumns = 3;
+  CpuEngine engine(model, kColumns);
+  reference::WorldModel module(a);
+  reference::load_weights(module, model);
+  module->eval();
+  torch::NoGradGuard no_grad;
+  const torch::Tensor h = torch::randn({kColumns, a.deter});
+  const torch::Tensor expected = module->rssm->prior(h).mean.contiguous();
+  for (const int batch : {1, kColumns}) {
+    const auto means = static_cast<std::size_t>(a.stoch * batch);
+    std::vector<float> mean(means + 16, std::nanf(""));
+    engine.prior(h.data_ptr<float>(), mean.data(), nullptr, batch);
+    EXPECT_TRUE(test::within_relative(std::span<const float>(mean.data(), means),
+                                      std::span<const float>(expected.data_ptr<float>(), means)))
+        << "batch " << batch;
+    for (std::size_t i = means; i < mean.size(); ++i)
+      EXPECT_TRUE(std::isnan(mean[i])) << "wrote past the means at " << i;
   }
 }
 

@@ -169,8 +169,7 @@ TEST(Monitor, StepsAllocateNothing) {
   const Model model = test_model();
   Monitor monitor(model);
   const ObservationData data(model.metadata.architecture, 9);
-  (void)monitor.step(data.observation());  // the first call may fault in lazily mapped pages, never allocate
-  test::AllocationCounter counter;
+  test::AllocationCounter counter;  // from the first step on: nothing is set up lazily in a step
   for (int i = 0; i < 1000; ++i) {
     const RiskReport report = monitor.step(data.observation());
     ASSERT_NE(report.state, RiskState::fault);

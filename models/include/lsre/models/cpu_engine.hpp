@@ -4,8 +4,8 @@
 // below allocate nothing, lock nothing and throw nothing.
 //
 // Layouts (plain float arrays, ggml-style):
-//   conv activations  channel-last [view][row][column][channel]; the four
-//                     views share one im2col matrix and one GEMM per layer;
+//   conv activations  channel-last [view][row][column][channel], all views
+//                     in one buffer and one kernel call per layer;
 //   batched vectors   column-major [size][batch]: column b is sample b.
 // A step uses no Eigen GEMM (whose blocking buffers would need the heap or a
 // large stack): convs run on ChannelLastConv, single columns on Eigen's GEMV,
@@ -44,6 +44,9 @@ class CpuEngine {
   /// image (rows of interleaved R, G, B) per view, in the model's view order;
   /// `ego_normalised`: ego_dim values. Writes `embed` (embed values).
   void encode(std::span<const std::uint8_t* const> views, const float* ego_normalised, float* embed) noexcept;
+
+  // The stages below take 1 <= batch <= max_batch(): batches run on the packed
+  // weights, which exist only when max_batch() > 1.
 
   /// h_out = GRU(ELU(input([z, action])), h) for `batch` columns.
   void transition(const float* h, const float* z, const float* action_normalised, float* h_out, int batch) noexcept;

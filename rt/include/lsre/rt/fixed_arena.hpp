@@ -64,7 +64,9 @@ class FixedArena {
   /// /proc/self/smaps (0 when it cannot tell). Reads a file: for start-up
   /// logs and benchmarks, not for the 100 ms path. Pages are only backed once
   /// touched, and the kernel falls back to 4 KiB pages silently when
-  /// transparent huge pages are off or memory is fragmented.
+  /// transparent huge pages are off or memory is fragmented. The kernel may
+  /// merge the arena's mapping with a neighbour of the same kind (another
+  /// arena): the count is then the merged mapping's, capped at capacity().
   [[nodiscard]] std::size_t huge_page_bytes() const;
 
  private:
