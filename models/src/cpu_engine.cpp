@@ -48,7 +48,7 @@ void apply(const Linear& layer, const float* x, float* y, int batch) noexcept {
   if (layer.bias != nullptr) output += Eigen::Map<const Vector>(layer.bias, layer.outputs);
 }
 
-/// The layer cut to its first `rows` outputs (row-major weights and 16-row
+/// The layer cut to its first `rows` outputs (row-major weights and kPanelRows-row
 /// panels both keep them first).
 Linear first_rows(const Linear& layer, int rows) noexcept {
   Linear cut = layer;

@@ -80,10 +80,12 @@ ConvCheck check_conv(const ConvShape& s, std::mt19937& random) {
           for (int c = 0; c < s.in_channels; ++c) {
             for (int ky = 0; ky < s.kernel; ++ky) {
               for (int kx = 0; kx < s.kernel; ++kx) {
-                const std::size_t w = ((static_cast<std::size_t>(o) * s.in_channels + c) * s.kernel + ky) * s.kernel + kx;
+                const std::size_t w =
+                    ((static_cast<std::size_t>(o) * s.in_channels + c) * s.kernel + ky) * s.kernel + kx;
                 const std::size_t i =
                     ((static_cast<std::size_t>(v) * s.in_side + y * s.stride + ky) * s.in_side + x * s.stride + kx) *
-                        s.in_channels + c;
+                        s.in_channels +
+                    c;
                 expected += static_cast<double>(weight[w]) * in.data()[i];
               }
             }
@@ -111,8 +113,8 @@ TEST(ChannelLastConv, MatchesAPlainConvolutionOnEveryTileShape) {
           ++shapes;
           ASSERT_LE(check.worst_error, 1e-4) << views << " views, side " << side << ", " << in_channels << " -> "
                                              << out_channels << " channels, kernel " << kernel << ", stride " << stride;
-          ASSERT_FALSE(check.canary_overwritten) << "wrote past the output: " << out_channels << " channels, " << views
-                                                 << " views, side " << side;
+          ASSERT_FALSE(check.canary_overwritten)
+              << "wrote past the output: " << out_channels << " channels, " << views << " views, side " << side;
         }
       }
     }
