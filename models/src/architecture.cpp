@@ -1,7 +1,45 @@
 // ModelArchitecture (see architecture.hpp).
 #include "lsre/models/architecture.hpp"
 
+#include <cstdint>
+
 namespace lsre::models {
+namespace {
+
+/// The first tensor with more than 2^30 values, in words; empty when none.
+/// Counted in 64 bits: the per-size bounds of problem() still allow, say,
+/// 4096 channels with a 2048-pixel kernel, and the engines index with int.
+std::string tensor_too_large(const ModelArchitecture& a) {
+  constexpr std::int64_t kMaxValues = std::int64_t{1} << 30;
+  auto check = [](const std::string& name, std::int64_t rows, std::int64_t columns) -> std::string {
+    if (rows * columns <= kMaxValues) return {};
+    return name + " would hold " + std::to_string(rows * columns) + " values, more than 2^30";
+  };
+  std::int64_t in_channels = 3;
+  std::int64_t side = a.image_size;
+  for (std::size_t i = 0; i < a.channels.size(); ++i) {
+    const std::string name = "encoder.conv" + std::to_string(i + 1) + ".weight";
+    if (auto problem = check(name, a.channels[i], in_channels * a.kernel * a.kernel); !problem.empty()) return problem;
+    in_channels = a.channels[i];
+    side = (side - a.kernel) / a.stride + 1;
+  }
+  const std::int64_t features = static_cast<std::int64_t>(a.views.size()) * in_channels * side * side + a.ego_dim;
+  const std::int64_t feature = a.deter + a.stoch;
+  std::int64_t classifier_inputs = feature;
+  std::string problem = check("encoder.embed.weight", a.embed, features);
+  if (problem.empty()) problem = check("rssm.input.weight", a.hidden, a.stoch + a.action_dim);
+  if (problem.empty()) problem = check("rssm.gru.weight", 3 * std::int64_t{a.deter}, a.hidden + a.deter);
+  if (problem.empty()) problem = check("rssm.prior_hidden.weight", a.hidden, a.deter);
+  if (problem.empty()) problem = check("rssm.posterior_hidden.weight", a.hidden, a.deter + a.embed);
+  if (problem.empty()) problem = check("rssm.prior_out.weight", 2 * std::int64_t{a.stoch}, a.hidden);
+  for (std::size_t i = 0; problem.empty() && i < a.classifier_hidden.size(); ++i) {
+    problem = check("classifier.layer" + std::to_string(i + 1) + ".weight", a.classifier_hidden[i], classifier_inputs);
+    classifier_inputs = a.classifier_hidden[i];
+  }
+  return problem;
+}
+
+}  // namespace
 
 int ModelArchitecture::conv_output_side(std::size_t layer) const {
   int side = image_size;
@@ -15,7 +53,8 @@ int ModelArchitecture::encoder_features() const {
 }
 
 std::string ModelArchitecture::problem() const {
-  // Upper bounds far above any real model keep every derived size inside int.
+  // Upper bounds far above any real model; tensor_too_large() then bounds the
+  // products, so that every derived size fits an int.
   constexpr int kMaxSize = 1 << 16;
   if (views.empty() || views.size() > 16) return "needs 1 to 16 views";
   if (image_size <= 0 || image_size > 4096) return "image_size must be in 1..4096";
@@ -48,7 +87,7 @@ std::string ModelArchitecture::problem() const {
   for (int width : classifier_hidden) {
     if (width <= 0) return "classifier widths must be positive";
   }
-  return {};
+  return tensor_too_large(*this);
 }
 
 std::vector<TensorSpec> inference_tensors(const ModelArchitecture& a) {

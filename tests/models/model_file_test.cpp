@@ -263,6 +263,16 @@ TEST_F(ModelFileTest, RefusesBadMetadataNamingTheKey) {
       << "must not wrap to 16";
   EXPECT_NE(message_for([](nlohmann::json& m) { m["architecture"]["deter"] = 1 << 20; }).find("at most"),
             std::string::npos);
+  // Each size within its bound, their product far beyond what an int indexes.
+  EXPECT_NE(message_for([](nlohmann::json& m) {
+              m["architecture"]["image_size"] = 4096;
+              m["architecture"]["channels"] = {4096, 4096};
+              m["architecture"]["kernel"] = 64;
+            }).find("encoder.conv2.weight would hold 68719476736 values, more than 2^30"),
+            std::string::npos);
+  EXPECT_NE(
+      message_for([](nlohmann::json& m) { m["architecture"]["deter"] = 1 << 16; }).find("rssm.gru.weight would hold"),
+      std::string::npos);
   const auto no_metadata = serialise_safetensors({}, {});
   EXPECT_NE(refusal(no_metadata).find("not an lsre model file"), std::string::npos);
 }
