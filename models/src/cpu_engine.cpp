@@ -132,7 +132,9 @@ BufferSizes buffer_sizes(const ModelArchitecture& a, int max_batch) {
 
 std::size_t padded(std::size_t floats) { return (floats * sizeof(float) + kAlignment - 1) / kAlignment * kAlignment; }
 
-/// The rollout runs these layers on batches: with max_batch > 1 they also get a packed copy.
+/// The rollout runs these layers on batches: with max_batch > 1 they also get a
+/// packed copy. The constructor packs the same layers; it checks at its end
+/// that arena_size() counted exactly what it took.
 bool runs_in_rollout(std::string_view tensor_name) {
   return tensor_name.starts_with("rssm.input.") || tensor_name.starts_with("rssm.gru.") ||
          tensor_name.starts_with("rssm.prior_") || tensor_name.starts_with("classifier.");
@@ -251,6 +253,10 @@ CpuEngine::CpuEngine(const Model& model, int max_batch)
   b.head = take(s.head);
   b.classifier_a = take(s.classifier);
   b.classifier_b = take(s.classifier);
+  if (arena_.capacity() - arena_.used() >= kAlignment) {
+    throw std::logic_error("CpuEngine: arena_size() counted " + std::to_string(arena_.capacity()) +
+                           " bytes, the engine took " + std::to_string(arena_.used()));
+  }
 }
 
 CpuEngine::~CpuEngine() = default;

@@ -46,16 +46,15 @@ FixedArena::FixedArena(std::size_t capacity_bytes) : capacity_(capacity_bytes) {
     // Advice only: without transparent huge pages the arena works on 4 KiB pages.
     madvise(start, block_bytes, MADV_HUGEPAGE);
   }
-  mapping_ = start;
-  mapping_bytes_ = block_bytes;
   if (mprotect(start, block_bytes, PROT_READ | PROT_WRITE) != 0) {
     munmap(start, block_bytes);
     throw std::bad_alloc();
   }
   block_ = start;
+  mapping_bytes_ = block_bytes;
 }
 
-FixedArena::~FixedArena() { munmap(mapping_, mapping_bytes_); }
+FixedArena::~FixedArena() { munmap(block_, mapping_bytes_); }
 
 void* FixedArena::allocate(std::size_t bytes, std::size_t alignment) noexcept {
   if (alignment == 0 || (alignment & (alignment - 1)) != 0) return nullptr;

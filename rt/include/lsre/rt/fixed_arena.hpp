@@ -72,8 +72,7 @@ class FixedArena {
  private:
   std::byte* block_ = nullptr;
   std::size_t capacity_;
-  std::byte* mapping_ = nullptr;  ///< what munmap releases: the block, page-rounded
-  std::size_t mapping_bytes_ = 0;
+  std::size_t mapping_bytes_ = 0;  ///< the block rounded up to whole pages: what munmap releases
   std::size_t used_ = 0;
   std::size_t high_water_mark_ = 0;
 };
