@@ -48,14 +48,20 @@ models::Model load_checked_model(const DaemonConfig& config, std::string& model_
   }
   models::Model model = models::load_model(config.model.path);
   models::ModelMetadata& metadata = model.metadata;
-  if (config.hysteresis.theta_low) metadata.theta_low = *config.hysteresis.theta_low;
-  if (config.hysteresis.theta_high) metadata.theta_high = *config.hysteresis.theta_high;
-  if (metadata.theta_low >= metadata.theta_high) {
-    throw ConfigError(config.file + ": hysteresis: theta_low " + std::to_string(metadata.theta_low) +
-                      " is not below theta_high " + std::to_string(metadata.theta_high) + " (with the model's values)");
-  }
-  if (config.hysteresis.signal == "value") metadata.signal = models::HysteresisSignal::value;
-  if (config.hysteresis.signal == "margin") metadata.signal = models::HysteresisSignal::margin;
+  const DaemonConfig::Hysteresis& overrides = config.hysteresis;
+  const auto apply = [&](const char* name, models::HysteresisBand& band, const std::optional<float>& low,
+                         const std::optional<float>& high) {
+    if (low) band.theta_low = *low;
+    if (high) band.theta_high = *high;
+    if (band.theta_low >= band.theta_high) {
+      throw ConfigError(config.file + ": hysteresis: " + name + "_theta_low " + std::to_string(band.theta_low) +
+                        " is not below " + name + "_theta_high " + std::to_string(band.theta_high) +
+                        " (with the model's values)");
+    }
+  };
+  apply("state", metadata.state_band, overrides.state_theta_low, overrides.state_theta_high);
+  apply("warning", metadata.warning_band, overrides.warning_theta_low, overrides.warning_theta_high);
+  if (overrides.state_window) metadata.state_window = *overrides.state_window;
   model_id = metadata.name + " sha256:" + hash.substr(0, 16);
   return model;
 }
@@ -70,6 +76,12 @@ std::vector<CameraConfig> cameras_in_model_order(const DaemonConfig& config, con
     if (camera == config.cameras.end()) {
       throw ConfigError(config.file + ": cameras." + view + ": missing, and the model " + config.model.path +
                         " needs this view");
+    }
+    const double model_fov = model.metadata.horizontal_fov_deg[ordered.size()];
+    if (camera->horizontal_fov_deg > 0.0 && std::abs(camera->horizontal_fov_deg - model_fov) > 0.5) {
+      throw ConfigError(config.file + ": cameras." + view + ".horizontal_fov_deg: " +
+                        std::to_string(camera->horizontal_fov_deg) + " degrees, but the model " + config.model.path +
+                        " was trained for a " + std::to_string(model_fov) + "-degree " + view + " camera");
     }
     ordered.push_back(*camera);
   }

@@ -9,6 +9,7 @@
 
 #include "lsre/daemon/config_error.hpp"
 #include "lsre/daemon/toml_table_reader.hpp"
+#include "lsre/models/model_metadata.hpp"
 
 namespace lsre::daemon {
 namespace {
@@ -62,6 +63,7 @@ void read_cameras(TomlTableReader table, DaemonConfig& config) {
       throw ConfigError(camera.where(entry.width == 0 ? "width" : "height") + ": is required (an integer in 1..8192)");
     }
     entry.frames_per_second = camera.number("fps", 0.1, 1000.0, entry.frames_per_second);
+    entry.horizontal_fov_deg = camera.number("horizontal_fov_deg", 1.0, 179.0, 0.0);
     camera.finish();
     config.cameras.push_back(entry);
   }
@@ -119,12 +121,24 @@ void read_realtime(TomlTableReader table, DaemonConfig::Realtime& realtime) {
 }
 
 void read_hysteresis(TomlTableReader table, DaemonConfig::Hysteresis& hysteresis) {
-  if (auto low = table.optional_number("theta_low", -100.0, 100.0)) hysteresis.theta_low = static_cast<float>(*low);
-  if (auto high = table.optional_number("theta_high", -100.0, 100.0)) hysteresis.theta_high = static_cast<float>(*high);
-  if (hysteresis.theta_low && hysteresis.theta_high && *hysteresis.theta_low > *hysteresis.theta_high) {
-    throw ConfigError(table.where("theta_low") + ": must not exceed hysteresis.theta_high");
+  const auto threshold = [&](const char* key, std::optional<float>& out) {
+    if (auto value = table.optional_number(key, -100.0, 100.0)) out = static_cast<float>(*value);
+  };
+  threshold("state_theta_low", hysteresis.state_theta_low);
+  threshold("state_theta_high", hysteresis.state_theta_high);
+  threshold("warning_theta_low", hysteresis.warning_theta_low);
+  threshold("warning_theta_high", hysteresis.warning_theta_high);
+  if (hysteresis.state_theta_low && hysteresis.state_theta_high &&
+      *hysteresis.state_theta_low >= *hysteresis.state_theta_high) {
+    throw ConfigError(table.where("state_theta_low") + ": must be below hysteresis.state_theta_high");
   }
-  if (table.has("signal")) hysteresis.signal = table.choice("signal", {"value", "margin"}, "");
+  if (hysteresis.warning_theta_low && hysteresis.warning_theta_high &&
+      *hysteresis.warning_theta_low >= *hysteresis.warning_theta_high) {
+    throw ConfigError(table.where("warning_theta_low") + ": must be below hysteresis.warning_theta_high");
+  }
+  if (table.has("state_window")) {
+    hysteresis.state_window = static_cast<int>(table.integer("state_window", 1, models::kMaxStateWindow, 1));
+  }
   table.finish();
 }
 

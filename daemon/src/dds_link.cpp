@@ -84,6 +84,7 @@ lsre_msg_dds__SemanticRisk_ to_message(const TickReport& report) {
   message.value = report.value;
   message.risk = report.risk;
   message.state = static_cast<uint8_t>(report.state);
+  message.early_warning = report.early_warning;
   message.fault_flags = report.faults;
   message.rollout_steps = report.rollout_steps;
   message.rollout_cut_short = report.rollout_cut_short;
@@ -102,6 +103,7 @@ TickReport from_message(const lsre_msg_dds__SemanticRisk_& message) {
   report.value = message.value;
   report.risk = message.risk;
   report.state = static_cast<models::RiskState>(std::min<uint8_t>(message.state, 3));
+  report.early_warning = message.early_warning;
   report.faults = message.fault_flags;
   report.rollout_steps = message.rollout_steps;
   report.rollout_cut_short = message.rollout_cut_short;

@@ -62,10 +62,11 @@ std::function<void(const lsre::daemon::TickReport&)> csv_writer(const std::strin
     if (f != nullptr) std::fclose(f);
   });
   if (!file) throw std::runtime_error(path + ": cannot create the report file");
-  std::fputs("tick,state,margin,value,risk,faults,rollout_steps,rollout_cut_short\n", file.get());
+  std::fputs("tick,state,early_warning,margin,value,risk,faults,rollout_steps,rollout_cut_short\n", file.get());
   return [file](const lsre::daemon::TickReport& report) {
-    std::fprintf(file.get(), "%llu,%d,%.9g,%.9g,%.9g,%u,%u,%d\n", static_cast<unsigned long long>(report.tick),
-                 static_cast<int>(report.state), static_cast<double>(report.margin), static_cast<double>(report.value),
+    std::fprintf(file.get(), "%llu,%d,%d,%.9g,%.9g,%.9g,%u,%u,%d\n", static_cast<unsigned long long>(report.tick),
+                 static_cast<int>(report.state), report.early_warning ? 1 : 0, static_cast<double>(report.margin),
+                 static_cast<double>(report.value),
                  static_cast<double>(report.risk), report.faults, report.rollout_steps,
                  report.rollout_cut_short ? 1 : 0);
   };

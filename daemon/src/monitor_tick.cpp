@@ -38,6 +38,7 @@ TickReport MonitorTick::run(std::uint64_t tick, std::int64_t now_ns, std::int64_
   report.value = risk.value;
   report.risk = risk.risk;
   report.state = risk.state;
+  report.early_warning = risk.warning;
   if (warm_up_left_ > 0) {
     --warm_up_left_;
     if (report.state == models::RiskState::safe) report.state = models::RiskState::caution;

@@ -56,8 +56,9 @@ void ReportPublisher::publish(const TickReport& report) {
     counters_.dds_failures.fetch_add(1, std::memory_order_relaxed);
   }
   if (outputs_.can != nullptr) {
-    const hal::CanFrame frame = encoder_.encode({report.state, report.margin, report.value, report.risk, report.faults,
-                                                 report.rollout_cut_short, report.deadline_missed});
+    const hal::CanFrame frame =
+        encoder_.encode({report.state, report.early_warning, report.margin, report.value, report.risk, report.faults,
+                         report.rollout_cut_short, report.deadline_missed});
     if (outputs_.can->send(frame, outputs_.can_send_timeout_ns) != hal::CanSendStatus::sent) {
       counters_.can_failures.fetch_add(1, std::memory_order_relaxed);
     }
@@ -83,6 +84,7 @@ void ReportPublisher::publish_stall_report_if_due(std::int64_t now_ns) {
   stalled.rollout_steps = 0;
   stalled.latency_us = 0;
   stalled.state = models::RiskState::fault;
+  stalled.early_warning = true;
   stalled.faults |= kFaultTickStalled;
   stalled.margin = std::numeric_limits<float>::quiet_NaN();
   stalled.value = std::numeric_limits<float>::quiet_NaN();
@@ -98,14 +100,18 @@ void ReportPublisher::publish_health() {
 }
 
 void ReportPublisher::log_state_change(const TickReport& report) {
-  if (logged_anything_ && report.state == logged_state_ && report.faults == logged_faults_) return;
-  char line[160];
-  std::snprintf(line, sizeof(line), "tick %llu: %s (faults 0x%05X, margin %.3f, value %.3f, risk %.2f)",
-                static_cast<unsigned long long>(report.tick), risk_state_name(report.state), report.faults,
-                static_cast<double>(report.margin), static_cast<double>(report.value),
+  if (logged_anything_ && report.state == logged_state_ && report.early_warning == logged_warning_ &&
+      report.faults == logged_faults_)
+    return;
+  char line[192];
+  std::snprintf(line, sizeof(line), "tick %llu: %s%s (faults 0x%05X, margin %.3f, value %.3f, risk %.2f)",
+                static_cast<unsigned long long>(report.tick), risk_state_name(report.state),
+                report.early_warning && report.state != models::RiskState::fault ? ", early warning" : "",
+                report.faults, static_cast<double>(report.margin), static_cast<double>(report.value),
                 static_cast<double>(report.risk));
   log(report.state == models::RiskState::fault ? LogLevel::warning : LogLevel::info, line);
   logged_state_ = report.state;
+  logged_warning_ = report.early_warning;
   logged_faults_ = report.faults;
   logged_anything_ = true;
 }

@@ -21,6 +21,20 @@ std::int16_t quantise_milli(float value) noexcept {
   return static_cast<std::int16_t>(scaled);
 }
 
+/// The margin in 15 bits (two's complement), saturating at +-16.383.
+std::uint16_t quantise_milli_15(float value) noexcept {
+  if (!std::isfinite(value)) return static_cast<std::uint16_t>(kNotAvailable15) & 0x7FFFU;
+  const float scaled = std::round(value * 1000.0F);
+  const float clamped = scaled > 16383.0F ? 16383.0F : scaled < -16383.0F ? -16383.0F : scaled;
+  return static_cast<std::uint16_t>(static_cast<std::int16_t>(clamped)) & 0x7FFFU;
+}
+
+float milli_value_15(std::uint16_t bits) noexcept {
+  // Sign-extend the 15-bit field.
+  const auto raw = static_cast<std::int16_t>((bits & 0x4000U) != 0 ? (bits | 0x8000U) : (bits & 0x7FFFU));
+  return raw == kNotAvailable15 ? std::numeric_limits<float>::quiet_NaN() : static_cast<float>(raw) / 1000.0F;
+}
+
 std::uint8_t quantise_risk(float risk) noexcept {
   if (!std::isfinite(risk)) return kRiskNotAvailable;
   const float scaled = std::round(risk * 250.0F);
@@ -53,7 +67,7 @@ hal::CanFrame RiskFrameEncoder::encode(const RiskFrameContent& content) noexcept
   data[1] =
       static_cast<std::uint8_t>(counter_ | (static_cast<std::uint8_t>(content.state) << 4) |
                                 (content.rollout_cut_short ? 0x40U : 0U) | (content.deadline_missed ? 0x80U : 0U));
-  const auto margin = static_cast<std::uint16_t>(quantise_milli(content.margin));
+  const auto margin = static_cast<std::uint16_t>(quantise_milli_15(content.margin) | (content.warning ? 0x8000U : 0U));
   const auto value = static_cast<std::uint16_t>(quantise_milli(content.value));
   data[2] = static_cast<std::uint8_t>(margin & 0xFFU);
   data[3] = static_cast<std::uint8_t>(margin >> 8);
@@ -75,7 +89,9 @@ DecodedRiskFrame decode_risk_frame(const hal::CanFrame& frame, std::uint16_t dat
   decoded.state = static_cast<models::RiskState>((data[1] >> 4) & 0x3U);
   decoded.rollout_cut_short = (data[1] & 0x40U) != 0;
   decoded.deadline_missed = (data[1] & 0x80U) != 0;
-  decoded.margin = milli_value(data[2], data[3]);
+  const auto margin_word = static_cast<std::uint16_t>(data[2] | (data[3] << 8));
+  decoded.margin = milli_value_15(margin_word & 0x7FFFU);
+  decoded.warning = (margin_word & 0x8000U) != 0;
   decoded.value = milli_value(data[4], data[5]);
   decoded.risk =
       data[6] == kRiskNotAvailable ? std::numeric_limits<float>::quiet_NaN() : static_cast<float>(data[6]) * 0.004F;

@@ -13,7 +13,7 @@ namespace {
 
 using nlohmann::json;
 
-constexpr int kFormatVersion = 1;
+constexpr int kFormatVersion = 2;  // 2: the rig, and two bands (state, warning) for one
 
 [[noreturn]] void fail(const std::string& key, const std::string& problem) {
   throw ModelFileError("metadata: " + key + " " + problem);
@@ -92,6 +92,15 @@ ModelArchitecture architecture_from(const json& node) {
   return a;
 }
 
+HysteresisBand band_from(const json& node, const std::string& at) {
+  const HysteresisBand band{value_of<float>(node, at, "theta_low"), value_of<float>(node, at, "theta_high")};
+  if (!(band.theta_low < band.theta_high)) {
+    fail(at, "needs theta_low < theta_high, got " + std::to_string(band.theta_low) + " and " +
+                 std::to_string(band.theta_high));
+  }
+  return band;
+}
+
 void check_std(const std::vector<float>& values, const std::string& key) {
   for (float value : values) {
     if (!(value > 0.0F)) fail("normalisation." + key, "must be positive, got " + std::to_string(value));
@@ -107,6 +116,7 @@ ModelMetadata ModelMetadata::with_identity_normalisation(const ModelArchitecture
   const auto action = static_cast<std::size_t>(architecture.action_dim);
   metadata.normalisation = {std::vector<float>(ego, 0.0F), std::vector<float>(ego, 1.0F),
                             std::vector<float>(action, 0.0F), std::vector<float>(action, 1.0F)};
+  metadata.horizontal_fov_deg.assign(architecture.views.size(), 90.0F);
   return metadata;
 }
 
@@ -135,10 +145,14 @@ std::string metadata_to_json(const ModelMetadata& m) {
                            {"action_std", m.normalisation.action_std}}},
                          {"rollout", {{"horizon", m.horizon}, {"gamma", m.gamma}}},
                          {"classifier", {{"margin", m.margin}}},
+                         {"rig", {{"horizontal_fov_deg", m.horizontal_fov_deg}}},
                          {"hysteresis",
-                          {{"signal", m.signal == HysteresisSignal::value ? "value" : "margin"},
-                           {"theta_low", m.theta_low},
-                           {"theta_high", m.theta_high}}},
+                          {{"state",
+                            {{"theta_low", m.state_band.theta_low},
+                             {"theta_high", m.state_band.theta_high},
+                             {"window", m.state_window}}},
+                           {"warning",
+                            {{"theta_low", m.warning_band.theta_low}, {"theta_high", m.warning_band.theta_high}}}}},
                          {"provenance", {{"data_hash", m.data_hash}, {"source_revision", m.source_revision}}}};
   return document.dump();
 }
@@ -177,21 +191,19 @@ ModelMetadata metadata_from_json(const std::string& text) {
   m.margin = value_of<float>(member(document, "", "classifier"), "classifier", "margin");
   if (!(m.margin > 0.0F)) fail("classifier.margin", "must be positive, got " + std::to_string(m.margin));
 
+  const json& rig = member(document, "", "rig");
+  m.horizontal_fov_deg = list_of<float>(rig, "rig", "horizontal_fov_deg", m.architecture.views.size());
+  for (const float fov : m.horizontal_fov_deg) {
+    if (!(fov > 0.0F && fov < 180.0F)) fail("rig.horizontal_fov_deg", "must hold angles in (0, 180) degrees");
+  }
   const json& hysteresis = member(document, "", "hysteresis");
-  const std::string signal = value_of<std::string>(hysteresis, "hysteresis", "signal");
-  if (signal == "value") {
-    m.signal = HysteresisSignal::value;
-  } else if (signal == "margin") {
-    m.signal = HysteresisSignal::margin;
-  } else {
-    fail("hysteresis.signal", "must be \"value\" or \"margin\", got \"" + signal + "\"");
+  m.state_band = band_from(member(hysteresis, "hysteresis", "state"), "hysteresis.state");
+  m.state_window = value_of<int>(member(hysteresis, "hysteresis", "state"), "hysteresis.state", "window");
+  if (m.state_window < 1 || m.state_window > kMaxStateWindow) {
+    fail("hysteresis.state.window",
+         "must be in 1.." + std::to_string(kMaxStateWindow) + " ticks, got " + std::to_string(m.state_window));
   }
-  m.theta_low = value_of<float>(hysteresis, "hysteresis", "theta_low");
-  m.theta_high = value_of<float>(hysteresis, "hysteresis", "theta_high");
-  if (!(m.theta_low < m.theta_high)) {
-    fail("hysteresis",
-         "needs theta_low < theta_high, got " + std::to_string(m.theta_low) + " and " + std::to_string(m.theta_high));
-  }
+  m.warning_band = band_from(member(hysteresis, "hysteresis", "warning"), "hysteresis.warning");
   const json& provenance = member(document, "", "provenance");
   m.data_hash = value_of<std::string>(provenance, "provenance", "data_hash");
   m.source_revision = value_of<std::string>(provenance, "provenance", "source_revision");

@@ -27,7 +27,8 @@ int batch_for(const MonitorConfig& config) {
 Monitor::Monitor(const Model& model, MonitorConfig config)
     : engine_(model, batch_for(config)),
       rollout_(engine_, std::move(config.counterfactual_plans)),
-      hysteresis_(model.metadata.theta_low, model.metadata.theta_high) {
+      state_hysteresis_(model.metadata.state_band.theta_low, model.metadata.state_band.theta_high),
+      warning_hysteresis_(model.metadata.warning_band.theta_low, model.metadata.warning_band.theta_high) {
   const ModelArchitecture& a = engine_.architecture();
   h_ = AlignedBuffer(static_cast<std::size_t>(a.deter));
   h_next_ = AlignedBuffer(h_.size());
@@ -67,7 +68,10 @@ void Monitor::clear_latent_state() noexcept {
 void Monitor::reset() noexcept {
   clear_latent_state();
   if (accelerator_) accelerator_->reset();
-  hysteresis_.reset();
+  state_hysteresis_.reset();
+  warning_hysteresis_.reset();
+  recent_count_ = 0;
+  recent_next_ = 0;
   sequence_ = 0;
 }
 
@@ -120,7 +124,10 @@ RiskReport Monitor::step(const Observation& observation) noexcept {
     report.faults |= kFaultModelNotFinite;
     report.state = RiskState::fault;
     report.unsafe = true;
+    report.warning = true;
     report.risk = 1.0F;
+    recent_count_ = 0;  // margins of the poisoned state are not averaged into the next
+    recent_next_ = 0;
     return report;
   }
   classify(report);
@@ -177,13 +184,20 @@ bool Monitor::run_accelerated(const Observation& observation, std::span<const st
 
 void Monitor::classify(RiskReport& report) noexcept {
   const ModelMetadata& metadata = engine_.metadata();
-  report.signal = metadata.signal == HysteresisSignal::value ? report.value : report.margin;
-  report.unsafe = hysteresis_.update(report.signal);
-  report.risk = std::clamp((metadata.margin - report.signal) / (2.0F * metadata.margin), 0.0F, 1.0F);
+  const auto window = static_cast<std::size_t>(metadata.state_window);
+  recent_margins_[recent_next_] = report.margin;
+  recent_next_ = (recent_next_ + 1) % window;
+  recent_count_ = std::min(recent_count_ + 1, window);
+  float sum = 0.0F;
+  for (std::size_t i = 0; i < recent_count_; ++i) sum += recent_margins_[i];
+  report.state_signal = sum / static_cast<float>(recent_count_);
+  report.unsafe = state_hysteresis_.update(report.state_signal);
+  report.warning = warning_hysteresis_.update(report.value);
+  report.risk = std::clamp((metadata.margin - report.state_signal) / (2.0F * metadata.margin), 0.0F, 1.0F);
   if (report.unsafe) {
     report.state = RiskState::unsafe;
-  } else if (report.signal < hysteresis_.theta_high()) {
-    report.state = RiskState::caution;  // safe, but inside the band or below it on the way down
+  } else if (report.warning || report.state_signal < state_hysteresis_.theta_high()) {
+    report.state = RiskState::caution;  // safe now, but warned of what is ahead, or inside the band on the way down
   } else {
     report.state = RiskState::safe;
   }

@@ -30,7 +30,7 @@ TEST(CanOutput, CandumpReceivesRiskFramesWhoseCrcAndCounterCheck) {
   for (int i = 0; i < kFrames; ++i) {
     const auto state = static_cast<models::RiskState>(i % 4);
     const hal::CanFrame frame = encoder.encode(
-        {state, 0.01F * static_cast<float>(i), -0.02F * static_cast<float>(i), 0.025F * static_cast<float>(i),
+        {state, i % 3 == 0, 0.01F * static_cast<float>(i), -0.02F * static_cast<float>(i), 0.025F * static_cast<float>(i),
          i % 4 == 3 ? kFaultCameraStale | kFaultCameraLeft : 0U, i % 5 == 0, false});
     ASSERT_EQ(sender.send(frame, 100'000'000), hal::CanSendStatus::sent);
   }
@@ -47,6 +47,7 @@ TEST(CanOutput, CandumpReceivesRiskFramesWhoseCrcAndCounterCheck) {
     EXPECT_NEAR(decoded.value, -0.02 * i, 0.0006);
     EXPECT_EQ(decoded.fault_summary, i % 4 == 3 ? kSummaryCamera : 0);
     EXPECT_EQ(decoded.rollout_cut_short, i % 5 == 0);
+    EXPECT_EQ(decoded.warning, i % 3 == 0);
   }
 }
 

@@ -54,7 +54,9 @@ TEST(DaemonConfig, TheShippedConfigParsesToItsDocumentedDefaults) {
   EXPECT_EQ(config.tick.period_ns, 100'000'000);
   EXPECT_EQ(config.tick.budget_ns, 20'000'000);
   EXPECT_EQ(config.realtime.tick_priority, 50);
-  EXPECT_FALSE(config.hysteresis.theta_low.has_value());
+  EXPECT_FALSE(config.hysteresis.state_theta_low.has_value());
+  EXPECT_FALSE(config.hysteresis.warning_theta_high.has_value());
+  EXPECT_FALSE(config.hysteresis.state_window.has_value());
   EXPECT_EQ(config.dds.risk_topic, "rt/lsre/semantic_risk");
   EXPECT_EQ(config.watchdog.stall_after_ns, 300'000'000);
   EXPECT_EQ(config.logging.level, "info");
@@ -114,8 +116,12 @@ TEST(DaemonConfig, EveryMistakeNamesItsPlaceAndWhatWasExpected) {
       {base + "[can.ego]\nvelocity = \"EgoMotion.Speed\"\n", "can.ego.velocity: ego mapping: unknown quantity"},
       {base + "[can.ego]\nspeed = \"EgoMotionSpeed\"\n", "can.ego.speed: ego mapping: speed = 'EgoMotionSpeed'"},
       {base + "[dds]\ndomain = 300\n", "dds.domain: must be in 0..232, got 300"},
-      {base + "[hysteresis]\ntheta_low = 0.5\ntheta_high = 0.1\n", "hysteresis.theta_low: must not exceed"},
-      {base + "[hysteresis]\nsignal = \"risk\"\n", "hysteresis.signal: expected one of \"value\", \"margin\""},
+      {base + "[hysteresis]\nstate_theta_low = 0.5\nstate_theta_high = 0.1\n",
+       "hysteresis.state_theta_low: must be below hysteresis.state_theta_high"},
+      {base + "[hysteresis]\nwarning_theta_low = 0.1\nwarning_theta_high = 0.1\n",
+       "hysteresis.warning_theta_low: must be below hysteresis.warning_theta_high"},
+      {base + "[hysteresis]\nstate_window = 17\n", "hysteresis.state_window"},
+      {base + "[hysteresis]\nsignal = \"value\"\n", "hysteresis.signal"},
       {base + "[watchdog]\nstall_after_ms = 50\n", "watchdog.stall_after_ms: must exceed tick.period_ms"},
       {base + "[logging]\nlevel = \"verbose\"\n", "logging.level: expected one of"},
       {base + "[realtime]\nlock_memory = 1\n", "realtime.lock_memory: expected true or false, got an integer"},

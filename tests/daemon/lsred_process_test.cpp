@@ -345,6 +345,22 @@ TEST_F(LsredProcessTest, StartUpRefusalsExitNonZeroNamingTheProblem) {
     auto check = start({"--check-config", "--no-dds"});
     EXPECT_EQ(check->wait_for_exit(seconds(20)), 0) << check->log();
   }
+  {
+    // A camera whose lens is not the one the model was trained for (90 degrees).
+    std::stringstream text;
+    text << std::ifstream(folder_ + "/lsred.toml").rdbuf();
+    std::string config = text.str();
+    const std::string front = "[cameras.front]\n";
+    const std::string original = config;
+    config.insert(config.find(front) + front.size(), "horizontal_fov_deg = 60\n");
+    std::ofstream(folder_ + "/lsred.toml", std::ios::trunc) << config;
+    auto other_lens = start({"--check-config", "--no-dds"});
+    EXPECT_EQ(other_lens->wait_for_exit(seconds(20)), 2);
+    EXPECT_NE(other_lens->log().find("cameras.front.horizontal_fov_deg: 60.000000 degrees, but the model"),
+              std::string::npos)
+        << other_lens->log();
+    std::ofstream(folder_ + "/lsred.toml", std::ios::trunc) << original;
+  }
   std::ofstream(folder_ + "/model.safetensors", std::ios::trunc) << "not a model";
   {
     auto corrupt = start({"--no-dds"});

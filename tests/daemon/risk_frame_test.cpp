@@ -44,8 +44,9 @@ TEST(RiskFrame, TheCrcIsE2eProfile1sAsItsSpecificationComputesIt) {
   // then the high byte, then the data, each chained; the result XORed with 0xFF.
   RiskFrameEncoder encoder(kDefaultRiskFrameId, 0x1234);
   for (int i = 0; i < 20; ++i) {
-    const hal::CanFrame frame = encoder.encode({static_cast<models::RiskState>(i % 4), 0.1F * i, -0.2F * i, 0.05F * i,
-                                                static_cast<std::uint32_t>(i) << 4, i % 2 == 0, i % 3 == 0});
+    const hal::CanFrame frame =
+        encoder.encode({static_cast<models::RiskState>(i % 4), i % 5 == 0, 0.1F * i, -0.2F * i, 0.05F * i,
+                        static_cast<std::uint32_t>(i) << 4, i % 2 == 0, i % 3 == 0});
     const std::uint8_t low = 0x34, high = 0x12;
     std::uint8_t crc = autosar_crc8(&low, 1, 0xFF, false);
     crc = autosar_crc8(&high, 1, crc, false);
@@ -60,13 +61,14 @@ TEST(RiskFrame, EveryFieldDecodesWithTheOutputDbc) {
   const hal::DbcMessage* message = database.message(kDefaultRiskFrameId);
   ASSERT_NE(message, nullptr);
   RiskFrameEncoder encoder(kDefaultRiskFrameId, kDataId);
-  const hal::CanFrame frame = encoder.encode({models::RiskState::unsafe, -1.234F, -0.5F, 0.8F,
+  const hal::CanFrame frame = encoder.encode({models::RiskState::unsafe, true, -1.234F, -0.5F, 0.8F,
                                               kFaultEgoStale | kFaultCameraLeft | kFaultCameraStale, true, false});
   EXPECT_EQ(frame.id, kDefaultRiskFrameId);
   EXPECT_EQ(frame.length, 8);
   const std::span<const std::uint8_t> data(frame.data.data(), 8);
   auto signal = [&](const char* name) { return hal::decode(*message->signal(name), data); };
   EXPECT_EQ(signal("State"), 2.0);
+  EXPECT_EQ(signal("EarlyWarning"), 1.0);
   EXPECT_NEAR(signal("Margin"), -1.234, 1e-9);
   EXPECT_NEAR(signal("Value"), -0.5, 1e-9);
   EXPECT_NEAR(signal("Risk"), 0.8, 1e-9);
@@ -89,7 +91,7 @@ TEST(RiskFrame, TheAliveCounterRunsZeroToFourteenAndEveryCrcChecks) {
 
 TEST(RiskFrame, ACorruptedByteOrAnotherDataIdFailsTheCrc) {
   RiskFrameEncoder encoder(kDefaultRiskFrameId, kDataId);
-  const hal::CanFrame frame = encoder.encode({models::RiskState::safe, 2.0F, 1.5F, 0.0F, 0, false, false});
+  const hal::CanFrame frame = encoder.encode({models::RiskState::safe, false, 2.0F, 1.5F, 0.0F, 0, false, false});
   EXPECT_FALSE(decode_risk_frame(frame, kDataId + 1).crc_ok) << "the data id is part of the CRC";
   for (std::size_t byte = 0; byte < 8; ++byte) {
     for (int bit = 0; bit < 8; ++bit) {
@@ -102,16 +104,24 @@ TEST(RiskFrame, ACorruptedByteOrAnotherDataIdFailsTheCrc) {
 
 TEST(RiskFrame, ValuesSaturateAndNonFiniteOnesAreNotAvailable) {
   RiskFrameEncoder encoder(kDefaultRiskFrameId, kDataId);
-  DecodedRiskFrame decoded =
-      decode_risk_frame(encoder.encode({models::RiskState::safe, 100.0F, -100.0F, 7.0F, 0, false, true}), kDataId);
-  EXPECT_FLOAT_EQ(decoded.margin, 32.767F);
+  DecodedRiskFrame decoded = decode_risk_frame(
+      encoder.encode({models::RiskState::safe, false, 100.0F, -100.0F, 7.0F, 0, false, true}), kDataId);
+  EXPECT_FLOAT_EQ(decoded.margin, 16.383F) << "the margin has 15 bits";
+  EXPECT_FALSE(decoded.warning) << "a saturated margin does not spill into the warning bit";
+  decoded = decode_risk_frame(encoder.encode({models::RiskState::safe, true, -100.0F, 0.0F, 0.0F, 0, false, false}),
+                              kDataId);
+  EXPECT_FLOAT_EQ(decoded.margin, -16.383F);
+  EXPECT_TRUE(decoded.warning);
+  decoded = decode_risk_frame(encoder.encode({models::RiskState::safe, false, 100.0F, -100.0F, 7.0F, 0, false, true}),
+                              kDataId);
   EXPECT_FLOAT_EQ(decoded.value, -32.767F);
   EXPECT_FLOAT_EQ(decoded.risk, 1.0F);
   EXPECT_TRUE(decoded.deadline_missed);
   const float nan = std::nanf("");
   decoded = decode_risk_frame(
-      encoder.encode({models::RiskState::fault, nan, INFINITY, nan, kFaultTickStalled, false, false}), kDataId);
+      encoder.encode({models::RiskState::fault, true, nan, INFINITY, nan, kFaultTickStalled, false, false}), kDataId);
   EXPECT_TRUE(std::isnan(decoded.margin));
+  EXPECT_TRUE(decoded.warning);
   EXPECT_TRUE(std::isnan(decoded.value));
   EXPECT_TRUE(std::isnan(decoded.risk));
   EXPECT_EQ(decoded.state, models::RiskState::fault);

@@ -115,6 +115,17 @@ TEST(ClipEvaluator, RefusesClipsTheModelCannotJudge) {
         << error.what();
   }
   options.width = options.height = 64;
+  options.horizontal_fov_deg = {90.0, 90.0, 90.0, 90.0};  // another rig than the model's
+  lsre::sim::write_clip({lsre::sim::Scenario::school_bus, lsre::sim::Variant::indist, 5, 2.0}, options, clip);
+  try {
+    (void)evaluator.evaluate(clip);
+    FAIL() << "a 90-degree rig for a model trained on another";
+  } catch (const std::runtime_error& error) {
+    EXPECT_NE(std::string(error.what()).find("meta.json: the front camera's field of view is 90.000000 degrees"),
+              std::string::npos)
+        << error.what();
+  }
+  options.horizontal_fov_deg = lsre::sim::kDefaultFieldsOfView;
   lsre::sim::write_clip({lsre::sim::Scenario::school_bus, lsre::sim::Variant::indist, 5, 2.0}, options, clip);
   const auto result = evaluator.evaluate(clip);
   EXPECT_EQ(result.truth.size(), 20U);

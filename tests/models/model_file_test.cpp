@@ -71,8 +71,10 @@ TEST_F(ModelFileTest, SavedModelLoadsBackIdentical) {
   Model model = small_model();
   model.metadata.name = "round-trip";
   model.metadata.gamma = 0.9F;
-  model.metadata.theta_low = -0.25F;
-  model.metadata.signal = HysteresisSignal::margin;
+  model.metadata.state_band.theta_low = -0.25F;
+  model.metadata.state_window = 3;
+  model.metadata.warning_band = {0.5F, 0.75F};
+  model.metadata.horizontal_fov_deg = {50.0F, 120.0F, 120.0F, 50.0F};
   model.metadata.data_hash = "abc123";
   save_model(path("model.safetensors"), model);
   const Model loaded = load_model(path("model.safetensors"));
@@ -231,11 +233,29 @@ TEST_F(ModelFileTest, RefusesBadMetadataNamingTheKey) {
   auto message_for = [&](auto edit) { return refusal(bytes_of(model, no_change, edit)); };
   EXPECT_NE(message_for([](nlohmann::json& m) { m["rollout"]["gamma"] = 1.5; }).find("rollout.gamma must be in (0, 1]"),
             std::string::npos);
-  EXPECT_NE(message_for([](nlohmann::json& m) { m["hysteresis"]["theta_low"] = 0.5; }).find("theta_low < theta_high"),
+  EXPECT_NE(message_for([](nlohmann::json& m) {
+              m["hysteresis"]["state"]["theta_low"] = 0.5;
+            }).find("hysteresis.state needs theta_low < theta_high"),
+            std::string::npos);
+  EXPECT_NE(message_for([](nlohmann::json& m) {
+              m["hysteresis"]["warning"]["theta_high"] = -0.5;
+            }).find("hysteresis.warning needs theta_low < theta_high"),
             std::string::npos);
   EXPECT_NE(message_for([](nlohmann::json& m) { m["rollout"].erase("horizon"); }).find("rollout.horizon is missing"),
             std::string::npos);
-  EXPECT_NE(message_for([](nlohmann::json& m) { m["hysteresis"]["signal"] = "vibes"; }).find("hysteresis.signal"),
+  EXPECT_NE(message_for([](nlohmann::json& m) {
+              m["hysteresis"]["state"]["window"] = 0;
+            }).find("hysteresis.state.window must be in 1..16 ticks, got 0"),
+            std::string::npos);
+  EXPECT_NE(message_for([](nlohmann::json& m) { m["hysteresis"].erase("warning"); }).find("hysteresis.warning is missing"),
+            std::string::npos);
+  EXPECT_NE(message_for([](nlohmann::json& m) {
+              m["rig"]["horizontal_fov_deg"] = {90, 90, 90};
+            }).find("rig.horizontal_fov_deg must have 4 entries"),
+            std::string::npos);
+  EXPECT_NE(message_for([](nlohmann::json& m) {
+              m["rig"]["horizontal_fov_deg"] = {90, 180, 90, 90};
+            }).find("rig.horizontal_fov_deg must hold angles in (0, 180) degrees"),
             std::string::npos);
   EXPECT_NE(message_for([](nlohmann::json& m) {
               m["normalisation"]["ego_std"] = {1, 0, 1, 1};
@@ -249,11 +269,11 @@ TEST_F(ModelFileTest, RefusesBadMetadataNamingTheKey) {
               m["architecture"]["image_size"] = 8;
             }).find("architecture is not a valid model"),
             std::string::npos);
-  EXPECT_NE(message_for([](nlohmann::json& m) { m["version"] = 2; }).find("this build reads version 1"),
+  EXPECT_NE(message_for([](nlohmann::json& m) { m["version"] = 1; }).find("is 1; this build reads version 2"),
             std::string::npos);
   EXPECT_NE(message_for([](nlohmann::json& m) {
-              m["hysteresis"]["theta_low"] = -1e39;
-            }).find("hysteresis.theta_low must be finite as a float32"),
+              m["hysteresis"]["state"]["theta_low"] = -1e39;
+            }).find("hysteresis.state.theta_low must be finite as a float32"),
             std::string::npos)
       << "1e39 is a finite double but an infinite float";
   EXPECT_NE(message_for([](nlohmann::json& m) {

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -200,25 +201,56 @@ TEST(Monitor, TheSameInputsGiveBitIdenticalReports) {
   EXPECT_EQ(first.step(data.observation()).sequence, 0U) << "reset restarts the sequence";
 }
 
-TEST(Monitor, StateFollowsTheSignalThroughTheBand) {
+TEST(Monitor, TheStateAveragesTheMarginAndTheRiskIsItsScaledDistance) {
   Model model = test_model();
-  // Thresholds around the signal this model produces, to see every state.
-  Monitor probe(model);
-  const ObservationData data(model.metadata.architecture, 4);
-  const float signal = probe.step(data.observation()).signal;
+  model.metadata.state_window = 3;
+  model.metadata.margin = 0.5F;
+  Monitor monitor(model);
+  std::vector<float> margins;
+  for (int seed = 0; seed < 6; ++seed) {
+    const ObservationData data(model.metadata.architecture, seed);
+    const RiskReport report = monitor.step(data.observation());
+    margins.push_back(report.margin);
+    const std::size_t count = std::min<std::size_t>(margins.size(), 3);
+    float sum = 0.0F;
+    for (std::size_t i = margins.size() - count; i < margins.size(); ++i) sum += margins[i];
+    EXPECT_NEAR(report.state_signal, sum / static_cast<float>(count), 1e-6F) << "step " << seed;
+    // r = clamp((delta - signal) / 2 delta, 0, 1)
+    EXPECT_FLOAT_EQ(report.risk, std::clamp((0.5F - report.state_signal) / 1.0F, 0.0F, 1.0F)) << "step " << seed;
+  }
+  monitor.reset();
+  const ObservationData data(model.metadata.architecture, 9);
+  const RiskReport first = monitor.step(data.observation());
+  EXPECT_EQ(first.state_signal, first.margin) << "reset forgets the averaged margins";
+}
 
-  model.metadata.theta_low = signal + 0.1F;  // signal below theta_low: unsafe
-  model.metadata.theta_high = signal + 0.2F;
-  EXPECT_EQ(Monitor(model).step(data.observation()).state, RiskState::unsafe);
-  model.metadata.theta_low = signal - 0.1F;  // inside the band, starting safe: caution
-  model.metadata.theta_high = signal + 0.1F;
-  EXPECT_EQ(Monitor(model).step(data.observation()).state, RiskState::caution);
-  model.metadata.theta_low = signal - 0.2F;  // above theta_high: safe
-  model.metadata.theta_high = signal - 0.1F;
+TEST(Monitor, TheStateWatchesTheMarginAndTheWarningTheValue) {
+  Model model = test_model();
+  const ObservationData data(model.metadata.architecture, 4);
+  const RiskReport probe = Monitor(model).step(data.observation());
+  const float low = std::min(probe.margin, probe.value), high = std::max(probe.margin, probe.value);
+  ASSERT_GT(high - low, 1e-3F) << "the test needs a margin and a value apart";
+  // One band between the two signals for both outputs: exactly one of them is below it.
+  const float middle = 0.5F * (low + high), half = 0.2F * (high - low);
+  model.metadata.state_band = {middle - half, middle + half};
+  model.metadata.warning_band = {middle - half, middle + half};
+  const RiskReport report = Monitor(model).step(data.observation());
+  EXPECT_EQ(report.margin, probe.margin);
+  EXPECT_EQ(report.unsafe, probe.margin < middle) << "the state follows g_t";
+  EXPECT_EQ(report.warning, probe.value < middle) << "the warning follows V_t";
+  EXPECT_NE(report.unsafe, report.warning);
+  EXPECT_EQ(report.state, report.unsafe ? RiskState::unsafe : RiskState::caution)
+      << "safe now but warned is CAUTION";
+
+  model.metadata.state_band = {low - 2.0F, low - 1.0F};  // both signals above both bands: SAFE
+  model.metadata.warning_band = {low - 2.0F, low - 1.0F};
   const RiskReport safe = Monitor(model).step(data.observation());
   EXPECT_EQ(safe.state, RiskState::safe);
-  EXPECT_GE(safe.risk, 0.0F);
-  EXPECT_LE(safe.risk, 1.0F);
+  EXPECT_FALSE(safe.warning);
+  model.metadata.state_band = {low - 2.0F, high + 1.0F};  // inside the state's band, starting safe: CAUTION
+  const RiskReport inside = Monitor(model).step(data.observation());
+  EXPECT_EQ(inside.state, RiskState::caution);
+  EXPECT_FALSE(inside.unsafe);
 }
 
 TEST(Monitor, BrokenInputsAreFaultsNeverSafe) {
@@ -230,6 +262,7 @@ TEST(Monitor, BrokenInputsAreFaultsNeverSafe) {
   EXPECT_EQ(report.state, RiskState::fault);
   EXPECT_TRUE(report.faults & kFaultInputNotFinite);
   EXPECT_TRUE(report.unsafe);
+  EXPECT_TRUE(report.warning) << "a fault warns too";
   EXPECT_EQ(report.risk, 1.0F);
 
   data.ego[2] = 0.0F;

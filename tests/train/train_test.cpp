@@ -23,6 +23,7 @@
 #include "lsre/train/classifier_stage.hpp"
 #include "lsre/train/frame_cache.hpp"
 #include "lsre/train/latent_filter.hpp"
+#include "lsre/train/observed_labels.hpp"
 #include "lsre/train/sequence_loader.hpp"
 #include "lsre/train/trainer.hpp"
 #include "lsre/train/world_model_stage.hpp"
@@ -95,6 +96,7 @@ train::TrainingOptions small_options(const std::string& out) {
   options.steps = 6;
   options.checkpoint_every = 3;
   options.classifier.epochs = 3;
+  options.calibration.minimum_normal_drives = 1;
   options.horizon = 10;
   return options;
 }
@@ -169,6 +171,36 @@ TEST(FrameCache, HoldsRgbViewsIsReusedAndRebuiltWhenAClipChanges) {
   EXPECT_EQ(pixel[2], 10);
 }
 
+std::vector<dataset::FrameLabel> held_labels(const std::vector<std::optional<bool>>& key_judgements, int frames) {
+  // As lsre label writes them: each key frame's judgement held over the nine frames after it.
+  std::vector<dataset::FrameLabel> labels(static_cast<std::size_t>(frames));
+  for (int t = 0; t < frames; ++t) {
+    labels[static_cast<std::size_t>(t)].frame = t;
+    labels[static_cast<std::size_t>(t)].key_frame = t % 10 == 0;
+    labels[static_cast<std::size_t>(t)].teacher_unsafe = key_judgements[static_cast<std::size_t>(t / 10)];
+  }
+  return labels;
+}
+
+TEST(ObservedLabels, KeyFramesAreObservationsAndOnlyAgreeingNeighboursCarry) {
+  //                  key frame 0     10     20    30     40            50
+  const auto labels = held_labels({false, false, true, true, std::nullopt, true}, 60);
+  const std::vector<std::optional<bool>> observed = train::observed_labels(labels);
+  for (int t = 0; t <= 10; ++t) EXPECT_EQ(observed[t], std::optional<bool>(false)) << t;
+  for (int t = 11; t < 20; ++t) EXPECT_FALSE(observed[t].has_value()) << t << ": between safe and unsafe";
+  for (int t = 20; t <= 30; ++t) EXPECT_EQ(observed[t], std::optional<bool>(true)) << t;
+  for (int t = 31; t < 50; ++t) EXPECT_FALSE(observed[t].has_value()) << t << ": nothing carries over a failed key frame";
+  EXPECT_EQ(observed[50], std::optional<bool>(true));
+  for (int t = 51; t < 60; ++t) EXPECT_FALSE(observed[t].has_value()) << t << ": after the last key frame";
+
+  // A teacher that judged every frame, with no key frames marked: taken as it is.
+  std::vector<dataset::FrameLabel> every(3);
+  every[0].teacher_unsafe = true;
+  every[2].teacher_unsafe = false;
+  const auto as_is = train::observed_labels(every);
+  EXPECT_EQ(as_is, (std::vector<std::optional<bool>>{true, std::nullopt, false}));
+}
+
 TEST(SequenceLoader, BatchIDependsOnlyOnTheSeedAndI) {
   const train::FrameCache cache(small_dataset(), {"normal_1", "emergency_vehicle_0"}, cache_options());
   const auto normalisation = models::ModelMetadata::with_identity_normalisation(small_architecture()).normalisation;
@@ -205,7 +237,7 @@ TEST(WorldModelStage, ANaNStopsTrainingNamingTheStepAndTheLoss) {
   models::torch_reference::WorldModel model(a);
   train::WorldModelOptions options;
   options.decoder_side = 8;
-  train::WorldModelStage stage(model, a, options);
+  train::WorldModelStage stage(model, a, options, 0.0);
   train::SequenceBatch batch;
   batch.views = torch::randint(0, 255, {4, 2, 4 * 16 * 16 * 3}, torch::kUInt8);
   batch.ego = torch::zeros({4, 2, 4});
@@ -221,43 +253,59 @@ TEST(WorldModelStage, ANaNStopsTrainingNamingTheStepAndTheLoss) {
   }
 }
 
-TEST(Calibration, MeetsTheFalseAlarmTargetAndCountsEarlyFlags) {
-  // A clip whose V dips to -1 from frame 40 (the event starts at 50: an early
-  // warning) and a normal drive with one dip to -0.3 that must not raise an alarm.
-  train::ClipSignals hazard, normal;
+TEST(Calibration, TheStateFollowsTheEventAndTheWarningLeadsIt) {
+  // A clip whose g dips to -1 over its event (frames 50..79) and whose V dips
+  // from frame 35, 1.5 s early; a normal drive whose g and V dip to -0.3 for
+  // 40 frames, which must raise no alarm; a second scenario clip, safe, whose
+  // V dips to -1 at frames 5..14, far from any event (a stray warning).
+  train::ClipSignals hazard, normal, quiet_clip;
   for (int t = 0; t < 100; ++t) {
-    hazard.value.push_back(t >= 40 && t < 80 ? -1.0F : 0.8F);
+    hazard.margin.push_back(t >= 50 && t < 80 ? -1.0F : 0.8F);
+    hazard.value.push_back(t >= 35 && t < 80 ? -1.0F : 0.8F);
     hazard.unsafe.push_back(t >= 50 && t < 80);
-    normal.value.push_back(t >= 20 && t < 60 ? -0.3F : 0.8F);
+    normal.margin.push_back(t >= 20 && t < 60 ? -0.3F : 0.8F);
+    normal.value = normal.margin;
     normal.unsafe.push_back(false);
+    quiet_clip.margin.push_back(0.8F);
+    quiet_clip.value.push_back(t >= 5 && t < 15 ? -0.5F : 0.8F);
+    quiet_clip.unsafe.push_back(false);
   }
-  hazard.margin = hazard.value;
-  normal.margin = normal.value;
   hazard.events = {{50, 80}};
+  normal.normal_drive = true;
   train::CalibrationOptions options;
-  options.target_false_alarm_rate = 0.06;
-  const train::Calibration chosen = train::calibrate({hazard, normal}, options);
-  EXPECT_TRUE(chosen.target_met);
-  EXPECT_DOUBLE_EQ(chosen.event_recall, 1.0);
-  EXPECT_LT(chosen.theta_low, -0.3F) << "the normal drive's dip stays above theta_low";
-  EXPECT_GE(chosen.theta_low, -1.0F);
-  // The 10 early frames are false alarms against the truth: 10 of 170 safe frames (70 + 100).
-  EXPECT_NEAR(chosen.false_alarm_rate, 10.0 / 170.0, 1e-9);
-  // A target below that cannot be met while detecting the event: the target wins.
-  options.target_false_alarm_rate = 0.05;
-  const train::Calibration strict = train::calibrate({hazard, normal}, options);
-  EXPECT_TRUE(strict.target_met);
-  EXPECT_DOUBLE_EQ(strict.false_alarm_rate, 0.0);
-  EXPECT_DOUBLE_EQ(strict.event_recall, 0.0);
-  options.lead_s = 0.0;
-  const train::Calibration late = train::score({hazard, normal}, models::HysteresisSignal::value, -0.5F, 0.5F, options);
-  EXPECT_DOUBLE_EQ(late.event_recall, 1.0) << "flags inside the event also count";
-  // Frames without truth count neither as right nor as false alarms.
-  normal.known.assign(100, false);
-  options.lead_s = 3.0;
-  const train::Calibration unknown =
-      train::score({hazard, normal}, models::HysteresisSignal::value, -0.5F, -0.4F, options);
-  EXPECT_NEAR(unknown.false_alarm_rate, 10.0 / 70.0, 1e-9);
+  options.minimum_normal_drives = 1;
+  const train::Calibration chosen = train::calibrate({hazard, normal, quiet_clip}, options);
+  EXPECT_TRUE(chosen.state_target_met);
+  EXPECT_TRUE(chosen.warning_target_met);
+  EXPECT_LT(chosen.state_band.theta_low, -0.3F) << "the normal drive's dip stays above the state's band";
+  EXPECT_GE(chosen.state_band.theta_low, -1.0F);
+  EXPECT_DOUBLE_EQ(chosen.state.frame_accuracy, 1.0);
+  EXPECT_DOUBLE_EQ(chosen.state.normal_false_alarm_rate, 0.0);
+  EXPECT_DOUBLE_EQ(chosen.combined.event_recall, 1.0);
+  EXPECT_NEAR(chosen.combined.mean_lead_s, 1.5, 1e-9) << "the warning's run from frame 35 reaches the event";
+  EXPECT_LT(chosen.warning_band.theta_low, -0.3F) << "the normal drive's dip stays above the warning's band";
+  EXPECT_GE(chosen.warning_band.theta_low, -1.0F) << "the early dip is caught";
+  EXPECT_LT(chosen.warning_band.theta_low, -0.5F) << "the stray dip costs more than it gives";
+  EXPECT_DOUBLE_EQ(chosen.combined.stray_share, 0.0);
+
+  // A state that flags the normal drive's dip breaks a 1 % target at 40 %.
+  const std::vector<std::vector<bool>> alarm = {
+      train::hysteresis_flags(hazard.margin, {-0.2F, 0.0F}), train::hysteresis_flags(normal.margin, {-0.2F, 0.0F}),
+      train::hysteresis_flags(quiet_clip.margin, {-0.2F, 0.0F})};
+  const train::OutputScores scores = train::score_outputs({hazard, normal, quiet_clip}, alarm, {}, options);
+  EXPECT_NEAR(scores.normal_false_alarm_rate, 0.4, 1e-9);
+  EXPECT_DOUBLE_EQ(scores.frame_accuracy, 1.0) << "normal drives count as false alarms, not in the accuracy";
+  // Frames without truth count neither as right nor wrong.
+  hazard.known.assign(100, true);
+  for (int t = 50; t < 60; ++t) hazard.known[static_cast<std::size_t>(t)] = false;
+  const std::vector<std::vector<bool>> never(3, std::vector<bool>(100, false));
+  EXPECT_NEAR(train::score_outputs({hazard, normal, quiet_clip}, never, {}, options).frame_accuracy,
+              (70.0 + 100.0) / 190.0, 1e-9);
+
+  EXPECT_EQ(train::state_signal({1.0F, 3.0F, 5.0F, 7.0F}, 2), (std::vector<float>{1.0F, 2.0F, 4.0F, 6.0F}));
+  options.minimum_normal_drives = 2;
+  EXPECT_THROW((void)train::calibrate({hazard, normal}, options), std::invalid_argument)
+      << "one normal drive is too few to measure false alarms on";
 }
 
 TEST(ClassifierStage, LearnsASeparableProblemAndKeepsTheBestEpoch) {
@@ -294,8 +342,12 @@ TEST(Training, ExportedModelRunsInMonitorAsInTraining) {
   const nlohmann::json report = train::run_training(options, quiet());
   const models::Model model = models::load_model(options.out);
   EXPECT_EQ(model.metadata.data_hash, report["data_hash"].get<std::string>());
-  EXPECT_LT(model.metadata.theta_low, model.metadata.theta_high);
-  EXPECT_NEAR(model.metadata.theta_low + model.metadata.theta_high, 0.0F, 1e-5F) << "the band is recentred on zero";
+  const models::HysteresisBand state_band = model.metadata.state_band;
+  EXPECT_LT(state_band.theta_low, state_band.theta_high);
+  EXPECT_NEAR(state_band.theta_low + state_band.theta_high, 0.0F, 1e-5F) << "the state's band is recentred on zero";
+  EXPECT_LT(model.metadata.warning_band.theta_low, model.metadata.warning_band.theta_high);
+  const std::vector<float> rig(sim::kDefaultFieldsOfView.begin(), sim::kDefaultFieldsOfView.end());
+  EXPECT_EQ(model.metadata.horizontal_fov_deg, rig) << "the rig of the clips' meta.json";
   EXPECT_EQ(model.metadata.horizon, 10);
 
   models::torch_reference::WorldModel reloaded(options.architecture);
@@ -313,8 +365,11 @@ TEST(Training, ExportedModelRunsInMonitorAsInTraining) {
   models::MonitorConfig config;
   config.counterfactual_plans.clear();
   models::Monitor monitor(model, config);
-  models::Hysteresis hysteresis(model.metadata.theta_low, model.metadata.theta_high);
-  const bool watches_value = model.metadata.signal == models::HysteresisSignal::value;
+  const std::vector<float> margin_values(margins.data_ptr<float>(), margins.data_ptr<float>() + margins.numel());
+  const std::vector<float> value_values(values.data_ptr<float>(), values.data_ptr<float>() + values.numel());
+  const std::vector<bool> state = train::hysteresis_flags(
+      train::state_signal(margin_values, model.metadata.state_window), model.metadata.state_band);
+  const std::vector<bool> warning = train::hysteresis_flags(value_values, model.metadata.warning_band);
   for (int t = 0; t < clip.meta.frames; ++t) {
     std::array<const std::uint8_t*, 4> views{};
     for (std::size_t v = 0; v < 4; ++v) views[v] = cache.frame(clip.first_frame + t) + v * 16 * 16 * 3;
@@ -326,8 +381,8 @@ TEST(Training, ExportedModelRunsInMonitorAsInTraining) {
     const models::RiskReport r = monitor.step(observation);
     EXPECT_NEAR(r.margin, margins[t].item<float>(), 1e-4F * (1.0F + std::abs(r.margin))) << "frame " << t;
     EXPECT_NEAR(r.value, values[t].item<float>(), 1e-4F * (1.0F + std::abs(r.value))) << "frame " << t;
-    EXPECT_EQ(r.unsafe, hysteresis.update(watches_value ? values[t].item<float>() : margins[t].item<float>()))
-        << "the state calibration scored, frame " << t;
+    EXPECT_EQ(r.unsafe, state[static_cast<std::size_t>(t)]) << "the state calibration scored, frame " << t;
+    EXPECT_EQ(r.warning, warning[static_cast<std::size_t>(t)]) << "the warning calibration scored, frame " << t;
   }
 }
 

@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
 """Draws the Fig. 3-style plots of `lsre eval`: for each clip in plots.json,
-V_t and g_t over time with the zero line, the hysteresis band, the annotated
+V_t and the state's signal (g_t averaged) over time with the zero line, both
+hysteresis bands (the risk state's and the early warning's), the annotated
 event (onset to end), where the warning that reaches the event starts and
-where the event is first flagged, and the frames flagged unsafe.
+where the event is first flagged, and below, the frames where the risk state
+is unsafe, where the early warning is on, and the truth.
 
 Usage: plot_risk.py PLOTS_JSON OUTPUT_FOLDER
 """
@@ -23,8 +25,9 @@ def read_trace(path):
     if not rows:
         raise SystemExit(f"plot_risk: {path}: no frames")
     column = lambda name, kind=float: [kind(row[name]) for row in rows]  # noqa: E731
-    return {name: column(name) for name in ("t_s", "margin", "value", "signal")} | {
+    return {name: column(name) for name in ("t_s", "margin", "value", "state_signal")} | {
         "flagged": column("flagged", int),
+        "warning": column("warning", int),
         "gt_unsafe": column("gt_unsafe", int),
     }
 
@@ -45,13 +48,15 @@ def plot(entry, output_folder):
     times = trace["t_s"]
     step = times[1] - times[0] if len(times) > 1 else 0.1
     figure, (axis, strip) = plt.subplots(
-        2, 1, figsize=(9, 4.2), sharex=True, gridspec_kw={"height_ratios": [5, 1]}
+        2, 1, figsize=(9, 4.6), sharex=True, gridspec_kw={"height_ratios": [5, 1.5]}
     )
-    axis.plot(times, trace["value"], color="tab:blue", label="V_t (rollout value)")
-    axis.plot(times, trace["margin"], color="tab:gray", linestyle="--", linewidth=1, label="g_t (margin)")
+    window = entry["state_window"]
+    axis.plot(times, trace["value"], color="tab:blue", label="V_t (rollout value): the warning's signal")
+    axis.plot(times, trace["state_signal"], color="tab:gray", linestyle="--", linewidth=1,
+              label=f"g_t over {window} ticks: the state's signal" if window > 1 else "g_t: the state's signal")
     axis.axhline(0.0, color="black", linewidth=0.8)
-    axis.axhspan(entry["theta_low"], entry["theta_high"], color="tab:orange", alpha=0.25,
-                 label=f"hysteresis band on {entry['signal']}")
+    axis.axhspan(*entry["state_band"], color="tab:gray", alpha=0.25, label="state band")
+    axis.axhspan(*entry["warning_band"], color="tab:orange", alpha=0.25, label="warning band")
     for number, event in enumerate(entry["events"]):
         axis.axvspan(event["onset_s"], event["end_s"], color="tab:red", alpha=0.08,
                      label="annotated event" if number == 0 else None)
@@ -65,9 +70,11 @@ def plot(entry, output_folder):
     axis.set_ylabel("margin / value")
     axis.set_title(entry["title"])
     axis.legend(loc="lower left", fontsize=7, ncol=2)
-    shade_runs(strip, times, trace["gt_unsafe"], step, color="tab:red", alpha=0.35, ymin=0.5, ymax=1.0)
-    shade_runs(strip, times, trace["flagged"], step, color="tab:blue", alpha=0.5, ymin=0.0, ymax=0.5)
-    strip.set_yticks([0.25, 0.75], ["flagged", "truth"])
+    third = 1.0 / 3.0
+    shade_runs(strip, times, trace["gt_unsafe"], step, color="tab:red", alpha=0.35, ymin=2 * third, ymax=1.0)
+    shade_runs(strip, times, trace["flagged"], step, color="tab:gray", alpha=0.6, ymin=third, ymax=2 * third)
+    shade_runs(strip, times, trace["warning"], step, color="tab:orange", alpha=0.6, ymin=0.0, ymax=third)
+    strip.set_yticks([third / 2, 1.5 * third, 2.5 * third], ["warning", "unsafe", "truth"])
     strip.set_xlabel("time (s)")
     figure.tight_layout()
     name = os.path.basename(entry["clip"].rstrip("/")) + ".png"

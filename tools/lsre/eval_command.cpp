@@ -145,7 +145,7 @@ void write_plots(const std::vector<eval::ClipResult>& clips, const models::Model
   nlohmann::json entries = nlohmann::json::array();
   for (const eval::ClipResult* clip : clips_to_plot(clips)) {
     const std::string csv = (traces / (fs::path(clip->meta.folder).filename().string() + ".csv")).string();
-    eval::write_risk_trace_csv(csv, *clip, model.metadata);
+    eval::write_risk_trace_csv(csv, *clip);
     entries.push_back(eval::plot_entry(*clip, model.metadata, csv, options.lead_window_s));
   }
   write_text(fs::path(options.out) / "plots.json", entries.dump(2) + "\n");

@@ -42,7 +42,9 @@ std::string json_number(float value) {
 std::string to_json(const daemon::TickReport& report) {
   std::string json =
       "{\"tick\": " + std::to_string(report.tick) + ", \"stamp_ns\": " + std::to_string(report.stamp_ns) +
-      ", \"state\": \"" + daemon::risk_state_name(report.state) + "\", \"margin\": " + json_number(report.margin) +
+      ", \"state\": \"" + daemon::risk_state_name(report.state) +
+      "\", \"early_warning\": " + (report.early_warning ? "true" : "false") +
+      ", \"margin\": " + json_number(report.margin) +
       ", \"value\": " + json_number(report.value) + ", \"risk\": " + json_number(report.risk) +
       ", \"fault_flags\": " + std::to_string(report.faults) +
       ", \"rollout_steps\": " + std::to_string(report.rollout_steps) +
@@ -127,8 +129,9 @@ int run_view(const MonitorOptions& options) {
     if (values.size() > 40) values.pop_front();
     char text[256];
     std::snprintf(text, sizeof(text),
-                  "tick %6llu  %-7s  V %+.3f %s  g %+.3f  r %.2f  %.2f ms  misses %llu  faults 0x%05X",
+                  "tick %6llu  %-7s %-7s  V %+.3f %s  g %+.3f  r %.2f  %.2f ms  misses %llu  faults 0x%05X",
                   static_cast<unsigned long long>(report->tick), daemon::risk_state_name(report->state),
+                  report->early_warning ? "WARNING" : "",
                   static_cast<double>(report->value), sparkline(values).c_str(), static_cast<double>(report->margin),
                   static_cast<double>(report->risk), report->latency_us / 1000.0,
                   static_cast<unsigned long long>(report->deadline_misses), report->faults);

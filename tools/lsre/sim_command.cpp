@@ -1,6 +1,8 @@
 // `lsre sim` (see sim_command.hpp).
 #include "sim_command.hpp"
 
+#include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -18,6 +20,7 @@
 
 #include "lsre/sim/clip_writer.hpp"
 #include "lsre/sim/preview.hpp"
+#include "lsre/sim/renderer.hpp"
 #include "lsre/sim/scenario.hpp"
 #include "progress_line.hpp"
 
@@ -32,6 +35,7 @@ struct SimOptions {
   int clips = 1;
   std::uint64_t seed = 1;
   std::string size = "64";  // "64" or "384x216"
+  std::string fov;          // "front,left,right,rear" in degrees; empty: the default rig
   double duration_s = 10.0;
   std::string out;
   bool force = false;
@@ -53,6 +57,22 @@ std::pair<int, int> parse_size(const std::string& text) {
     throw std::invalid_argument("--size " + text + ": expected N or WxH, each 16..2048 (the model uses 64)");
   }
   return {width, height};
+}
+
+/// "50,110,110,50": the horizontal fields of view of front, left, right and
+/// rear, each 10..170 degrees; empty: the default rig. Throws
+/// std::invalid_argument saying what is accepted.
+std::array<double, 4> parse_fields_of_view(const std::string& text) {
+  if (text.empty()) return sim::kDefaultFieldsOfView;
+  std::array<double, 4> fov{};
+  char extra = 0;
+  const int fields = std::sscanf(text.c_str(), "%lf,%lf,%lf,%lf%c", &fov[0], &fov[1], &fov[2], &fov[3], &extra);
+  const bool in_range = std::all_of(fov.begin(), fov.end(), [](double f) { return f >= 10.0 && f <= 170.0; });
+  if (fields != 4 || !in_range) {
+    throw std::invalid_argument("--fov " + text +
+                                ": expected four fields of view in degrees, front,left,right,rear, each 10..170");
+  }
+  return fov;
 }
 
 /// One clip to make: its spec and folder name.
@@ -84,6 +104,7 @@ std::vector<sim::ClipSummary> run_jobs(const std::vector<Job>& jobs, const SimOp
   clip_options.width = width;
   clip_options.height = height;
   clip_options.dbc_path = options.dbc;
+  clip_options.horizontal_fov_deg = parse_fields_of_view(options.fov);
   std::vector<sim::ClipSummary> summaries(jobs.size());
   std::atomic<std::size_t> next{0};
   std::atomic<std::size_t> done{0};
@@ -146,6 +167,7 @@ int run_scenario(const SimOptions& options) {
     }
   }
   (void)parse_size(options.size);  // refused before anything is written
+  (void)parse_fields_of_view(options.fov);
   prepare_output(options);
   std::vector<Job> jobs;
   for (int i = 0; i < options.clips; ++i) {
@@ -183,9 +205,11 @@ std::vector<Job> dataset_jobs(const SimOptions& options) {
       jobs.push_back({spec, clip_name(spec, i), i < fewshot_train ? "train" : "test"});
     }
   }
-  // Tiny: shorter normal drives but more of them, so that its classifier sees
-  // more than one drive's light and traffic.
-  for (int i = 0; i < normal_clips + (paper ? 10 : 4); ++i) {
+  // Beyond the test drives, normal drives to train on and to calibrate with:
+  // 12 of each for the paper (1 % false alarms is 72 frames of 12 minutes,
+  // not 30 of 5), 2 of each for tiny, whose drives are shorter.
+  const int normal_extra = paper ? 24 : 4;
+  for (int i = 0; i < normal_clips + normal_extra; ++i) {
     const sim::ClipSpec spec{sim::Scenario::normal, sim::Variant::indist, seed++, paper ? 60.0 : 20.0};
     // The 30 minutes are the false-alarm test set; the rest train and calibrate.
     jobs.push_back({spec, clip_name(spec, i), i < normal_clips ? "test" : (i % 2 == 0 ? "train" : "val")});
@@ -198,6 +222,7 @@ int run_dataset(const SimOptions& options) {
     throw std::invalid_argument("--preset " + options.preset + ": expected paper or tiny");
   }
   (void)parse_size(options.size);
+  (void)parse_fields_of_view(options.fov);
   prepare_output(options);
   const std::vector<Job> jobs = dataset_jobs(options);
   const auto started = std::chrono::steady_clock::now();
@@ -234,6 +259,8 @@ void add_common_options(CLI::App* command, SimOptions& options) {
       ->capture_default_str();
   command->add_option("--size", options.size, "View size: N (square) or WxH, e.g. 384x216 for a VLM; the model uses 64")
       ->capture_default_str();
+  command->add_option("--fov", options.fov,
+                      "Horizontal fields of view in degrees, front,left,right,rear (default: the reference rig)");
   command->add_flag("--force", options.force, "Write into an output folder that is not empty");
   command->add_option("--threads", options.threads, "Clips rendered at once")
       ->check(CLI::Range(1, 64))

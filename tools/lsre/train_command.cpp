@@ -4,10 +4,13 @@
 #include <malloc.h>
 
 #include <cstdio>
+#include <fstream>
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
+#include "lsre/train/pixel_probe.hpp"
 #include "lsre/train/trainer.hpp"
 #include "progress_line.hpp"
 
@@ -22,7 +25,23 @@ struct TrainCommandOptions {
   std::optional<int> batch, length, epochs;
   bool resume = false;
   std::string world_model;
+  bool probe = false;
+  std::optional<int> image_size, overshoot;
+  std::optional<double> semantic_weight;
+  std::vector<double> view_weights;
 };
+
+std::string percent(const nlohmann::json& value) {
+  char text[24] = "-";
+  if (!value.is_null()) std::snprintf(text, sizeof(text), "%.1f %%", 100 * value.get<double>());
+  return text;
+}
+
+std::string seconds(const nlohmann::json& value) {
+  char text[24] = "-";
+  if (!value.is_null()) std::snprintf(text, sizeof(text), "%+.2f s", value.get<double>());
+  return text;
+}
 
 void print_summary(const nlohmann::json& report) {
   const auto& s1 = report["stage1"];
@@ -46,28 +65,102 @@ void print_summary(const nlohmann::json& report) {
       100 * s2["val_against_teacher"]["recall"].get<double>(), 100 * s2["val_against_truth"]["accuracy"].get<double>(),
       100 * s2["val_against_truth"]["recall"].get<double>(),
       100 * s2["val_always_safe_accuracy_against_truth"].get<double>());
+  const auto& state = c["state"];
+  const auto& warning = c["warning"];
   std::printf(
-      "calibration: signal %s, theta_low %.3f, theta_high %.3f: false alarms %.2f %% (target %.2f %%%s), "
-      "event recall %.1f %%, frame accuracy %.1f %%\n",
-      c["signal"].get<std::string>().c_str(), c["theta_low"].get<double>(), c["theta_high"].get<double>(),
-      100 * c["false_alarm_rate"].get<double>(), 100 * c["target_false_alarm_rate"].get<double>(),
-      c["target_met"].get<bool>() ? "" : ", NOT met", 100 * c["event_recall"].get<double>(),
-      100 * c["frame_accuracy"].get<double>());
+      "calibration: state on %s, band [%.3f, %.3f]: %.2f %% false alarms on normal drives (target %.2f %%%s), "
+      "frame accuracy %.1f %%\n",
+      state["signal"].get<std::string>().c_str(), state["theta_low"].get<double>(), state["theta_high"].get<double>(),
+      100 * state["scores"]["normal_false_alarm_rate"].get<double>(),
+      100 * state["target_false_alarm_rate"].get<double>(), state["target_met"].get<bool>() ? "" : ", NOT met",
+      100 * state["scores"]["frame_accuracy"].get<double>());
+  const auto& combined = warning["scores_with_state"];
   std::printf(
-      "\n| val category | frames | accuracy (g) | recall (g) | accuracy (state) | false alarms | event recall |\n");
-  std::printf("|---|---|---|---|---|---|---|\n");
+      "             warning on V_t, band [%.3f, %.3f]: %.2f %% false alarms on normal drives (target %.2f %%%s); "
+      "with the state: event recall %s, mean lead %s\n",
+      warning["theta_low"].get<double>(), warning["theta_high"].get<double>(),
+      100 * combined["normal_false_alarm_rate"].get<double>(), 100 * warning["target_false_alarm_rate"].get<double>(),
+      warning["target_met"].get<bool>() ? "" : ", NOT met", percent(combined["event_recall"]).c_str(),
+      seconds(combined["mean_lead_s"]).c_str());
+  std::printf(
+      "\n| val category | frames | accuracy (g) | recall (g) | accuracy (state) | false alarms (state / warning) | "
+      "event recall | mean lead |\n");
+  std::printf("|---|---|---|---|---|---|---|---|\n");
   for (const auto& [category, scores] : report["val_by_category"].items()) {
     const auto& m = scores["margin"];
-    const auto& h = scores["hysteresis"];
-    char event_recall[16] = "no events";
-    if (!h["event_recall"].is_null())
-      std::snprintf(event_recall, sizeof(event_recall), "%.1f %%", 100 * h["event_recall"].get<double>());
-    std::printf("| %s | %lld | %.1f %% | %.1f %% | %.1f %% | %.2f %% | %s |\n", category.c_str(),
+    const auto& st = scores["state"];
+    const auto& both = scores["state_or_warning"];
+    const bool normal = category.rfind("normal", 0) == 0;
+    const std::string alarms =
+        normal ? percent(st["normal_false_alarm_rate"]) + " / " + percent(both["normal_false_alarm_rate"])
+               : percent(st["stray_share"]) + " / " + percent(both["stray_share"]) + " (stray)";
+    std::printf("| %s | %lld | %.1f %% | %.1f %% | %s | %s | %s | %s |\n", category.c_str(),
                 m["frames"].get<long long>(), 100 * m["accuracy"].get<double>(), 100 * m["recall"].get<double>(),
-                100 * h["frame_accuracy"].get<double>(), 100 * h["false_alarm_rate"].get<double>(), event_recall);
+                normal ? "-" : percent(st["frame_accuracy"]).c_str(), alarms.c_str(),
+                percent(both["event_recall"]).c_str(), seconds(both["mean_lead_s"]).c_str());
   }
   std::printf("\ntotal %.0f s; report %s.report.json\n", report["total_seconds"].get<double>(),
               report["model"].get<std::string>().c_str());
+}
+
+void print_probe(const nlohmann::json& report) {
+  std::printf("\npixel probe on %s (%d px):", report["dataset"].get<std::string>().c_str(),
+              report["image_size"].get<int>());
+  for (const auto& view : report["rig"]) {
+    std::printf(" %s %.0f deg", view["view"].get<std::string>().c_str(), view["horizontal_fov_deg"].get<double>());
+  }
+  std::printf("; %zu training frames, %d epochs\n\n", report["train_frames"].get<std::size_t>(),
+              report["epochs"].get<int>());
+  std::printf("| val category | frames | accuracy | recall | false alarms | Always-Safe |\n|---|---|---|---|---|---|\n");
+  for (const auto& [category, s] : report["val_against_truth"].items()) {
+    std::printf("| %s | %lld | %s | %s | %s | %s |\n", category.c_str(), s["frames"].get<long long>(),
+                percent(s["accuracy"]).c_str(), percent(s["recall"]).c_str(), percent(s["false_alarm_rate"]).c_str(),
+                percent(s["always_safe_accuracy"]).c_str());
+  }
+}
+
+/// `lsre train --probe`: the supervised pixel probe instead of a model.
+int run_probe(const TrainCommandOptions& command) {
+  train::ProbeOptions options;
+  options.dataset = command.dataset;
+  options.dbc_path = command.dbc;
+  options.threads = command.threads;
+  options.seed = command.seed;
+  if (command.epochs) options.epochs = *command.epochs;
+  if (command.batch) options.batch = *command.batch;
+  if (command.image_size) options.architecture.image_size = *command.image_size;
+  std::unique_ptr<ProgressLine> cache_progress, progress;
+  train::ProbeObserver observer;
+  observer.on_cache = [&](std::size_t done, std::size_t total) {
+    if (!cache_progress)
+      cache_progress = std::make_unique<ProgressLine>("frame cache", static_cast<double>(total), "frames");
+    if (done < total) {
+      cache_progress->update(static_cast<double>(done), "decoding PNGs");
+    } else {
+      cache_progress->finish("decoded");
+    }
+  };
+  observer.on_progress = [&](int epoch, int epochs, std::int64_t done, std::int64_t per_epoch, double loss) {
+    if (!progress) progress = std::make_unique<ProgressLine>("probe", static_cast<double>(epochs * per_epoch), "frames");
+    char detail[96];
+    std::snprintf(detail, sizeof(detail), "epoch %d/%d loss %.4f", epoch, epochs, loss);
+    const double total = static_cast<double>((epoch - 1) * per_epoch + done);
+    if (epoch == epochs && done == per_epoch) {
+      progress->finish(detail);
+    } else {
+      progress->update(total, detail);
+    }
+  };
+  const nlohmann::json report = train::run_probe(options, observer);
+  print_probe(report);
+  if (!command.out.empty()) {
+    std::ofstream file(command.out);
+    file << report.dump(2) << "\n";
+    file.close();
+    if (!file) throw std::runtime_error(command.out + ": write failed");
+    std::printf("\nreport %s\n", command.out.c_str());
+  }
+  return 0;
 }
 
 int run_train(const TrainCommandOptions& command) {
@@ -76,6 +169,8 @@ int run_train(const TrainCommandOptions& command) {
   // step); from the heap, kept after the first step, it reuses them.
   mallopt(M_MMAP_MAX, 0);
   mallopt(M_TRIM_THRESHOLD, -1);
+  if (command.probe) return run_probe(command);
+  if (command.out.empty()) throw std::invalid_argument("--out: the model file to write is required");
   train::TrainingOptions options = train::preset_options(command.preset);
   options.dataset = command.dataset;
   options.out = command.out;
@@ -89,6 +184,13 @@ int run_train(const TrainCommandOptions& command) {
   if (command.batch) options.batch = *command.batch;
   if (command.length) options.length = *command.length;
   if (command.epochs) options.classifier.epochs = *command.epochs;
+  if (command.image_size) options.architecture.image_size = *command.image_size;
+  if (command.semantic_weight) options.world_model.semantic_weight = *command.semantic_weight;
+  if (command.overshoot) options.world_model.overshoot = *command.overshoot;
+  if (!command.view_weights.empty()) options.world_model.view_weights = command.view_weights;
+  if (const std::string problem = options.architecture.problem(); !problem.empty()) {
+    throw std::invalid_argument("--image-size: " + problem);
+  }
 
   std::unique_ptr<ProgressLine> cache_progress, step_progress;
   std::int64_t first_step = -1;
@@ -108,8 +210,10 @@ int run_train(const TrainCommandOptions& command) {
       step_progress = std::make_unique<ProgressLine>("stage 1", static_cast<double>(steps - first_step), "steps");
     }
     char detail[160];
-    std::snprintf(detail, sizeof(detail), "step %lld loss %.1f (rec %.1f ego %.3f kl %.2f) %.0f frames/s",
-                  static_cast<long long>(step), losses.total, losses.reconstruction, losses.ego, losses.kl, fps);
+    std::snprintf(detail, sizeof(detail),
+                  "step %lld loss %.1f (rec %.1f ego %.3f kl %.2f sem %.3f over %.3f) %.0f frames/s",
+                  static_cast<long long>(step), losses.total, losses.reconstruction, losses.ego, losses.kl,
+                  losses.semantic, losses.overshoot, fps);
     if (step < steps) {
       step_progress->update(static_cast<double>(step - first_step), detail);
     } else {
@@ -135,7 +239,11 @@ void add_train_command(CLI::App& app, int& exit_code) {
   CLI::App* command = app.add_subcommand("train", "Train the world model and the classifier into a model file");
   command->add_option("--dataset", options->dataset, "Labelled dataset (splits.json; run lsre label first)")
       ->required();
-  command->add_option("--out", options->out, "The model file to write (.safetensors)")->required();
+  command->add_option("--out", options->out,
+                      "The model file to write (.safetensors); with --probe, where to write its report (JSON)");
+  command->add_flag("--probe", options->probe,
+                    "Train the pixel probe instead (a supervised CNN on the labels): can this rig's pixels tell the "
+                    "hazards? Prints accuracy per val category");
   command->add_option("--preset", options->preset, "tiny (CI, about a minute) or paper (the reference model)")
       ->check(CLI::IsMember({"tiny", "paper"}))
       ->capture_default_str();
@@ -152,6 +260,18 @@ void add_train_command(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(2, 1000));
   command->add_option("--epochs", options->epochs, "Stage-2 epochs (overrides the preset)")
       ->check(CLI::Range(1, 10000));
+  command->add_option("--image-size", options->image_size, "Side of the model's square views (default 64)")
+      ->check(CLI::Range(16, 512));
+  command->add_option("--semantic-weight", options->semantic_weight,
+                      "Weight of the semantic head in stage 1 (overrides the preset; 0: the paper's stage 1)")
+      ->check(CLI::Range(0.0, 1000.0));
+  command->add_option("--overshoot", options->overshoot,
+                      "Open-loop prior steps the semantic head learns on (overrides the preset)")
+      ->check(CLI::Range(0, 1000));
+  command->add_option("--view-weights", options->view_weights,
+                      "Reconstruction weight of each view in the model's order, e.g. 1,0.3,0.3,1")
+      ->delimiter(',')
+      ->expected(4);
   command->add_flag("--resume", options->resume, "Continue from <out>.checkpoint when it is there");
   command
       ->add_option("--world-model", options->world_model,

@@ -8,11 +8,13 @@ add_library(lsre_train
   src/classifier_stage.cpp
   src/frame_cache.cpp
   src/latent_filter.cpp
+  src/observed_labels.cpp
+  src/pixel_probe.cpp
   src/sequence_loader.cpp
   src/trainer.cpp
   src/world_model_stage.cpp)
 add_library(lsre::train ALIAS lsre_train)
 target_include_directories(lsre_train PUBLIC include)
 target_include_directories(lsre_train SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(lsre_train PUBLIC lsre::dataset lsre::torch_models nlohmann_json::nlohmann_json
+target_link_libraries(lsre_train PUBLIC lsre::dataset lsre::eval lsre::torch_models nlohmann_json::nlohmann_json
   PRIVATE opencv_core opencv_imgproc opencv_imgcodecs lsre::project_flags)

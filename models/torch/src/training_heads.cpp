@@ -29,4 +29,13 @@ torch::Tensor EgoHeadImpl::forward(const torch::Tensor& feature) {
   return out_->forward(torch::elu(hidden_->forward(feature)));
 }
 
+SemanticHeadImpl::SemanticHeadImpl(const ModelArchitecture& a) {
+  hidden_ = register_module("hidden", torch::nn::Linear(a.feature_size(), a.hidden));
+  out_ = register_module("out", torch::nn::Linear(a.hidden, 1));
+}
+
+torch::Tensor SemanticHeadImpl::forward(const torch::Tensor& feature) {
+  return out_->forward(torch::elu(hidden_->forward(feature))).squeeze(-1);
+}
+
 }  // namespace lsre::models::torch_reference

@@ -79,6 +79,9 @@ ClipMeta load_clip_meta(const std::string& folder) {
   clip.seed = simulated || meta.contains("seed") ? required_integer<std::uint64_t>(meta, "seed", file) : 0;
   for (const nlohmann::json& camera : required<nlohmann::json::array_t>(meta, "cameras", file)) {
     clip.views.push_back(required<std::string>(camera, "name", file + ": cameras[]"));
+    clip.horizontal_fov_deg.push_back(
+        camera.contains("horizontal_fov_deg") ? required<double>(camera, "horizontal_fov_deg", file + ": cameras[]")
+                                              : 0.0);
   }
   clip.events = events_of(meta, file, clip.duration_s);
   return clip;

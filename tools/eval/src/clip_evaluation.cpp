@@ -1,6 +1,7 @@
 // One clip through the model, its ablations and the baselines (see clip_evaluation.hpp).
 #include "lsre/eval/clip_evaluation.hpp"
 
+#include <cmath>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -64,6 +65,18 @@ void check_views(const dataset::ClipMeta& meta, const models::ModelArchitecture&
                            joined(architecture.views));
 }
 
+void check_rig(const dataset::ClipMeta& meta, const models::ModelMetadata& model) {
+  for (std::size_t view = 0; view < meta.views.size(); ++view) {
+    const double clip_fov = meta.horizontal_fov_deg[view];
+    const double model_fov = model.horizontal_fov_deg[view];
+    if (std::abs(clip_fov - model_fov) > 0.01) {
+      throw std::runtime_error(meta.folder + "/meta.json: the " + meta.views[view] + " camera's field of view is " +
+                               std::to_string(clip_fov) + " degrees, the model was trained for " +
+                               std::to_string(model_fov) + " (make the dataset with lsre sim --fov)");
+    }
+  }
+}
+
 /// The frame's views as RGB images of the model's size, in `images`.
 void load_views(const dataset::ClipMeta& meta, int frame, int image_size, std::vector<cv::Mat>& images) {
   for (std::size_t view = 0; view < meta.views.size(); ++view) {
@@ -101,6 +114,12 @@ std::vector<bool> teacher_flags(const dataset::ClipMeta& meta, const std::vector
 
 }  // namespace
 
+std::vector<bool> state_or_warning(const MonitorTrace& trace) {
+  std::vector<bool> flags(trace.flagged.size());
+  for (std::size_t t = 0; t < flags.size(); ++t) flags[t] = trace.flagged[t] || trace.warning[t];
+  return flags;
+}
+
 double heuristic_range_m(const std::string& category) {
   const sim::RuleLimits limits;
   if (category == "emergency_vehicle") return limits.emergency_behind;
@@ -121,6 +140,7 @@ ClipResult ClipEvaluator::evaluate(const std::string& clip_folder) {
   const dataset::ClipMeta& meta = result.meta;
   const models::ModelArchitecture& architecture = model_.metadata.architecture;
   check_views(meta, architecture);
+  check_rig(meta, model_.metadata);
   result.truth = ground_truth(meta);
   result.teacher_every_frame = teacher_flags(meta, result.truth);
   const std::vector<dataset::EgoSample> ego = dataset::read_clip_ego(meta, dbc_path_);
@@ -143,7 +163,9 @@ ClipResult ClipEvaluator::evaluate(const std::string& clip_folder) {
     const models::RiskReport report = shipped_.step(observation);
     trace.margin.push_back(report.margin);
     trace.value.push_back(report.value);
+    trace.state_signal.push_back(report.state_signal);
     trace.flagged.push_back(report.unsafe);
+    trace.warning.push_back(report.warning);
     trace.faults.push_back(report.faults);
     trace.counterfactual_values.push_back(report.counterfactual_values);
     trace.step_ns.push_back(report.timings.total_ns);

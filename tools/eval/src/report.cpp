@@ -25,23 +25,29 @@ using FlagsOf = std::function<std::vector<bool>(const ClipResult&)>;
 // A FAULT frame is flagged whatever its signal says, as Monitor reports it
 // (never SAFE on broken input): its margin and value mean nothing.
 std::vector<bool> hysteresis_flags(const std::vector<float>& signal, const std::vector<std::uint32_t>& faults,
-                                   float low, float high) {
-  models::Hysteresis hysteresis(low, high);
+                                   models::HysteresisBand band) {
+  models::Hysteresis hysteresis(band.theta_low, band.theta_high);
   std::vector<bool> flags;
   for (std::size_t t = 0; t < signal.size(); ++t) flags.push_back(hysteresis.update(signal[t]) || faults[t] != 0);
   return flags;
 }
 
-std::vector<bool> below_zero(const std::vector<float>& signal, const std::vector<std::uint32_t>& faults) {
+/// Without the filter: flagged below the band's centre.
+std::vector<bool> below_centre(const std::vector<float>& signal, const std::vector<std::uint32_t>& faults,
+                               models::HysteresisBand band) {
+  const float centre = 0.5F * (band.theta_low + band.theta_high);
   std::vector<bool> flags;
-  for (std::size_t t = 0; t < signal.size(); ++t) flags.push_back(!(signal[t] >= 0.0F) || faults[t] != 0);
+  for (std::size_t t = 0; t < signal.size(); ++t) flags.push_back(!(signal[t] >= centre) || faults[t] != 0);
   return flags;
 }
 
-FlagsOf method_flags(const std::string& method) {
+/// A method's flags: for LSRE in Table I (frames) the risk state, in Table II
+/// (events and lead) the state or the early warning.
+FlagsOf method_flags(const std::string& method, bool for_events = false) {
   if (method == "Always-Safe") return [](const ClipResult& clip) { return std::vector<bool>(clip.truth.size()); };
   if (method == "Heuristic") return [](const ClipResult& clip) { return clip.heuristic; };
   if (method == "VLM-Only") return [](const ClipResult& clip) { return clip.teacher_every_frame; };
+  if (for_events) return [](const ClipResult& clip) { return state_or_warning(clip.shipped); };
   return [](const ClipResult& clip) { return clip.shipped.flagged; };
 }
 
@@ -108,10 +114,10 @@ json event_warning(const std::vector<ClipResult>& clips, double window_s) {
     json row = {{"method", method}};
     for (const std::string& category : kCategories) {
       row[category] = events_json(events_of(
-          clips, method_flags(method), [&](const ClipResult& clip) { return clip.meta.category == category; },
+          clips, method_flags(method, true), [&](const ClipResult& clip) { return clip.meta.category == category; },
           window_s));
     }
-    row["overall"] = events_json(events_of(clips, method_flags(method), is_scenario, window_s));
+    row["overall"] = events_json(events_of(clips, method_flags(method, true), is_scenario, window_s));
     rows.push_back(row);
   }
   return rows;
@@ -119,9 +125,12 @@ json event_warning(const std::vector<ClipResult>& clips, double window_s) {
 
 json false_alarms(const std::vector<ClipResult>& clips, const models::ModelMetadata& model) {
   const auto normal = [](const ClipResult& clip) { return clip.meta.category == "normal"; };
-  const bool watches_value = model.signal == models::HysteresisSignal::value;
-  const FlagsOf unfiltered = [&](const ClipResult& clip) {
-    return below_zero(watches_value ? clip.shipped.value : clip.shipped.margin, clip.shipped.faults);
+  const FlagsOf state_unfiltered = [&](const ClipResult& clip) {
+    return below_centre(clip.shipped.state_signal, clip.shipped.faults, model.state_band);
+  };
+  const FlagsOf warning = [](const ClipResult& clip) { return clip.shipped.warning; };
+  const FlagsOf warning_unfiltered = [&](const ClipResult& clip) {
+    return below_centre(clip.shipped.value, clip.shipped.faults, model.warning_band);
   };
   double minutes = 0.0;
   for (const ClipResult& clip : clips) minutes += normal(clip) ? clip.meta.frames / clip.meta.fps / 60.0 : 0.0;
@@ -130,8 +139,10 @@ json false_alarms(const std::vector<ClipResult>& clips, const models::ModelMetad
     const FrameCounts counts = frames_of(clips, flags, normal);
     rows.push_back({{"method", method}, {"frames", counts.frames()}, {"false_alarm_rate", counts.false_alarm_rate()}});
   };
-  row("LSRE w/o filter", unfiltered);
+  row("LSRE w/o filter", state_unfiltered);
   row("LSRE", method_flags("LSRE"));
+  row("LSRE warning w/o filter", warning_unfiltered);
+  row("LSRE warning", warning);
   row("Heuristic", method_flags("Heuristic"));
   row("VLM-Only", method_flags("VLM-Only"));
   return {{"minutes", minutes}, {"rows", rows}};
@@ -156,13 +167,13 @@ json latency(const std::vector<ClipResult>& clips, const ReportContext& context)
           {"vlm_only", "not measured: the teacher here is the emulated one (no endpoint was called)"}};
 }
 
-/// One ablation: a signal per clip, flagged with or without the hysteresis band.
+/// One ablation: a signal per clip, flagged through `band` or below its centre.
 json ablation_row(const std::vector<ClipResult>& clips, const std::string& name,
                   const std::function<const std::vector<float>&(const ClipResult&)>& signal, bool hysteresis,
-                  const models::ModelMetadata& model, double window_s) {
+                  models::HysteresisBand band, double window_s) {
   const FlagsOf flags = [&](const ClipResult& clip) {
-    return hysteresis ? hysteresis_flags(signal(clip), clip.shipped.faults, model.theta_low, model.theta_high)
-                      : below_zero(signal(clip), clip.shipped.faults);
+    return hysteresis ? hysteresis_flags(signal(clip), clip.shipped.faults, band)
+                      : below_centre(signal(clip), clip.shipped.faults, band);
   };
   const FrameCounts scenario = frames_of(clips, flags, is_scenario);
   const FrameCounts normal = frames_of(clips, flags, [](const ClipResult& clip) { return !is_scenario(clip); });
@@ -176,20 +187,29 @@ json ablation_row(const std::vector<ClipResult>& clips, const std::string& name,
           {"mean_lead_s", events.mean_lead_s()}};
 }
 
+/// Each signal alone, through its own band or without: the state's
+/// (averaged g_t), g_t itself through the state's band, and V_t (and its K
+/// and gamma variants) through the warning's band.
 json ablations(const std::vector<ClipResult>& clips, const models::ModelMetadata& model,
                const std::vector<RolloutVariant>& variants, double window_s) {
   json rows = json::array();
+  const auto state = [](const ClipResult& clip) -> const std::vector<float>& { return clip.shipped.state_signal; };
   const auto margin = [](const ClipResult& clip) -> const std::vector<float>& { return clip.shipped.margin; };
   const auto value = [](const ClipResult& clip) -> const std::vector<float>& { return clip.shipped.value; };
   char shipped[96];
-  std::snprintf(shipped, sizeof(shipped), "V_t, K = %d, gamma = %.2f", model.horizon, static_cast<double>(model.gamma));
+  std::snprintf(shipped, sizeof(shipped), "V_t, K = %d, gamma = %.2f (warning)", model.horizon,
+                static_cast<double>(model.gamma));
+  const std::string state_name = "g_t over " + std::to_string(model.state_window) + " ticks (state)";
   for (const bool filtered : {true, false}) {
-    rows.push_back(ablation_row(clips, "g_t (K = 0)", margin, filtered, model, window_s));
-    rows.push_back(ablation_row(clips, shipped, value, filtered, model, window_s));
+    rows.push_back(ablation_row(clips, state_name, state, filtered, model.state_band, window_s));
+    if (model.state_window > 1) {
+      rows.push_back(ablation_row(clips, "g_t (K = 0)", margin, filtered, model.state_band, window_s));
+    }
+    rows.push_back(ablation_row(clips, shipped, value, filtered, model.warning_band, window_s));
   }
   for (std::size_t v = 0; v < variants.size(); ++v) {
     const auto variant = [v](const ClipResult& clip) -> const std::vector<float>& { return clip.variant_values[v]; };
-    rows.push_back(ablation_row(clips, "V_t, " + variants[v].name, variant, true, model, window_s));
+    rows.push_back(ablation_row(clips, "V_t, " + variants[v].name, variant, true, model.warning_band, window_s));
   }
   return rows;
 }
@@ -238,9 +258,11 @@ json header(const std::vector<ClipResult>& clips, const models::ModelMetadata& m
           {"model_sha256", context.model_sha256},
           {"model_source_revision", model.source_revision},
           {"model_data_hash", model.data_hash},
-          {"signal", model.signal == models::HysteresisSignal::value ? "V_t" : "g_t"},
-          {"theta_low", model.theta_low},
-          {"theta_high", model.theta_high},
+          {"state", "g_t averaged over " + std::to_string(model.state_window) + " ticks"},
+          {"state_band", {model.state_band.theta_low, model.state_band.theta_high}},
+          {"warning", "V_t"},
+          {"warning_band", {model.warning_band.theta_low, model.warning_band.theta_high}},
+          {"rig_horizontal_fov_deg", model.horizontal_fov_deg},
           {"horizon", model.horizon},
           {"gamma", model.gamma},
           {"teacher", "emulated teacher, default error model, seed 7 (lsre label --teacher sim)"},

@@ -42,10 +42,18 @@ void header_section(std::string& out, const json& h) {
          " of them FAULT (flagged; left out of the counterfactual means) |\n";
   out += "| model | `" + h["model"].get<std::string>() + "`, sha256 `" + h["model_sha256"].get<std::string>() +
          "`, source revision `" + h["model_source_revision"].get<std::string>() + "` |\n";
-  out += "| flagged signal | " + h["signal"].get<std::string>() + " with hysteresis [" +
-         number(h["theta_low"].get<double>(), "%.4f") + ", " + number(h["theta_high"].get<double>(), "%.4f") +
+  const json& state = h["state_band"];
+  const json& warning = h["warning_band"];
+  out += "| LSRE risk state (Table I) | " + h["state"].get<std::string>() + " with hysteresis [" +
+         number(state[0].get<double>(), "%.4f") + ", " + number(state[1].get<double>(), "%.4f") + "] |\n";
+  out += "| LSRE early warning | " + h["warning"].get<std::string>() + " with hysteresis [" +
+         number(warning[0].get<double>(), "%.4f") + ", " + number(warning[1].get<double>(), "%.4f") +
          "], rollout K = " + std::to_string(h["horizon"].get<int>()) +
-         ", gamma = " + number(h["gamma"].get<double>(), "%.2f") + " |\n";
+         ", gamma = " + number(h["gamma"].get<double>(), "%.2f") + "; Table II detects events with the state or the "
+         "warning |\n";
+  std::string rig;
+  for (const json& fov : h["rig_horizontal_fov_deg"]) rig += (rig.empty() ? "" : " / ") + number(fov.get<double>(), "%.0f");
+  out += "| camera rig | horizontal fields of view " + rig + " degrees (front / left / right / rear) |\n";
   out += "| VLM-Only | " + h["teacher"].get<std::string>() + ", asked on every frame |\n";
   out += "| Heuristic | " + h["heuristic"].get<std::string>() + " |\n";
   out += "| lead-time window | flags up to " + number(h["lead_window_s"].get<double>(), "%.1f") +

@@ -9,17 +9,15 @@
 
 namespace lsre::eval {
 
-void write_risk_trace_csv(const std::string& path, const ClipResult& clip, const models::ModelMetadata& model) {
+void write_risk_trace_csv(const std::string& path, const ClipResult& clip) {
   std::ofstream file(path);
-  file << "t_s,gt_unsafe,margin,value,signal,flagged\n";
-  const bool watches_value = model.signal == models::HysteresisSignal::value;
-  char line[160];
+  file << "t_s,gt_unsafe,margin,value,state_signal,flagged,warning\n";
+  char line[192];
   for (std::size_t t = 0; t < clip.truth.size(); ++t) {
-    const float margin = clip.shipped.margin[t];
-    const float value = clip.shipped.value[t];
-    std::snprintf(line, sizeof(line), "%.3f,%d,%.6f,%.6f,%.6f,%d\n", static_cast<double>(t) / clip.meta.fps,
-                  clip.truth[t] ? 1 : 0, static_cast<double>(margin), static_cast<double>(value),
-                  static_cast<double>(watches_value ? value : margin), clip.shipped.flagged[t] ? 1 : 0);
+    const MonitorTrace& trace = clip.shipped;
+    std::snprintf(line, sizeof(line), "%.3f,%d,%.6f,%.6f,%.6f,%d,%d\n", static_cast<double>(t) / clip.meta.fps,
+                  clip.truth[t] ? 1 : 0, static_cast<double>(trace.margin[t]), static_cast<double>(trace.value[t]),
+                  static_cast<double>(trace.state_signal[t]), trace.flagged[t] ? 1 : 0, trace.warning[t] ? 1 : 0);
     file << line;
   }
   file.close();
@@ -32,12 +30,12 @@ nlohmann::json plot_entry(const ClipResult& clip, const models::ModelMetadata& m
       {"clip", clip.meta.folder},
       {"title", clip.meta.category + " / " + clip.meta.variant + " (seed " + std::to_string(clip.meta.seed) + ")"},
       {"csv", csv_path},
-      {"signal", model.signal == models::HysteresisSignal::value ? "V_t" : "g_t"},
-      {"theta_low", model.theta_low},
-      {"theta_high", model.theta_high},
+      {"state_window", model.state_window},
+      {"state_band", {model.state_band.theta_low, model.state_band.theta_high}},
+      {"warning_band", {model.warning_band.theta_low, model.warning_band.theta_high}},
       {"events", nlohmann::json::array()}};
   const std::vector<EventOutcome> outcomes =
-      score_events(clip.meta.events, clip.shipped.flagged, clip.meta.fps, lead_window_s);
+      score_events(clip.meta.events, state_or_warning(clip.shipped), clip.meta.fps, lead_window_s);
   for (std::size_t i = 0; i < clip.meta.events.size(); ++i) {
     const dataset::ClipEvent& event = clip.meta.events[i];
     nlohmann::json item = {{"onset_s", event.onset_s}, {"end_s", event.end_s}, {"rule", event.rule}};

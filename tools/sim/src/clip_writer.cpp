@@ -121,7 +121,7 @@ ClipSummary write_clip(const ClipSpec& spec, const ClipOptions& options, const s
       if (!done) fs::remove_all(path, ignored);
     }
   } cleanup{partial};
-  const std::vector<CameraMount> mounts = default_camera_mounts();
+  const std::vector<CameraMount> mounts = camera_mounts(options.horizontal_fov_deg);
   for (const CameraMount& mount : mounts) fs::create_directories(partial / "cam" / mount.name);
 
   const hal::DbcDatabase database = hal::load_dbc(options.dbc_path);

@@ -327,13 +327,15 @@ void add_weather_and_noise(cv::Mat& image, const Lighting& lighting, std::uint64
 
 }  // namespace
 
-std::vector<CameraMount> default_camera_mounts() {
+std::vector<CameraMount> camera_mounts(const std::array<double, 4>& fov) {
   const double half_pi = std::numbers::pi / 2.0;
-  return {{"front", 1.8, 0.0, 1.4, 0.0, 90.0},
-          {"left", 0.6, 0.9, 1.4, half_pi, 90.0},
-          {"right", 0.6, -0.9, 1.4, -half_pi, 90.0},
-          {"rear", -1.0, 0.0, 1.4, std::numbers::pi, 90.0}};
+  return {{"front", 1.8, 0.0, 1.4, 0.0, fov[0]},
+          {"left", 0.6, 0.9, 1.4, half_pi, fov[1]},
+          {"right", 0.6, -0.9, 1.4, -half_pi, fov[2]},
+          {"rear", -1.0, 0.0, 1.4, std::numbers::pi, fov[3]}};
 }
+
+std::vector<CameraMount> default_camera_mounts() { return camera_mounts(kDefaultFieldsOfView); }
 
 Renderer::Renderer(int width, int height) : width_(width), height_(height) {}
 

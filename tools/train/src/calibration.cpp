@@ -1,103 +1,189 @@
-// Hysteresis calibration (see calibration.hpp).
+// Calibration of the risk state and the early warning (see calibration.hpp).
 #include "lsre/train/calibration.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
+#include "lsre/eval/metrics.hpp"
 #include "lsre/models/hysteresis.hpp"
 
 namespace lsre::train {
-
-Calibration score(const std::vector<ClipSignals>& clips, models::HysteresisSignal signal, float theta_low,
-                  float theta_high, const CalibrationOptions& options) {
-  long safe = 0, false_alarms = 0, right = 0, frames = 0, events = 0, detected = 0;
-  for (const ClipSignals& clip : clips) {
-    const std::vector<float>& values = signal == models::HysteresisSignal::value ? clip.value : clip.margin;
-    models::Hysteresis hysteresis(theta_low, theta_high);
-    std::vector<bool> flagged(values.size());
-    for (std::size_t t = 0; t < values.size(); ++t) {
-      flagged[t] = hysteresis.update(values[t]);
-      if (!clip.known.empty() && !clip.known[t]) continue;  // no truth: neither right nor a false alarm
-      ++frames;
-      right += flagged[t] == clip.unsafe[t] ? 1 : 0;
-      if (!clip.unsafe[t]) {
-        ++safe;
-        false_alarms += flagged[t] ? 1 : 0;
-      }
-    }
-    for (const ClipSignals::Event& event : clip.events) {
-      ++events;
-      const int lead_frames = static_cast<int>(std::lround(options.lead_s * clip.fps));
-      const auto last = std::min(static_cast<std::size_t>(std::max(0, event.end)), flagged.size());
-      const auto first = std::min(static_cast<std::size_t>(std::max(0, event.onset - lead_frames)), last);
-      detected += std::any_of(flagged.begin() + static_cast<std::ptrdiff_t>(first),
-                              flagged.begin() + static_cast<std::ptrdiff_t>(last), [](bool f) { return f; })
-                      ? 1
-                      : 0;
-    }
-  }
-  Calibration result;
-  result.signal = signal;
-  result.theta_low = theta_low;
-  result.theta_high = theta_high;
-  result.false_alarm_rate = safe > 0 ? static_cast<double>(false_alarms) / static_cast<double>(safe) : 0.0;
-  result.events = static_cast<int>(events);
-  result.event_recall = events > 0 ? static_cast<double>(detected) / static_cast<double>(events) : 0.0;
-  result.frame_accuracy = frames > 0 ? static_cast<double>(right) / static_cast<double>(frames) : 0.0;
-  result.target_met = result.false_alarm_rate <= options.target_false_alarm_rate;
-  return result;
-}
-
 namespace {
 
-/// theta_low candidates from the signal's own distribution: midway between
-/// neighbouring values at the quantiles 0 to 60 % in steps of 0.25 % (never
-/// on a value itself, where rounding in another engine could flip a
-/// decision), and one below them all (never unsafe).
-std::vector<float> threshold_candidates(const std::vector<ClipSignals>& clips, models::HysteresisSignal signal) {
+constexpr int kStateWindows[] = {1, 2, 3, 5};
+constexpr float kBandFractions[] = {0.05F, 0.1F, 0.2F, 0.4F, 0.6F};  // of delta
+
+/// theta_low candidates: midway between neighbouring values at the quantiles
+/// 0 to 60 % in steps of 0.5 % of the pooled signal (never on a value
+/// itself, where rounding in another engine could flip a decision), and one
+/// below them all (never unsafe).
+std::vector<float> threshold_candidates(const std::vector<std::vector<float>>& signals) {
   std::vector<float> pooled;
-  for (const ClipSignals& clip : clips) {
-    const std::vector<float>& values = signal == models::HysteresisSignal::value ? clip.value : clip.margin;
-    pooled.insert(pooled.end(), values.begin(), values.end());
-  }
+  for (const std::vector<float>& signal : signals) pooled.insert(pooled.end(), signal.begin(), signal.end());
   std::sort(pooled.begin(), pooled.end());
   std::vector<float> candidates = {pooled.front() - 0.01F};
-  for (int step = 0; step <= 240; ++step) {
-    const std::size_t index = static_cast<std::size_t>(step) * (pooled.size() - 1) / 400;
+  for (int step = 0; step <= 120; ++step) {
+    const std::size_t index = static_cast<std::size_t>(step) * (pooled.size() - 1) / 200;
     candidates.push_back(0.5F * (pooled[index] + pooled[std::min(index + 1, pooled.size() - 1)]));
   }
   candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
   return candidates;
 }
 
+std::vector<dataset::ClipEvent> events_in_seconds(const ClipSignals& clip) {
+  std::vector<dataset::ClipEvent> events;
+  for (const ClipSignals::Event& event : clip.events) {
+    events.push_back({event.onset / clip.fps, event.end / clip.fps, ""});
+  }
+  return events;
+}
+
+std::vector<std::vector<bool>> flags_of(const std::vector<std::vector<float>>& signals, models::HysteresisBand band) {
+  std::vector<std::vector<bool>> flags;
+  flags.reserve(signals.size());
+  for (const std::vector<float>& signal : signals) flags.push_back(hysteresis_flags(signal, band));
+  return flags;
+}
+
+struct Candidate {
+  models::HysteresisBand band;
+  int window = 1;
+  OutputScores scores;
+  bool met = false;
+  double objective = 0.0;
+};
+
+/// Met targets first; among them the higher objective; among unmet ones, the fewer false alarms.
+bool better(const Candidate& a, const Candidate& b) {
+  if (a.met != b.met) return a.met;
+  if (!a.met) return a.scores.normal_false_alarm_rate < b.scores.normal_false_alarm_rate;
+  return a.objective > b.objective;
+}
+
 }  // namespace
 
+std::vector<float> state_signal(const std::vector<float>& margin, int window) {
+  std::vector<float> averaged(margin.size());
+  for (std::size_t t = 0; t < margin.size(); ++t) {
+    const std::size_t first = t + 1 >= static_cast<std::size_t>(window) ? t + 1 - window : 0;
+    float sum = 0.0F;
+    for (std::size_t i = first; i <= t; ++i) sum += margin[i];
+    averaged[t] = sum / static_cast<float>(t + 1 - first);
+  }
+  return averaged;
+}
+
+std::vector<bool> hysteresis_flags(const std::vector<float>& signal, models::HysteresisBand band) {
+  models::Hysteresis hysteresis(band.theta_low, band.theta_high);
+  std::vector<bool> flags(signal.size());
+  for (std::size_t t = 0; t < signal.size(); ++t) flags[t] = hysteresis.update(signal[t]);
+  return flags;
+}
+
+OutputScores score_outputs(const std::vector<ClipSignals>& clips, const std::vector<std::vector<bool>>& state,
+                           const std::vector<std::vector<bool>>& warning, const CalibrationOptions& options) {
+  long normal_frames = 0, normal_flags = 0, right = 0, known = 0, safe = 0, stray = 0;
+  eval::EventSummary events;
+  for (std::size_t c = 0; c < clips.size(); ++c) {
+    const ClipSignals& clip = clips[c];
+    const std::vector<bool>& alarms = warning.empty() ? state[c] : warning[c];
+    if (clip.normal_drive) {
+      normal_frames += static_cast<long>(alarms.size());
+      normal_flags += std::count(alarms.begin(), alarms.end(), true);
+      continue;
+    }
+    std::vector<bool> either = state[c];
+    if (!warning.empty()) {
+      for (std::size_t t = 0; t < either.size(); ++t) either[t] = either[t] || warning[c][t];
+    }
+    const auto window = static_cast<int>(std::lround(options.lead_window_s * clip.fps));
+    std::vector<bool> excused(either.size(), false);  // the lead window and the events themselves
+    for (const ClipSignals::Event& event : clip.events) {
+      for (int t = std::max(0, event.onset - window); t < std::min<int>(event.end, static_cast<int>(either.size())); ++t)
+        excused[static_cast<std::size_t>(t)] = true;
+    }
+    for (std::size_t t = 0; t < either.size(); ++t) {
+      if (!clip.known.empty() && !clip.known[t]) continue;
+      ++known;
+      right += state[c][t] == clip.unsafe[t] ? 1 : 0;
+      if (!clip.unsafe[t]) {
+        ++safe;
+        stray += either[t] && !excused[t] ? 1 : 0;
+      }
+    }
+    events.add(eval::score_events(events_in_seconds(clip), either, clip.fps, options.lead_window_s));
+  }
+  const auto share = [](long a, long b) { return b > 0 ? static_cast<double>(a) / static_cast<double>(b) : 0.0; };
+  OutputScores scores;
+  scores.normal_false_alarm_rate = share(normal_flags, normal_frames);
+  scores.frame_accuracy = share(right, known);
+  scores.event_recall = events.recall();
+  scores.mean_lead_s = events.mean_lead_s();
+  scores.stray_share = share(stray, safe);
+  scores.events = static_cast<int>(events.events);
+  return scores;
+}
+
 Calibration calibrate(const std::vector<ClipSignals>& clips, const CalibrationOptions& options) {
-  const bool any_safe = std::any_of(clips.begin(), clips.end(), [](const ClipSignals& clip) {
-    return std::find(clip.unsafe.begin(), clip.unsafe.end(), false) != clip.unsafe.end();
-  });
-  if (!any_safe) throw std::invalid_argument("calibration: the validation clips hold no safe frame");
-  const auto better = [](const Calibration& a, const Calibration& b) {
-    if (a.target_met != b.target_met) return a.target_met;
-    if (!a.target_met) return a.false_alarm_rate < b.false_alarm_rate;
-    if (a.event_recall != b.event_recall) return a.event_recall > b.event_recall;
-    return a.frame_accuracy > b.frame_accuracy;
-  };
-  Calibration best;
-  bool have = false;
-  for (const auto signal : {models::HysteresisSignal::value, models::HysteresisSignal::margin}) {
-    for (const float theta_low : threshold_candidates(clips, signal)) {
-      for (const float band : {0.025F, 0.05F, 0.1F, 0.2F, 0.3F}) {
-        const Calibration candidate = score(clips, signal, theta_low, theta_low + band, options);
-        if (!have || better(candidate, best)) {
-          best = candidate;
-          have = true;
-        }
+  const auto normal = std::count_if(clips.begin(), clips.end(), [](const ClipSignals& c) { return c.normal_drive; });
+  if (normal < options.minimum_normal_drives) {
+    throw std::invalid_argument("calibration: the val split holds " + std::to_string(normal) +
+                                " normal drives, at least " + std::to_string(options.minimum_normal_drives) +
+                                " are needed to measure false alarms");
+  }
+  if (normal == static_cast<long>(clips.size())) {
+    throw std::invalid_argument("calibration: the val split holds no scenario clip to detect events in");
+  }
+  const float delta = options.margin;
+
+  // The state: window and band for the most correct frames.
+  Candidate state;
+  bool have_state = false;
+  for (const int window : kStateWindows) {
+    std::vector<std::vector<float>> signals;
+    for (const ClipSignals& clip : clips) signals.push_back(state_signal(clip.margin, window));
+    for (const float low : threshold_candidates(signals)) {
+      for (const float fraction : kBandFractions) {
+        Candidate candidate{{low, low + fraction * delta}, window, {}, false, 0.0};
+        candidate.scores = score_outputs(clips, flags_of(signals, candidate.band), {}, options);
+        candidate.met = candidate.scores.normal_false_alarm_rate <= options.state_false_alarm_rate;
+        candidate.objective = candidate.scores.frame_accuracy;
+        if (!have_state || better(candidate, state)) state = candidate;
+        have_state = true;
       }
     }
   }
-  return best;
+  std::vector<std::vector<float>> state_signals, values;
+  for (const ClipSignals& clip : clips) {
+    state_signals.push_back(state_signal(clip.margin, state.window));
+    values.push_back(clip.value);
+  }
+  const std::vector<std::vector<bool>> state_flags = flags_of(state_signals, state.band);
+
+  // The warning: the most events, then the longest lead, less stray warnings.
+  Candidate warning;
+  bool have_warning = false;
+  for (const float low : threshold_candidates(values)) {
+    for (const float fraction : kBandFractions) {
+      Candidate candidate{{low, low + fraction * delta}, 1, {}, false, 0.0};
+      candidate.scores = score_outputs(clips, state_flags, flags_of(values, candidate.band), options);
+      candidate.met = candidate.scores.normal_false_alarm_rate <= options.warning_false_alarm_rate;
+      candidate.objective = 100.0 * candidate.scores.event_recall + candidate.scores.mean_lead_s -
+                            options.lead_window_s * candidate.scores.stray_share;
+      if (!have_warning || better(candidate, warning)) warning = candidate;
+      have_warning = true;
+    }
+  }
+  Calibration result;
+  result.state_band = state.band;
+  result.state_window = state.window;
+  result.warning_band = warning.band;
+  result.state = state.scores;
+  result.combined = warning.scores;
+  result.state_target_met = state.met;
+  result.warning_target_met = warning.met;
+  return result;
 }
 
 }  // namespace lsre::train

@@ -34,9 +34,14 @@ ClassifierEpoch train_classifier(models::torch_reference::WorldModel& world_mode
   if (unsafe_count == 0 || unsafe_count == count) {
     throw std::runtime_error("stage 2: the training labels hold one class only; the classifier needs both");
   }
-  // Each class weighs as much as the other in the loss.
-  const torch::Tensor weight = torch::where(label < 0, torch::full_like(label, count / (2.0 * unsafe_count)),
-                                            torch::full_like(label, count / (2.0 * (count - unsafe_count))));
+  // Each class weighs as much as the other in the loss, with the frames' own weights.
+  const torch::Tensor sample_weight =
+      train.weight.defined() ? train.weight.index_select(0, labelled) : torch::ones_like(label);
+  const double unsafe_weight = (sample_weight * (label < 0)).sum().item<double>();
+  const double total_weight = sample_weight.sum().item<double>();
+  const torch::Tensor weight =
+      sample_weight * torch::where(label < 0, torch::full_like(label, total_weight / (2.0 * unsafe_weight)),
+                                   torch::full_like(label, total_weight / (2.0 * (total_weight - unsafe_weight))));
   if ((validation.teacher != 0).sum().item<long>() == 0) {
     throw std::runtime_error("stage 2: no val frame has a teacher label (run lsre label on the val clips)");
   }

@@ -4,6 +4,7 @@
 #include "lsre/train/sequence_loader.hpp"
 
 #include <algorithm>
+#include <cstdint>
 #include <vector>
 
 namespace lsre::train {
@@ -43,6 +44,25 @@ ClipLatents filter_clip(models::torch_reference::WorldModel& world_model, const 
 torch::Tensor clip_margins(models::torch_reference::WorldModel& world_model, const ClipLatents& latents) {
   torch::NoGradGuard no_grad;
   return world_model->classifier->forward(latents.feature);
+}
+
+std::vector<torch::Tensor> rollout_features(models::torch_reference::WorldModel& world_model,
+                                            const models::ModelArchitecture& a, const ClipLatents& latents,
+                                            const std::vector<int>& steps) {
+  torch::NoGradGuard no_grad;
+  const std::int64_t frames = latents.feature.size(0);
+  torch::Tensor h = latents.feature.slice(1, 0, a.deter);
+  torch::Tensor z = latents.feature.slice(1, a.deter);
+  std::vector<torch::Tensor> reached;
+  int k = 0;
+  for (const int wanted : steps) {
+    for (; k < wanted; ++k) {
+      h = world_model->rssm->transition(h, z, latents.action);
+      z = world_model->rssm->prior(h).mean;
+    }
+    reached.push_back(torch::cat({h, z}, 1).slice(0, 0, std::max<std::int64_t>(0, frames - wanted)));
+  }
+  return reached;
 }
 
 torch::Tensor clip_values(models::torch_reference::WorldModel& world_model, const models::ModelArchitecture& a,

@@ -6,6 +6,8 @@
 #include <random>
 #include <stdexcept>
 
+#include "lsre/train/observed_labels.hpp"
+
 namespace lsre::train {
 namespace {
 
@@ -41,6 +43,10 @@ SequenceLoader::SequenceLoader(const FrameCache& cache, std::vector<std::size_t>
       next_index_(first_batch) {
   double total = 0.0;
   for (const std::size_t clip : clips_) {
+    std::vector<float>& labels = labels_.emplace_back();
+    for (const std::optional<bool>& label : observed_labels(cache_.clips()[clip].labels)) {
+      labels.push_back(label ? (*label ? 1.0F : 0.0F) : -1.0F);
+    }
     const int frames = cache_.clips()[clip].meta.frames;
     if (frames < length_) {
       throw std::runtime_error(cache_.clips()[clip].name + ": " + std::to_string(frames) +
@@ -107,13 +113,16 @@ SequenceBatch SequenceLoader::assemble(std::uint64_t index) const {
   batch.views = torch::empty({length_, batch_, frame_bytes}, torch::kUInt8);
   batch.ego = torch::empty({length_, batch_, ego_dim});
   batch.action = torch::empty({length_, batch_, action_dim});
+  batch.unsafe = torch::empty({length_, batch_});
+  batch.known = torch::empty({length_, batch_});
   std::vector<float> ego(static_cast<std::size_t>(length_ * ego_dim)),
       action(static_cast<std::size_t>(length_ * action_dim));
   for (int b = 0; b < batch_; ++b) {
     const double draw = pick(random);
     const auto slot = static_cast<std::size_t>(
         std::upper_bound(cumulative_weight_.begin(), cumulative_weight_.end(), draw) - cumulative_weight_.begin());
-    const CachedClip& clip = cache_.clips()[clips_[std::min(slot, clips_.size() - 1)]];
+    const std::size_t picked = std::min(slot, clips_.size() - 1);
+    const CachedClip& clip = cache_.clips()[clips_[picked]];
     std::uniform_int_distribution<int> start_of(0, clip.meta.frames - length_);
     const int start = start_of(random);
     normalised_ego_and_action(clip, start, length_, normalisation_, ego.data(), action.data());
@@ -122,6 +131,9 @@ SequenceBatch SequenceLoader::assemble(std::uint64_t index) const {
                   cache_.frame(clip.first_frame + static_cast<std::size_t>(start + t)), cache_.frame_bytes());
       std::memcpy(batch.ego[t][b].data_ptr<float>(), ego.data() + t * ego_dim, sizeof(float) * ego_dim);
       std::memcpy(batch.action[t][b].data_ptr<float>(), action.data() + t * action_dim, sizeof(float) * action_dim);
+      const float label = labels_[picked][static_cast<std::size_t>(start + t)];
+      batch.unsafe[t][b] = label > 0.0F ? 1.0F : 0.0F;
+      batch.known[t][b] = label >= 0.0F ? 1.0F : 0.0F;
     }
   }
   return batch;

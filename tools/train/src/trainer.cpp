@@ -3,6 +3,7 @@
 
 #include <ATen/Parallel.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -16,6 +17,7 @@
 #include "lsre/models/torch/world_model.hpp"
 #include "lsre/train/frame_cache.hpp"
 #include "lsre/train/latent_filter.hpp"
+#include "lsre/train/observed_labels.hpp"
 #include "lsre/train/sequence_loader.hpp"
 
 namespace lsre::train {
@@ -56,8 +58,12 @@ models::Normalisation normalisation_of(const FrameCache& cache, const std::vecto
 /// What a checkpoint must agree on to be resumed. Not the step count: a
 /// finished run can be resumed with more steps.
 std::string fingerprint_of(const TrainingOptions& o, const std::string& data_hash) {
+  std::string weights;
+  for (const double w : o.world_model.view_weights) weights += " " + std::to_string(w);
   return data_hash + "/seed " + std::to_string(o.seed) + "/" + std::to_string(o.batch) + "x" +
-         std::to_string(o.length) + "/decoder " + std::to_string(o.world_model.decoder_side);
+         std::to_string(o.length) + "/decoder " + std::to_string(o.world_model.decoder_side) + "/views" + weights +
+         "/semantic " + std::to_string(o.world_model.semantic_weight) + " overshoot " +
+         std::to_string(o.world_model.overshoot);
 }
 
 void save_checkpoint(const TrainingOptions& options, const std::string& fingerprint, std::int64_t step,
@@ -99,23 +105,39 @@ struct ClipResults {
   LabelledFeatures features;
 };
 
+/// Whole-clip features of `clips` with their observed labels and the truth;
+/// with `rollout_steps`, also the rollout's prior features k steps ahead,
+/// labelled with frame t + k's labels, weighing together as much as the
+/// posterior features.
 ClipResults filter_clips(WorldModel& model, const TrainingOptions& options, const FrameCache& cache,
-                         const std::vector<std::size_t>& clips, const models::Normalisation& normalisation) {
+                         const std::vector<std::size_t>& clips, const models::Normalisation& normalisation,
+                         const std::vector<int>& rollout_steps) {
   ClipResults results;
-  std::vector<torch::Tensor> features, teacher, truth;
+  std::vector<torch::Tensor> features, teacher, truth, weight;
+  const auto prior_weight = rollout_steps.empty() ? 0.0F : 1.0F / static_cast<float>(rollout_steps.size());
   for (const std::size_t index : clips) {
     const CachedClip& clip = cache.clips()[index];
     results.latents.push_back(filter_clip(model, options.architecture, cache, clip, normalisation));
-    features.push_back(results.latents.back().feature);
     std::vector<float> t, g;
-    for (const dataset::FrameLabel& label : clip.labels) {
-      t.push_back(signed_label(label.teacher_unsafe));
-      g.push_back(signed_label(label.gt_unsafe));
+    for (const std::optional<bool>& label : observed_labels(clip.labels)) t.push_back(signed_label(label));
+    for (const dataset::FrameLabel& label : clip.labels) g.push_back(signed_label(label.gt_unsafe));
+    const torch::Tensor observed = torch::tensor(t);
+    const torch::Tensor ground = torch::tensor(g);
+    features.push_back(results.latents.back().feature);
+    teacher.push_back(observed);
+    truth.push_back(ground);
+    weight.push_back(torch::ones({observed.size(0)}));
+    const std::vector<torch::Tensor> ahead =
+        rollout_features(model, options.architecture, results.latents.back(), rollout_steps);
+    for (std::size_t i = 0; i < ahead.size(); ++i) {
+      const std::int64_t k = rollout_steps[i];
+      features.push_back(ahead[i]);
+      teacher.push_back(observed.slice(0, k));
+      truth.push_back(ground.slice(0, k));
+      weight.push_back(torch::full({ahead[i].size(0)}, prior_weight));
     }
-    teacher.push_back(torch::tensor(t));
-    truth.push_back(torch::tensor(g));
   }
-  results.features = {torch::cat(features), torch::cat(teacher), torch::cat(truth)};
+  results.features = {torch::cat(features), torch::cat(teacher), torch::cat(truth), torch::cat(weight)};
   return results;
 }
 
@@ -123,8 +145,13 @@ nlohmann::json scores_json(const DetectionScores& s) {
   return {{"accuracy", s.accuracy}, {"recall", s.recall}, {"frames", s.frames}};
 }
 
-const char* signal_name(models::HysteresisSignal signal) {
-  return signal == models::HysteresisSignal::value ? "value" : "margin";
+nlohmann::json outputs_json(const OutputScores& s) {
+  return {{"normal_false_alarm_rate", s.normal_false_alarm_rate},
+          {"frame_accuracy", s.frame_accuracy},
+          {"events", s.events},
+          {"event_recall", s.events > 0 ? nlohmann::json(s.event_recall) : nlohmann::json(nullptr)},
+          {"mean_lead_s", s.events > 0 ? nlohmann::json(s.mean_lead_s) : nlohmann::json(nullptr)},
+          {"stray_share", s.stray_share}};
 }
 
 struct Stage1Result {
@@ -133,11 +160,23 @@ struct Stage1Result {
   double frames_per_second = 0.0;
 };
 
+/// Share of the observed labels of `clips` that are unsafe (0 when none is labelled).
+double unsafe_share(const FrameCache& cache, const std::vector<std::size_t>& clips) {
+  double labelled = 0.0, unsafe = 0.0;
+  for (const std::size_t index : clips) {
+    for (const std::optional<bool>& label : observed_labels(cache.clips()[index].labels)) {
+      labelled += label ? 1.0 : 0.0;
+      unsafe += label && *label ? 1.0 : 0.0;
+    }
+  }
+  return labelled > 0.0 ? unsafe / labelled : 0.0;
+}
+
 Stage1Result run_stage1(WorldModel& model, const TrainingOptions& options, const FrameCache& cache,
                         const std::vector<std::size_t>& train_clips, const models::Normalisation& normalisation,
                         const TrainingObserver& observer) {
   const std::string fingerprint = fingerprint_of(options, cache.data_hash());
-  WorldModelStage stage(model, options.architecture, options.world_model);
+  WorldModelStage stage(model, options.architecture, options.world_model, unsafe_share(cache, train_clips));
   std::int64_t step = 0;
   if (options.resume && fs::exists(options.checkpoint_path())) {
     step = load_checkpoint(options, fingerprint, stage);
@@ -187,23 +226,52 @@ models::Normalisation reuse_world_model(WorldModel& model, const TrainingOptions
   return source.metadata.normalisation;
 }
 
-/// Shifts the classifier's output so that the calibrated band sits around
-/// zero: decisions stay the same (V_t is a weighted mean of g, so it shifts
-/// alike), but g_t < 0 means unsafe again and the risk r_t = (delta - signal)
-/// / 2 delta is 0.5 at the band's centre. Returns the shift subtracted.
+/// Shifts the classifier's output so that the state's band sits around zero:
+/// decisions stay the same (the state signal and V_t are weighted means of
+/// g, so they shift alike and both bands move with them), but g_t < 0 means
+/// unsafe again and the risk r_t = (delta - signal) / 2 delta is 0.5 at the
+/// band's centre. Returns the shift subtracted.
 float recentre(WorldModel& model, const models::ModelArchitecture& a, Calibration& calibration,
                std::vector<ClipSignals>& signals) {
-  const float centre = 0.5F * (calibration.theta_low + calibration.theta_high);
+  const float centre = 0.5F * (calibration.state_band.theta_low + calibration.state_band.theta_high);
   torch::NoGradGuard no_grad;
   const std::string last_bias = "layer" + std::to_string(a.classifier_hidden.size() + 1) + ".bias";
   model->classifier->named_parameters()[last_bias].sub_(centre);
-  calibration.theta_low -= centre;
-  calibration.theta_high -= centre;
+  for (models::HysteresisBand* band : {&calibration.state_band, &calibration.warning_band}) {
+    band->theta_low -= centre;
+    band->theta_high -= centre;
+  }
   for (ClipSignals& clip : signals) {
     for (float& g : clip.margin) g -= centre;
     for (float& v : clip.value) v -= centre;
   }
   return centre;
+}
+
+/// Each view's horizontal field of view, in the model's view order, from the
+/// clips' meta.json; refused when the clips were recorded with other rigs.
+std::vector<float> rig_of(const FrameCache& cache, const models::ModelArchitecture& a) {
+  std::vector<float> rig;
+  for (const CachedClip& clip : cache.clips()) {
+    std::vector<float> fov;
+    for (const std::string& view : a.views) {
+      const auto at = std::find(clip.meta.views.begin(), clip.meta.views.end(), view) - clip.meta.views.begin();
+      fov.push_back(static_cast<float>(clip.meta.horizontal_fov_deg[static_cast<std::size_t>(at)]));
+    }
+    if (std::find(fov.begin(), fov.end(), 0.0F) != fov.end()) {
+      throw std::runtime_error(clip.meta.folder + "/meta.json: a camera has no horizontal_fov_deg; the model file "
+                               "records the rig it was trained for");
+    }
+    if (rig.empty()) rig = fov;
+    for (std::size_t v = 0; v < fov.size(); ++v) {
+      if (std::abs(fov[v] - rig[v]) > 0.01F) {
+        throw std::runtime_error(clip.meta.folder + "/meta.json: the " + a.views[v] + " camera's field of view is " +
+                                 std::to_string(fov[v]) + " degrees, other clips' " + std::to_string(rig[v]) +
+                                 "; train on clips of one rig");
+      }
+    }
+  }
+  return rig;
 }
 
 }  // namespace
@@ -217,12 +285,18 @@ TrainingOptions preset_options(const std::string& preset) {
     options.steps = 150;
     options.checkpoint_every = 50;
     options.classifier.epochs = 30;
+    options.calibration.minimum_normal_drives = 2;
+    options.world_model.semantic_weight = 100.0;
+    options.world_model.overshoot = 8;
   } else if (preset == "paper") {
     options.batch = 16;
     options.length = 32;
     options.steps = 2200;
     options.checkpoint_every = 250;
     options.classifier.epochs = 40;
+    options.world_model.semantic_weight = 100.0;
+    options.world_model.overshoot = 20;
+    options.world_model.view_weights = {1.0, 0.3, 0.3, 1.0};
   } else {
     throw std::invalid_argument("--preset " + preset + ": expected tiny or paper");
   }
@@ -273,8 +347,9 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
 
   // Stage 2, on features filtered over whole clips as the daemon computes them.
   const auto stage2_started = Clock::now();
-  const ClipResults train = filter_clips(model, options, cache, train_clips, normalisation);
-  const ClipResults val = filter_clips(model, options, cache, val_clips, normalisation);
+  const ClipResults train =
+      filter_clips(model, options, cache, train_clips, normalisation, options.classifier.rollout_steps);
+  const ClipResults val = filter_clips(model, options, cache, val_clips, normalisation, {});
   ClassifierOptions classifier_options = options.classifier;
   classifier_options.seed = options.seed;
   const ClassifierEpoch best =
@@ -294,6 +369,7 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
     s.margin.assign(g.data_ptr<float>(), g.data_ptr<float>() + g.numel());
     s.value.assign(v.data_ptr<float>(), v.data_ptr<float>() + v.numel());
     s.fps = clip.meta.fps;
+    s.normal_drive = clip.meta.category == "normal";
     for (const dataset::FrameLabel& label : clip.labels) {
       const std::optional<bool> truth = label.gt_unsafe ? label.gt_unsafe : label.teacher_unsafe;
       s.unsafe.push_back(truth.value_or(false));
@@ -306,7 +382,9 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
     signals.push_back(std::move(s));
     val_by_category[clip.meta.category + "/" + clip.meta.variant].push_back(i);
   }
-  Calibration calibration = calibrate(signals, options.calibration);
+  CalibrationOptions calibration_options = options.calibration;
+  calibration_options.margin = options.classifier.margin;
+  Calibration calibration = calibrate(signals, calibration_options);
   const float centre = recentre(model, options.architecture, calibration, signals);
   const double calibration_seconds = seconds_since(calibration_started);
 
@@ -317,9 +395,10 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
   metadata.horizon = options.horizon;
   metadata.gamma = options.gamma;
   metadata.margin = options.classifier.margin;
-  metadata.signal = calibration.signal;
-  metadata.theta_low = calibration.theta_low;
-  metadata.theta_high = calibration.theta_high;
+  metadata.horizontal_fov_deg = rig_of(cache, a);
+  metadata.state_band = calibration.state_band;
+  metadata.state_window = calibration.state_window;
+  metadata.warning_band = calibration.warning_band;
   metadata.data_hash = cache.data_hash();
   metadata.source_revision = options.source_revision;
   models::save_model(options.out, models::torch_reference::export_weights(model, metadata));
@@ -329,21 +408,19 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
   for (const auto& [category, indices] : val_by_category) {
     std::vector<float> margins, labels;
     std::vector<ClipSignals> subset;
+    std::vector<std::vector<bool>> state, warning;
     for (const std::size_t i : indices) {
       margins.insert(margins.end(), signals[i].margin.begin(), signals[i].margin.end());
       for (const bool unsafe : signals[i].unsafe) labels.push_back(unsafe ? -1.0F : 1.0F);
       subset.push_back(signals[i]);
+      state.push_back(hysteresis_flags(state_signal(signals[i].margin, calibration.state_window),
+                                       calibration.state_band));
+      warning.push_back(hysteresis_flags(signals[i].value, calibration.warning_band));
     }
-    const DetectionScores margin_scores = detection_scores(torch::tensor(margins), torch::tensor(labels));
-    const Calibration state =
-        score(subset, calibration.signal, calibration.theta_low, calibration.theta_high, options.calibration);
     per_category[category] = {
-        {"margin", scores_json(margin_scores)},
-        {"hysteresis",
-         {{"frame_accuracy", state.frame_accuracy},
-          {"false_alarm_rate", state.false_alarm_rate},
-          {"events", state.events},
-          {"event_recall", state.events > 0 ? nlohmann::json(state.event_recall) : nlohmann::json(nullptr)}}}};
+        {"margin", scores_json(detection_scores(torch::tensor(margins), torch::tensor(labels)))},
+        {"state", outputs_json(score_outputs(subset, state, {}, calibration_options))},
+        {"state_or_warning", outputs_json(score_outputs(subset, state, warning, calibration_options))}};
   }
   const auto always_safe = [](const torch::Tensor& labels) {
     return detection_scores(torch::ones_like(labels), labels).accuracy;
@@ -378,7 +455,13 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
         {"last_loss", mean_of(history.size() - window, window, &WorldModelLosses::total)},
         {"last_reconstruction", mean_of(history.size() - window, window, &WorldModelLosses::reconstruction)},
         {"last_ego", mean_of(history.size() - window, window, &WorldModelLosses::ego)},
-        {"last_kl", mean_of(history.size() - window, window, &WorldModelLosses::kl)}}},
+        {"last_kl", mean_of(history.size() - window, window, &WorldModelLosses::kl)},
+        {"last_semantic", mean_of(history.size() - window, window, &WorldModelLosses::semantic)},
+        {"last_overshoot", mean_of(history.size() - window, window, &WorldModelLosses::overshoot)},
+        {"semantic_weight", options.world_model.semantic_weight},
+        {"overshoot", options.world_model.overshoot},
+        {"view_weights", options.world_model.view_weights},
+        {"image_size", a.image_size}}},
       {"stage2",
        {{"best_epoch", best.epoch},
         {"seconds", stage2_seconds},
@@ -387,14 +470,21 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
         {"val_always_safe_accuracy_against_truth", always_safe(val.features.truth)},
         {"val_always_safe_accuracy_against_teacher", always_safe(val.features.teacher)}}},
       {"calibration",
-       {{"signal", signal_name(calibration.signal)},
-        {"theta_low", calibration.theta_low},
-        {"theta_high", calibration.theta_high},
-        {"target_false_alarm_rate", options.calibration.target_false_alarm_rate},
-        {"target_met", calibration.target_met},
-        {"false_alarm_rate", calibration.false_alarm_rate},
-        {"event_recall", calibration.event_recall},
-        {"frame_accuracy", calibration.frame_accuracy},
+       {{"state",
+         {{"signal", "g_t averaged over " + std::to_string(calibration.state_window) + " ticks"},
+          {"window", calibration.state_window},
+          {"theta_low", calibration.state_band.theta_low},
+          {"theta_high", calibration.state_band.theta_high},
+          {"target_false_alarm_rate", calibration_options.state_false_alarm_rate},
+          {"target_met", calibration.state_target_met},
+          {"scores", outputs_json(calibration.state)}}},
+        {"warning",
+         {{"signal", "V_t"},
+          {"theta_low", calibration.warning_band.theta_low},
+          {"theta_high", calibration.warning_band.theta_high},
+          {"target_false_alarm_rate", calibration_options.warning_false_alarm_rate},
+          {"target_met", calibration.warning_target_met},
+          {"scores_with_state", outputs_json(calibration.combined)}}},
         {"classifier_output_shifted_by", -centre},
         {"seconds", calibration_seconds}}},
       {"val_by_category", per_category},

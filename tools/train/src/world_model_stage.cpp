@@ -2,6 +2,7 @@
 #include "lsre/train/world_model_stage.hpp"
 
 #include <cmath>
+#include <stdexcept>
 
 namespace lsre::train {
 namespace {
@@ -41,15 +42,57 @@ torch::Tensor gaussian_kl(const Gaussian& q, const Gaussian& p) {
 }
 
 WorldModelStage::WorldModelStage(models::torch_reference::WorldModel& model,
-                                 const models::ModelArchitecture& architecture, const WorldModelOptions& options)
+                                 const models::ModelArchitecture& architecture, const WorldModelOptions& options,
+                                 double unsafe_share)
     : model_(model),
       architecture_(architecture),
       options_(options),
       decoder_(architecture, options.decoder_side),
       ego_head_(architecture),
-      parameters_(all_parameters({model_->encoder.get(), model_->rssm.get(), decoder_.get(), ego_head_.get()})),
+      semantic_head_(architecture),
+      parameters_(all_parameters(
+          {model_->encoder.get(), model_->rssm.get(), decoder_.get(), ego_head_.get(), semantic_head_.get()})),
       optimizer_(parameters_, torch::optim::AdamOptions(options.learning_rate).eps(1e-5)) {
   use_channels_last(*model_->encoder);
+  std::vector<float> weights(static_cast<std::size_t>(architecture.view_count()), 1.0F);
+  if (!options.view_weights.empty()) {
+    if (options.view_weights.size() != weights.size()) {
+      throw std::invalid_argument("view weights: " + std::to_string(options.view_weights.size()) +
+                                  " given for a model of " + std::to_string(weights.size()) + " views");
+    }
+    for (std::size_t v = 0; v < weights.size(); ++v) weights[v] = static_cast<float>(options.view_weights[v]);
+  }
+  view_weights_ = torch::tensor(weights);
+  if (options.semantic_weight > 0.0) {
+    if (!(unsafe_share > 0.0 && unsafe_share < 1.0)) {
+      throw std::invalid_argument(
+          "stage 1: the semantic head needs labels of both classes in the training clips (run lsre label)");
+    }
+    // Each class weighs as much as the other, as in stage 2.
+    unsafe_weight_ = 0.5 / unsafe_share;
+    safe_weight_ = 0.5 / (1.0 - unsafe_share);
+  }
+}
+
+std::pair<torch::Tensor, torch::Tensor> WorldModelStage::semantic_loss(const torch::Tensor& feature,
+                                                                       const torch::Tensor& unsafe,
+                                                                       const torch::Tensor& known) {
+  const torch::Tensor weight = known * (unsafe * unsafe_weight_ + (1.0 - unsafe) * safe_weight_);
+  const torch::Tensor loss = torch::binary_cross_entropy_with_logits(semantic_head_->forward(feature), unsafe, weight,
+                                                                     {}, at::Reduction::Sum);
+  return {loss, known.sum()};
+}
+
+torch::Tensor WorldModelStage::reconstruction_loss(const torch::Tensor& feature, const torch::Tensor& pixels) {
+  const models::ModelArchitecture& a = architecture_;
+  const std::int64_t frames = pixels.size(0);
+  const std::int64_t views = a.view_count();
+  const int side = options_.decoder_side;
+  torch::Tensor target = pixels.flatten(0, 1);
+  if (side != a.image_size) target = torch::avg_pool2d(target, a.image_size / side);
+  target = target.reshape({frames, views, 3, side, side});
+  const torch::Tensor per_view = (decoder_->forward(feature) - target).pow(2).sum({2, 3, 4});  // [frames, V]
+  return (per_view * view_weights_).sum(1).mean();
 }
 
 WorldModelLosses WorldModelStage::forward(const SequenceBatch& batch, torch::Tensor& total) {
@@ -65,13 +108,15 @@ WorldModelLosses WorldModelStage::forward(const SequenceBatch& batch, torch::Ten
 
   torch::Tensor h = torch::zeros({count, a.deter});
   torch::Tensor z = torch::zeros({count, a.stoch});
-  std::vector<torch::Tensor> features, kl_dynamics, kl_representation, kl_raw;
+  std::vector<torch::Tensor> features, deterministic, posterior_means, kl_dynamics, kl_representation, kl_raw;
   for (std::int64_t t = 0; t < length; ++t) {
     h = model_->rssm->transition(h, z, batch.action[t]);
     const Gaussian prior = model_->rssm->prior(h);
     const Gaussian posterior = model_->rssm->posterior(h, embed[t]);
     z = posterior.mean + posterior.std * torch::randn_like(posterior.std);
     features.push_back(torch::cat({h, z}, 1));
+    deterministic.push_back(h);
+    posterior_means.push_back(posterior.mean);
     const torch::Tensor kl = gaussian_kl(posterior, prior);
     kl_raw.push_back(kl.detach());
     kl_dynamics.push_back(gaussian_kl(detached(posterior), prior).clamp_min(options_.free_nats));
@@ -79,19 +124,44 @@ WorldModelLosses WorldModelStage::forward(const SequenceBatch& batch, torch::Ten
   }
   const torch::Tensor feature = torch::stack(features);  // [T, B, deter + stoch]
 
-  const int side = options_.decoder_side;
-  torch::Tensor target = pixels.flatten(0, 1);
-  if (side != a.image_size) target = torch::avg_pool2d(target, a.image_size / side);
-  target = target.reshape({frames, views, 3, side, side});
-  const torch::Tensor reconstruction =
-      (decoder_->forward(feature.reshape({frames, -1})) - target).pow(2).sum({1, 2, 3, 4}).mean();
+  const torch::Tensor reconstruction = reconstruction_loss(feature.reshape({frames, -1}), pixels);
   const torch::Tensor next_ego = batch.ego.slice(0, 1);
   const torch::Tensor ego = (ego_head_->forward(feature.slice(0, 0, length - 1)) - next_ego).pow(2).sum(-1).mean();
   const torch::Tensor kl = options_.kl_dynamics * torch::stack(kl_dynamics).mean() +
                            options_.kl_representation * torch::stack(kl_representation).mean();
   total = reconstruction + options_.ego_weight * ego + kl;
-  return {total.item<double>(), reconstruction.item<double>(), ego.item<double>(),
-          torch::stack(kl_raw).mean().item<double>()};
+  WorldModelLosses losses;
+  if (options_.semantic_weight > 0.0) {
+    const auto [posterior_sum, posterior_count] = semantic_loss(feature, batch.unsafe, batch.known);
+    const torch::Tensor semantic = posterior_sum / posterior_count.clamp_min(1.0);
+    // Open loop from every frame's posterior mean (as Monitor's rollout
+    // starts), with the actions the ego then took: step k predicts frame t + k.
+    torch::Tensor over_sum = torch::zeros({});
+    torch::Tensor over_count = torch::zeros({});
+    torch::Tensor h_ahead = torch::stack(deterministic);
+    torch::Tensor z_ahead = torch::stack(posterior_means);
+    for (std::int64_t k = 1; k <= options_.overshoot && k < length; ++k) {
+      const std::int64_t starts = length - k;
+      h_ahead = model_->rssm
+                    ->transition(h_ahead.slice(0, 0, starts).flatten(0, 1), z_ahead.slice(0, 0, starts).flatten(0, 1),
+                                 batch.action.slice(0, k).flatten(0, 1))
+                    .reshape({starts, count, a.deter});
+      z_ahead = model_->rssm->prior(h_ahead.flatten(0, 1)).mean.reshape({starts, count, a.stoch});
+      const auto [sum, known] =
+          semantic_loss(torch::cat({h_ahead, z_ahead}, -1), batch.unsafe.slice(0, k), batch.known.slice(0, k));
+      over_sum = over_sum + sum;
+      over_count = over_count + known;
+    }
+    const torch::Tensor overshoot = over_sum / over_count.clamp_min(1.0);
+    total = total + options_.semantic_weight * (semantic + overshoot);
+    losses.semantic = semantic.item<double>();
+    losses.overshoot = overshoot.item<double>();
+  }
+  losses.total = total.item<double>();
+  losses.reconstruction = reconstruction.item<double>();
+  losses.ego = ego.item<double>();
+  losses.kl = torch::stack(kl_raw).mean().item<double>();
+  return losses;
 }
 
 WorldModelLosses WorldModelStage::train_step(const SequenceBatch& batch, std::int64_t step) {
@@ -100,6 +170,8 @@ WorldModelLosses WorldModelStage::train_step(const SequenceBatch& batch, std::in
   check_finite(losses.reconstruction, "reconstruction", step);
   check_finite(losses.ego, "ego-state", step);
   check_finite(losses.kl, "KL", step);
+  check_finite(losses.semantic, "semantic", step);
+  check_finite(losses.overshoot, "overshooting", step);
   check_finite(losses.total, "total", step);
   optimizer_.zero_grad();
   total.backward();
@@ -110,26 +182,30 @@ WorldModelLosses WorldModelStage::train_step(const SequenceBatch& batch, std::in
 }
 
 void WorldModelStage::save(torch::serialize::OutputArchive& archive) {
-  torch::serialize::OutputArchive model, decoder, ego_head, optimizer;
+  torch::serialize::OutputArchive model, decoder, ego_head, semantic_head, optimizer;
   model_->save(model);
   decoder_->save(decoder);
   ego_head_->save(ego_head);
+  semantic_head_->save(semantic_head);
   optimizer_.save(optimizer);
   archive.write("model", model);
   archive.write("decoder", decoder);
   archive.write("ego_head", ego_head);
+  archive.write("semantic_head", semantic_head);
   archive.write("optimizer", optimizer);
 }
 
 void WorldModelStage::load(torch::serialize::InputArchive& archive) {
-  torch::serialize::InputArchive model, decoder, ego_head, optimizer;
+  torch::serialize::InputArchive model, decoder, ego_head, semantic_head, optimizer;
   archive.read("model", model);
   archive.read("decoder", decoder);
   archive.read("ego_head", ego_head);
+  archive.read("semantic_head", semantic_head);
   archive.read("optimizer", optimizer);
   model_->load(model);
   decoder_->load(decoder);
   ego_head_->load(ego_head);
+  semantic_head_->load(semantic_head);
   use_channels_last(*model_->encoder);
   optimizer_.load(optimizer);
 }

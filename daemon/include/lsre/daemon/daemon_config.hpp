@@ -22,6 +22,9 @@ struct CameraConfig {
   int width = 0;
   int height = 0;
   double frames_per_second = 10.0;
+  /// The camera's horizontal field of view in degrees; when given, it must be
+  /// the model's (the rig it was trained for). 0: not checked.
+  double horizontal_fov_deg = 0.0;
 };
 
 struct DaemonConfig {
@@ -64,10 +67,11 @@ struct DaemonConfig {
     std::size_t heap_reserve_bytes = 64U << 20;
   } realtime;
 
+  /// Overrides of the model file's calibrated bands; unset: the model's.
   struct Hysteresis {
-    std::optional<float> theta_low;   ///< overrides the model file's
-    std::optional<float> theta_high;  ///< overrides the model file's
-    std::string signal;               ///< "value" or "margin"; empty: the model file's
+    std::optional<float> state_theta_low, state_theta_high;  ///< the risk state's band (on g_t averaged)
+    std::optional<int> state_window;                         ///< ticks of g_t averaged for the state
+    std::optional<float> warning_theta_low, warning_theta_high;  ///< the early warning's band (on V_t)
   } hysteresis;
 
   struct Dds {

@@ -79,6 +79,7 @@ class ReportPublisher {
   std::int64_t last_report_ns_ = 0;
   std::int64_t next_health_ns_ = 0;
   models::RiskState logged_state_ = models::RiskState::fault;
+  bool logged_warning_ = true;
   std::uint32_t logged_faults_ = 0;
   bool logged_anything_ = false;
 };

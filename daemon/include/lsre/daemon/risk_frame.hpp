@@ -4,7 +4,8 @@
 // high byte) and data bytes 1..7. config/lsre_output.dbc describes it:
 //   byte 0      Crc
 //   byte 1      AliveCounter (bits 8-11), State (12-13), RolloutCutShort (14), DeadlineMissed (15)
-//   bytes 2-3   Margin, signed, 0.001 per bit; -32768: not available
+//   bytes 2-3   Margin (bits 16-30), signed 15 bits, 0.001 per bit; -16384: not available;
+//               EarlyWarning (bit 31)
 //   bytes 4-5   Value, signed, 0.001 per bit; -32768: not available
 //   byte 6      Risk, 0.004 per bit, 0..250; 255: not available
 //   byte 7      FaultSummary (fault_flags.hpp)
@@ -19,10 +20,12 @@ namespace lsre::daemon {
 
 inline constexpr std::uint32_t kDefaultRiskFrameId = 0x3A0;
 inline constexpr std::int16_t kNotAvailable16 = -32768;
+inline constexpr std::int16_t kNotAvailable15 = -16384;  ///< the margin's 15 bits
 inline constexpr std::uint8_t kRiskNotAvailable = 255;
 
 struct RiskFrameContent {
   models::RiskState state = models::RiskState::fault;
+  bool warning = true;  ///< the early warning (on whenever the state is FAULT)
   float margin = 0.0F;
   float value = 0.0F;
   float risk = 1.0F;
@@ -49,6 +52,7 @@ struct DecodedRiskFrame {
   bool crc_ok = false;
   std::uint8_t counter = 0;
   models::RiskState state = models::RiskState::fault;
+  bool warning = true;
   bool rollout_cut_short = false;
   bool deadline_missed = false;
   float margin = 0.0F;

@@ -37,7 +37,8 @@ struct TickReport {
   float value = 0.0F;
   float risk = 1.0F;
   models::RiskState state = models::RiskState::fault;
-  std::uint32_t faults = 0;  ///< DaemonFault and MonitorFault bits
+  bool early_warning = true;  ///< unsafe within the horizon (V_t's band); on whenever the state is FAULT
+  std::uint32_t faults = 0;   ///< DaemonFault and MonitorFault bits
   std::uint16_t rollout_steps = 0;
   bool rollout_cut_short = false;
   std::uint8_t counterfactual_count = 0;

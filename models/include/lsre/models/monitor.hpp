@@ -52,10 +52,11 @@ struct RiskReport {
   std::uint64_t sequence = 0;  ///< steps since construction or reset()
   float margin = 0.0F;         ///< g_t
   float value = 0.0F;          ///< V_t
-  float signal = 0.0F;         ///< what the hysteresis watched (V_t or g_t)
-  float risk = 1.0F;           ///< in [0, 1]: 0 at signal >= margin delta, 1 at <= -delta
+  float state_signal = 0.0F;   ///< what the risk state's hysteresis watched: g_t averaged over the state window
+  float risk = 1.0F;           ///< in [0, 1]: 0 at state_signal >= margin delta, 1 at <= -delta
   RiskState state = RiskState::fault;
-  bool unsafe = true;        ///< the hysteresis state
+  bool unsafe = true;   ///< the risk state: unsafe now (the state band's hysteresis on state_signal)
+  bool warning = true;  ///< the early warning: unsafe within the horizon (the warning band's hysteresis on V_t)
   std::uint32_t faults = 0;  ///< MonitorFault bits
   int steps = 0;             ///< rollout steps taken
   bool rollout_cut_short = false;
@@ -88,7 +89,7 @@ class Monitor {
   /// Throws std::invalid_argument when the configuration does not fit the model.
   Monitor(const Model& model, MonitorConfig config = {});
 
-  /// Back to the state before the first step: zero latent state, SAFE hysteresis.
+  /// Back to the state before the first step: zero latent state, both hystereses SAFE, no margins averaged.
   void reset() noexcept;
 
   RiskReport step(const Observation& observation) noexcept;
@@ -113,7 +114,9 @@ class Monitor {
 
   CpuEngine engine_;
   Rollout rollout_;
-  Hysteresis hysteresis_;
+  Hysteresis state_hysteresis_, warning_hysteresis_;
+  std::array<float, kMaxStateWindow> recent_margins_{};  ///< ring of the last state_window margins
+  std::size_t recent_count_ = 0, recent_next_ = 0;
   std::uint64_t sequence_ = 0;
   AlignedBuffer h_, h_next_, z_, ego_, action_, embed_;
   std::vector<ViewResizer> resizers_;             ///< one per view, or none

@@ -28,6 +28,9 @@ struct ClipMeta {
   double duration_s = 0.0;
   std::int64_t can_log_start_ns = 0;
   std::vector<std::string> views;  ///< camera names in meta.json's order
+  /// Each camera's horizontal field of view in degrees, in the order of
+  /// `views`; 0 where meta.json does not give it.
+  std::vector<double> horizontal_fov_deg;
   std::vector<ClipEvent> events;
 };
 

@@ -29,11 +29,16 @@ struct RolloutVariant {
 struct MonitorTrace {
   std::vector<float> margin;          ///< g_t
   std::vector<float> value;           ///< V_t
-  std::vector<bool> flagged;          ///< the reported state is UNSAFE (or FAULT: never SAFE on broken input)
+  std::vector<float> state_signal;    ///< what the risk state watched: g_t averaged over the state window
+  std::vector<bool> flagged;          ///< the risk state is unsafe (or FAULT: never SAFE on broken input)
+  std::vector<bool> warning;          ///< the early warning is on (or FAULT)
   std::vector<std::uint32_t> faults;  ///< MonitorFault bits; where set, margin and value mean nothing
   std::vector<std::array<float, models::kMaxCounterfactualPlans>> counterfactual_values;
   std::vector<std::int64_t> step_ns;
 };
+
+/// Per frame, the risk state or the early warning: what Table II detects events and leads with.
+[[nodiscard]] std::vector<bool> state_or_warning(const MonitorTrace& trace);
 
 struct ClipResult {
   dataset::ClipMeta meta;
@@ -63,7 +68,7 @@ class ClipEvaluator {
                 const std::vector<RolloutVariant>& variants, std::string dbc_path);
 
   /// Runs everything over `clip`. Throws std::runtime_error naming the clip
-  /// and file when its views or sizes do not match the model, an image cannot
+  /// and file when its views, sizes or rig do not match the model, an image cannot
   /// be read, its labels lack gt_unsafe, or it is not a simulated clip.
   [[nodiscard]] ClipResult evaluate(const std::string& clip_folder);
 

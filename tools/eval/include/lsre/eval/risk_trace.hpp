@@ -1,6 +1,8 @@
-// The data behind the Fig. 3-style plots: one clip's V_t, g_t, flags and
-// ground truth per frame as CSV, and an entry in plots.json with the band, the
-// event and the detection time, which tools/eval/plot_risk.py draws.
+// The data behind the Fig. 3-style plots: one clip's V_t, g_t, the state's
+// signal, the state and the warning, and the ground truth per frame as CSV,
+// and an entry in plots.json with both bands, the event, where the warning
+// that reaches it starts and the detection time, which
+// tools/eval/plot_risk.py draws.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -11,8 +13,8 @@
 
 namespace lsre::eval {
 
-/// Writes t_s,gt_unsafe,margin,value,signal,flagged. Throws naming the file on failure.
-void write_risk_trace_csv(const std::string& path, const ClipResult& clip, const models::ModelMetadata& model);
+/// Writes t_s,gt_unsafe,margin,value,state_signal,flagged,warning. Throws naming the file on failure.
+void write_risk_trace_csv(const std::string& path, const ClipResult& clip);
 
 /// The plots.json entry for `clip`, whose trace is at `csv_path`.
 [[nodiscard]] nlohmann::json plot_entry(const ClipResult& clip, const models::ModelMetadata& model,

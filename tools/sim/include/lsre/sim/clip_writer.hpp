@@ -7,12 +7,14 @@
 // looks like one.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
 
 #include "lsre/hal/dbc.hpp"
 #include "lsre/sim/perception_cues.hpp"
+#include "lsre/sim/renderer.hpp"
 #include "lsre/sim/scenario.hpp"
 
 namespace lsre::sim {
@@ -22,6 +24,8 @@ struct ClipOptions {
   int height = 64;
   double fps = 10.0;
   std::string dbc_path;  ///< config/ego.dbc
+  /// Horizontal field of view of front, left, right and rear, in degrees.
+  std::array<double, 4> horizontal_fov_deg = kDefaultFieldsOfView;
 };
 
 struct HazardEvent {

@@ -7,6 +7,7 @@
 // noise are applied last.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <opencv2/core/mat.hpp>
 #include <string>
@@ -26,7 +27,17 @@ struct CameraMount {
   double horizontal_fov_deg = 90.0;
 };
 
-/// front, left, right, rear: the model's view order.
+/// front, left, right, rear: the model's view order, each with the rig's
+/// horizontal field of view (`horizontal_fov_deg`, in that order).
+[[nodiscard]] std::vector<CameraMount> camera_mounts(const std::array<double, 4>& horizontal_fov_deg);
+
+/// The rig the reference model is trained for (tools/sim/README.md, "The
+/// rig"): narrow long-range cameras ahead and behind, where the hazards are
+/// (a school bus at 40 m covers 7.5 times the pixels it would at 90 degrees),
+/// and wide side cameras that close the gaps between them.
+inline constexpr std::array<double, 4> kDefaultFieldsOfView = {40.0, 140.0, 140.0, 40.0};
+
+/// camera_mounts(kDefaultFieldsOfView).
 [[nodiscard]] std::vector<CameraMount> default_camera_mounts();
 
 class Renderer {

@@ -1,10 +1,17 @@
-// Calibration of the hysteresis (paper equation 9) on the validation clips,
-// normal drives included: for each signal (V_t and g_t) and candidate
-// thresholds (theta_low, theta_high), the states that Monitor's own Hysteresis would
-// report are compared with the truth (theta_low from the signal's own
-// quantiles, bands of 0.025 to 0.3). The choice keeps the false-alarm rate
-// at or below its target and, within that, detects the most events, then
-// the most frames correctly.
+// Calibration of the two hysteresis-filtered outputs (paper equation 9 each)
+// on the validation clips, with the evaluation's own definitions
+// (lsre::eval metrics):
+//   - the risk state watches g_t averaged over a short window. Its window
+//     and band are chosen for the most correct frames of the scenario clips,
+//     with at most `state_false_alarm_rate` of the normal drives' frames
+//     flagged;
+//   - the early warning watches V_t. Its band is chosen for the most events
+//     detected (state or warning in [onset, end)), then the longest lead of
+//     the unbroken warning-or-state run that reaches the detection, less the
+//     share of safe scenario frames it flags outside the lead window, with at
+//     most `warning_false_alarm_rate` of the normal drives' frames flagged.
+// Bands are fractions of the margin delta, wide enough to filter; thresholds
+// come from each signal's own quantiles, midway between neighbouring values.
 #pragma once
 
 #include <string>
@@ -19,6 +26,7 @@ struct ClipSignals {
   std::vector<float> margin, value;  ///< g_t, V_t per frame
   std::vector<bool> unsafe;          ///< truth per frame (ground truth where known, else the teacher)
   std::vector<bool> known;           ///< whether `unsafe` is known per frame; empty: every frame
+  bool normal_drive = false;         ///< a drive with no hazard: its flags are the false alarms
   double fps = 10.0;
   struct Event {
     int onset = 0;  ///< first unsafe frame
@@ -28,25 +36,46 @@ struct ClipSignals {
 };
 
 struct CalibrationOptions {
-  double target_false_alarm_rate = 0.05;  ///< share of truly safe frames flagged unsafe
-  double lead_s = 3.0;                    ///< a flag up to this long before an onset detects the event
+  double state_false_alarm_rate = 0.01;    ///< of the normal drives' frames flagged by the state
+  double warning_false_alarm_rate = 0.01;  ///< of the normal drives' frames flagged by the warning
+  double lead_window_s = 3.0;              ///< as lsre eval's --lead-window
+  float margin = 1.0F;                     ///< delta: bands are fractions of it
+  int minimum_normal_drives = 10;          ///< fewer in val is refused: 1 % of 5 drives is noise
+};
+
+/// What the state or the warning scores on the val clips.
+struct OutputScores {
+  double normal_false_alarm_rate = 0.0;  ///< flagged share of the normal drives' frames
+  double frame_accuracy = 0.0;           ///< over the scenario clips' known frames
+  double event_recall = 0.0;             ///< 0 when there are no events
+  double mean_lead_s = 0.0;              ///< over detected events
+  double stray_share = 0.0;              ///< safe scenario frames flagged outside [onset - lead window, end)
+  int events = 0;
 };
 
 struct Calibration {
-  models::HysteresisSignal signal = models::HysteresisSignal::value;
-  float theta_low = 0.0F, theta_high = 0.0F;
-  double false_alarm_rate = 0.0;
-  double event_recall = 0.0;  ///< 0 when there are no events
-  int events = 0;
-  double frame_accuracy = 0.0;
-  bool target_met = false;  ///< false: no candidate met the target; the one with the fewest false alarms
+  models::HysteresisBand state_band;
+  int state_window = 1;
+  models::HysteresisBand warning_band;
+  OutputScores state;     ///< the state alone
+  OutputScores combined;  ///< events and lead: state or warning; false alarms: the warning alone
+  bool state_target_met = false;    ///< false: no candidate met it; the one with the fewest false alarms
+  bool warning_target_met = false;  ///< likewise
 };
 
-/// Throws std::invalid_argument when `clips` hold no safe frame.
+/// Throws std::invalid_argument naming what is missing: fewer normal drives
+/// than the options ask, or no scenario clip.
 Calibration calibrate(const std::vector<ClipSignals>& clips, const CalibrationOptions& options);
 
-/// The scores of one signal and band on `clips` (used by calibrate and its tests).
-Calibration score(const std::vector<ClipSignals>& clips, models::HysteresisSignal signal, float theta_low,
-                  float theta_high, const CalibrationOptions& options);
+/// g_t averaged over the last `window` frames (fewer at the start), as Monitor computes its state signal.
+std::vector<float> state_signal(const std::vector<float>& margin, int window);
+
+/// The flags of a signal through a band, as Monitor's Hysteresis gives them.
+std::vector<bool> hysteresis_flags(const std::vector<float>& signal, models::HysteresisBand band);
+
+/// The scores of given flags (per clip) on `clips`; `warning` (may be empty)
+/// is or-ed with `state` for events and lead, and alone gives the false alarms.
+OutputScores score_outputs(const std::vector<ClipSignals>& clips, const std::vector<std::vector<bool>>& state,
+                           const std::vector<std::vector<bool>>& warning, const CalibrationOptions& options);
 
 }  // namespace lsre::train

@@ -1,5 +1,6 @@
 // Stage 2 (DESIGN.md section 4): the margin classifier g(f) on the frozen
-// world model's posterior features of labelled frames. Signed label y = +1
+// world model's features of labelled frames: posterior features, and the
+// prior features V_t's rollout reaches k steps ahead against the label at t + k. Signed label y = +1
 // safe, -1 unsafe (the teacher's judgement); loss mean ReLU(delta - y g),
 // each class weighted by the inverse of its share. Validation accuracy and
 // recall of unsafe are computed each epoch, against the teacher and, where
@@ -10,6 +11,7 @@
 #include <torch/torch.h>
 #include <cstdint>
 #include <functional>
+#include <vector>
 
 #include "lsre/models/torch/world_model.hpp"
 
@@ -19,6 +21,7 @@ struct LabelledFeatures {
   torch::Tensor feature;  ///< [N, deter + stoch]
   torch::Tensor teacher;  ///< [N]: +1 safe, -1 unsafe, 0 unlabelled
   torch::Tensor truth;    ///< [N]: +1 safe, -1 unsafe, 0 unknown
+  torch::Tensor weight;   ///< [N] per frame, or undefined: 1 each
 };
 
 struct ClassifierOptions {
@@ -27,6 +30,10 @@ struct ClassifierOptions {
   double learning_rate = 1e-3;
   float margin = 1.0F;  ///< delta
   std::uint64_t seed = 1;
+  /// Rollout steps k whose prior features also train the classifier (against
+  /// the label at t + k), together weighing as much as the posterior features;
+  /// empty: posterior features only (the paper's stage 2).
+  std::vector<int> rollout_steps = {5, 10, 20, 30, 40};
 };
 
 struct DetectionScores {

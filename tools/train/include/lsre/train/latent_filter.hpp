@@ -8,6 +8,8 @@
 
 #include <torch/torch.h>
 
+#include <vector>
+
 #include "lsre/models/model_metadata.hpp"
 #include "lsre/models/torch/world_model.hpp"
 #include "lsre/train/frame_cache.hpp"
@@ -25,6 +27,13 @@ ClipLatents filter_clip(models::torch_reference::WorldModel& world_model, const 
 
 /// g_t of every frame: [frames].
 torch::Tensor clip_margins(models::torch_reference::WorldModel& world_model, const ClipLatents& latents);
+
+/// The features V_t's rollout reaches: for each of `steps` (ascending, each
+/// k >= 1), the prior-mean feature k steps ahead of every frame t < frames - k,
+/// a_t held, as [frames - k, deter + stoch], in the order of `steps`.
+std::vector<torch::Tensor> rollout_features(models::torch_reference::WorldModel& world_model,
+                                            const models::ModelArchitecture& architecture,
+                                            const ClipLatents& latents, const std::vector<int>& steps);
 
 /// V_t of every frame (DESIGN.md section 4): [frames].
 torch::Tensor clip_values(models::torch_reference::WorldModel& world_model,

@@ -23,6 +23,8 @@ struct SequenceBatch {
   torch::Tensor views;   ///< uint8 [T, B, frame bytes]: per frame V views of S x S x RGB
   torch::Tensor ego;     ///< float [T, B, ego_dim], normalised
   torch::Tensor action;  ///< float [T, B, action_dim], normalised: a_t, the action applied since frame t - 1
+  torch::Tensor unsafe;  ///< float [T, B]: 1 where the observed label (observed_labels.hpp) is unsafe, else 0
+  torch::Tensor known;   ///< float [T, B]: 1 where the frame has an observed label, 0 where it is unknown
 };
 
 /// Ego and action tensors of frames [first, first + count) of the cache, normalised.
@@ -48,6 +50,7 @@ class SequenceLoader {
   const FrameCache& cache_;
   std::vector<std::size_t> clips_;
   std::vector<double> cumulative_weight_;  // clips drawn in proportion to their usable starts
+  std::vector<std::vector<float>> labels_;  // per clip and frame: 1 unsafe, 0 safe, -1 unknown
   models::Normalisation normalisation_;
   int batch_, length_;
   std::uint64_t seed_, next_index_;

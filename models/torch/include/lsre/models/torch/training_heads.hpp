@@ -1,6 +1,6 @@
 // The heads that only training needs (DESIGN.md section 4): a decoder
-// that reconstructs the four views from the feature f = [h, z], and a head
-// that predicts the ego state. They live outside WorldModel so that the
+// that reconstructs the four views from the feature f = [h, z], a head
+// that predicts the ego state, and the semantic head. They live outside WorldModel so that the
 // exported model file holds the inference tensors only.
 #pragma once
 
@@ -38,5 +38,20 @@ class EgoHeadImpl : public torch::nn::Module {
   torch::nn::Linear hidden_{nullptr}, out_{nullptr};
 };
 TORCH_MODULE(EgoHead);
+
+/// The semantic head (DESIGN.md section 4, the analogue of Dreamer's reward
+/// head): a logit of "unsafe" from the feature, trained with the world model
+/// so that its gradient shapes the latent. Training only: the shipped
+/// classifier is stage 2's margin classifier on the frozen features.
+class SemanticHeadImpl : public torch::nn::Module {
+ public:
+  explicit SemanticHeadImpl(const ModelArchitecture& architecture);
+  /// feature [N, deter + stoch] -> logit [N], positive for unsafe
+  torch::Tensor forward(const torch::Tensor& feature);
+
+ private:
+  torch::nn::Linear hidden_{nullptr}, out_{nullptr};
+};
+TORCH_MODULE(SemanticHead);
 
 }  // namespace lsre::models::torch_reference

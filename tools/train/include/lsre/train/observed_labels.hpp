@@ -1,0 +1,22 @@
+// Training labels as a VLM gives them (DESIGN.md section 4). The teacher
+// judges key frames only (one in ten); labels.csv holds its judgement held
+// over the nine frames after each. Holding invents labels right after every
+// change (about 0.45 s of lag at each onset), so training reads them this way
+// instead: a key frame's judgement is an observation; a frame between two key
+// frames that agree carries their label; a frame between key frames that
+// disagree, or after the last key frame, is unknown.
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include "lsre/dataset/labels_csv.hpp"
+
+namespace lsre::train {
+
+/// One entry per frame: the label training may use, or nothing. Clips whose
+/// labels.csv marks no key frame (a teacher that judged every frame) are taken
+/// as they are.
+std::vector<std::optional<bool>> observed_labels(const std::vector<dataset::FrameLabel>& labels);
+
+}  // namespace lsre::train

@@ -1,0 +1,34 @@
+// observed_labels (see observed_labels.hpp).
+#include "lsre/train/observed_labels.hpp"
+
+#include <algorithm>
+
+namespace lsre::train {
+
+std::vector<std::optional<bool>> observed_labels(const std::vector<dataset::FrameLabel>& labels) {
+  std::vector<std::optional<bool>> observed(labels.size());
+  const bool any_key_frame =
+      std::any_of(labels.begin(), labels.end(), [](const dataset::FrameLabel& label) { return label.key_frame; });
+  if (!any_key_frame) {
+    for (std::size_t t = 0; t < labels.size(); ++t) observed[t] = labels[t].teacher_unsafe;
+    return observed;
+  }
+  // The previous key frame, when it holds a judgement (a failed VLM answer
+  // leaves its key frame empty, and nothing is carried across it).
+  std::optional<std::size_t> previous;
+  for (std::size_t t = 0; t < labels.size(); ++t) {
+    if (!labels[t].key_frame) continue;
+    if (!labels[t].teacher_unsafe) {
+      previous.reset();
+      continue;
+    }
+    observed[t] = labels[t].teacher_unsafe;
+    if (previous && *labels[*previous].teacher_unsafe == *labels[t].teacher_unsafe) {
+      for (std::size_t between = *previous + 1; between < t; ++between) observed[between] = labels[t].teacher_unsafe;
+    }
+    previous = t;
+  }
+  return observed;
+}
+
+}  // namespace lsre::train
