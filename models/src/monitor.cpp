@@ -30,6 +30,10 @@ Monitor::Monitor(const Model& model, MonitorConfig config)
       state_hysteresis_(model.metadata.state_band.theta_low, model.metadata.state_band.theta_high),
       warning_hysteresis_(model.metadata.warning_band.theta_low, model.metadata.warning_band.theta_high) {
   const ModelArchitecture& a = engine_.architecture();
+  if (model.metadata.state_window < 1 || model.metadata.state_window > kMaxStateWindow) {
+    throw std::invalid_argument("Monitor: a state window of " + std::to_string(model.metadata.state_window) +
+                                " ticks; it must be 1.." + std::to_string(kMaxStateWindow));
+  }
   h_ = AlignedBuffer(static_cast<std::size_t>(a.deter));
   h_next_ = AlignedBuffer(h_.size());
   z_ = AlignedBuffer(static_cast<std::size_t>(a.stoch));

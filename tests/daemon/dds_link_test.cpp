@@ -32,6 +32,7 @@ TickReport report(std::uint64_t tick) {
   result.value = -0.5F;
   result.risk = 0.625F;
   result.state = models::RiskState::unsafe;
+  result.early_warning = false;  // not the default: a field lost on the way would read true
   result.faults = 0x12345;
   result.rollout_steps = 37;
   result.rollout_cut_short = true;
@@ -65,6 +66,7 @@ TEST(DdsLink, ReportsAndHealthCrossIntact) {
   EXPECT_EQ(received->value, expected.value);
   EXPECT_EQ(received->risk, expected.risk);
   EXPECT_EQ(received->state, models::RiskState::unsafe);
+  EXPECT_FALSE(received->early_warning);
   EXPECT_EQ(received->faults, expected.faults);
   EXPECT_EQ(received->rollout_steps, 37);
   EXPECT_TRUE(received->rollout_cut_short);

@@ -5,6 +5,7 @@
 // trained model run through Monitor giving what training computed.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -24,6 +25,7 @@
 #include "lsre/train/frame_cache.hpp"
 #include "lsre/train/latent_filter.hpp"
 #include "lsre/train/observed_labels.hpp"
+#include "lsre/train/pixel_probe.hpp"
 #include "lsre/train/sequence_loader.hpp"
 #include "lsre/train/trainer.hpp"
 #include "lsre/train/world_model_stage.hpp"
@@ -229,7 +231,108 @@ TEST(SequenceLoader, BatchIDependsOnlyOnTheSeedAndI) {
     EXPECT_EQ(std::memcmp(cache.frame(start + t), first[0].views[t][0].data_ptr<std::uint8_t>(), bytes), 0) << t;
     EXPECT_EQ(first[0].ego[t][0][0].item<float>(), clip.ego[start + t - clip.first_frame].ego[0]) << t;
     EXPECT_EQ(first[0].action[t][0][0].item<float>(), clip.ego[start + t - clip.first_frame].action[0]) << t;
+    // The labels are the observed ones of those frames.
+    const std::optional<bool> label =
+        train::observed_labels(clip.labels)[static_cast<std::size_t>(start + t - clip.first_frame)];
+    EXPECT_EQ(first[0].known[t][0].item<float>(), label ? 1.0F : 0.0F) << t;
+    EXPECT_EQ(first[0].unsafe[t][0].item<float>(), label && *label ? 1.0F : 0.0F) << t;
   }
+}
+
+// The semantic head's gradient reaches the encoder: on a batch whose label is
+// whether the views are bright, its loss falls as training steps, and with
+// overshooting the open-loop prior learns the label too. Without a semantic
+// weight both losses stay 0 and nothing is asked of the labels.
+TEST(WorldModelStage, TheSemanticHeadLearnsTheLabelsOnPosteriorAndPriorFeatures) {
+  const auto a = small_architecture();
+  torch::manual_seed(5);
+  models::torch_reference::WorldModel model(a);
+  train::WorldModelOptions options;
+  options.decoder_side = 8;
+  options.semantic_weight = 10.0;
+  options.overshoot = 3;
+  options.learning_rate = 1e-3;
+  train::WorldModelStage stage(model, a, options, 0.5);
+  train::SequenceBatch batch;
+  const std::int64_t length = 6, count = 4, bytes = 4 * 16 * 16 * 3;
+  batch.views = torch::empty({length, count, bytes}, torch::kUInt8);
+  batch.unsafe = torch::zeros({length, count});
+  for (std::int64_t b = 0; b < count; ++b) {
+    const bool bright = b % 2 == 1;
+    batch.views.select(1, b).fill_(bright ? 220 : 30);
+    batch.unsafe.select(1, b).fill_(bright ? 1.0F : 0.0F);
+  }
+  batch.known = torch::ones({length, count});
+  batch.ego = torch::zeros({length, count, 4});
+  batch.action = torch::zeros({length, count, 2});
+  const train::WorldModelLosses first = stage.train_step(batch, 0);
+  EXPECT_GT(first.semantic, 0.0);
+  EXPECT_GT(first.overshoot, 0.0);
+  train::WorldModelLosses last = first;
+  for (int step = 1; step < 40; ++step) last = stage.train_step(batch, step);
+  EXPECT_LT(last.semantic, 0.4 * first.semantic);
+  EXPECT_LT(last.overshoot, 0.5 * first.overshoot);
+  // Unknown frames teach nothing: with no frame known, both losses are 0.
+  batch.known.zero_();
+  const train::WorldModelLosses unknown = stage.train_step(batch, 40);
+  EXPECT_EQ(unknown.semantic, 0.0);
+  EXPECT_EQ(unknown.overshoot, 0.0);
+
+  models::torch_reference::WorldModel paper(a);
+  options.semantic_weight = 0.0;
+  train::WorldModelStage paper_stage(paper, a, options, 0.0);
+  const train::WorldModelLosses without = paper_stage.train_step(batch, 0);
+  EXPECT_EQ(without.semantic, 0.0);
+  EXPECT_EQ(without.overshoot, 0.0);
+}
+
+// Stage 2 learns on the features V_t averages: k prior-mean steps with a_t held.
+TEST(LatentFilter, RolloutFeaturesAreTheStepsVtAverages) {
+  const auto a = small_architecture();
+  torch::manual_seed(9);
+  models::torch_reference::WorldModel model(a);
+  torch::NoGradGuard no_grad;
+  train::ClipLatents latents{torch::randn({7, a.feature_size()}), torch::randn({7, a.action_dim})};
+  const std::vector<torch::Tensor> ahead = train::rollout_features(model, a, latents, {1, 3});
+  ASSERT_EQ(ahead.size(), 2U);
+  EXPECT_EQ(ahead[0].size(0), 6);
+  EXPECT_EQ(ahead[1].size(0), 4);
+  torch::Tensor h = latents.feature.slice(1, 0, a.deter), z = latents.feature.slice(1, a.deter);
+  std::vector<torch::Tensor> by_hand = {latents.feature};
+  for (int k = 1; k <= 3; ++k) {
+    h = model->rssm->transition(h, z, latents.action);
+    z = model->rssm->prior(h).mean;
+    by_hand.push_back(torch::cat({h, z}, 1));
+  }
+  EXPECT_TRUE(torch::allclose(ahead[0], by_hand[1].slice(0, 0, 6)));
+  EXPECT_TRUE(torch::allclose(ahead[1], by_hand[3].slice(0, 0, 4)));
+  // V_t = sum gamma^k g(f_{t+k}) / sum gamma^k over the same features.
+  const torch::Tensor value = train::clip_values(model, a, latents, 3, 0.5F);
+  torch::Tensor expected = torch::zeros({7});
+  for (int k = 0; k <= 3; ++k) expected += std::pow(0.5, k) * model->classifier->forward(by_hand[k]);
+  EXPECT_TRUE(torch::allclose(value, expected / 1.875, 1e-5, 1e-6));
+}
+
+TEST(PixelProbe, ScoresEveryValFramePerCategoryAgainstTheTruth) {
+  train::ProbeOptions options;
+  options.dataset = small_dataset();
+  options.dbc_path = dbc();
+  options.architecture = small_architecture();
+  options.epochs = 1;
+  const nlohmann::json report = train::run_probe(options, {});
+  const nlohmann::json& scores = report["val_against_truth"];
+  // One val clip of 6 s (60 frames) per kind.
+  EXPECT_EQ(scores["all"]["frames"].get<long>(), 180);
+  for (const char* category : {"emergency_vehicle/indist", "school_bus/indist", "normal/indist"}) {
+    EXPECT_EQ(scores[category]["frames"].get<long>(), 60) << category;
+    const double accuracy = scores[category]["accuracy"].get<double>();
+    EXPECT_GE(accuracy, 0.0);
+    EXPECT_LE(accuracy, 1.0);
+  }
+  EXPECT_TRUE(scores["normal/indist"]["recall"].is_null()) << "no unsafe frame to recall";
+  EXPECT_EQ(scores["normal/indist"]["always_safe_accuracy"].get<double>(), 1.0);
+  EXPECT_EQ(report["rig"][0]["horizontal_fov_deg"].get<double>(), sim::kDefaultFieldsOfView[0]);
+  EXPECT_GT(report["train_frames"].get<long>(), 0);
 }
 
 TEST(WorldModelStage, ANaNStopsTrainingNamingTheStepAndTheLoss) {
