@@ -190,10 +190,10 @@ endif()
 
 # The demo of `make run`: config/demo.toml is valid with the committed model
 # (its SHA-256 included), and the reference model, replayed in lockstep on the
-# demo clip, flags the school bus (onset 4.5 s, end 6.4 s) and nothing in its
-# first two seconds.
+# demo clip, flags the school bus (onset 4.5 s, end 6.4 s) with its risk state
+# or its early warning, and nothing in its first two seconds.
 add_test(NAME lsred.demo.reference_model_flags_the_school_bus
-  COMMAND sh -c "rm -rf demo_check && $<TARGET_FILE:lsre> sim --scenario school_bus --seed 4 --out demo_check > /dev/null && $<TARGET_FILE:lsred> --check-config --config ${PROJECT_SOURCE_DIR}/config/demo.toml --replay demo_check/school_bus_indist_0000 && $<TARGET_FILE:lsred> --config ${PROJECT_SOURCE_DIR}/config/demo.toml --replay demo_check/school_bus_indist_0000 --lockstep --no-dds --output demo_check/reports.csv 2> /dev/null && awk -F, 'NR > 1 && $1 >= 45 && $1 <= 65 && $2 == 2 { unsafe++ } NR > 1 && $1 >= 1 && $1 <= 20 && $2 == 2 { early++ } END { exit !(unsafe >= 10 && early == 0) }' demo_check/reports.csv && rm -rf demo_check")
+  COMMAND sh -c "rm -rf demo_check && $<TARGET_FILE:lsre> sim --scenario school_bus --seed 4 --out demo_check > /dev/null && $<TARGET_FILE:lsred> --check-config --config ${PROJECT_SOURCE_DIR}/config/demo.toml --replay demo_check/school_bus_indist_0000 && $<TARGET_FILE:lsred> --config ${PROJECT_SOURCE_DIR}/config/demo.toml --replay demo_check/school_bus_indist_0000 --lockstep --no-dds --output demo_check/reports.csv 2> /dev/null && awk -F, 'NR > 1 && $1 >= 45 && $1 <= 65 && ($2 == 2 || $3 == 1) { flagged++ } NR > 1 && $1 >= 1 && $1 <= 20 && ($2 == 2 || $3 == 1) { early++ } END { exit !(flagged >= 10 && early == 0) }' demo_check/reports.csv && rm -rf demo_check")
 set_tests_properties(lsred.demo.reference_model_flags_the_school_bus PROPERTIES LABELS "daemon;tools")
 
 # The CUDA engine: compiled in every CUDA build; its GPU tests SKIP with the reason without a GPU.

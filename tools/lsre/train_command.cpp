@@ -5,6 +5,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -119,6 +120,18 @@ void print_probe(const nlohmann::json& report) {
   }
 }
 
+/// A progress line for the frame cache's decoding, made on its first call.
+std::function<void(std::size_t, std::size_t)> cache_progress_line(std::unique_ptr<ProgressLine>& line) {
+  return [&line](std::size_t done, std::size_t total) {
+    if (!line) line = std::make_unique<ProgressLine>("frame cache", static_cast<double>(total), "frames");
+    if (done < total) {
+      line->update(static_cast<double>(done), "decoding PNGs");
+    } else {
+      line->finish("decoded");
+    }
+  };
+}
+
 /// `lsre train --probe`: the supervised pixel probe instead of a model.
 int run_probe(const TrainCommandOptions& command) {
   train::ProbeOptions options;
@@ -131,15 +144,7 @@ int run_probe(const TrainCommandOptions& command) {
   if (command.image_size) options.architecture.image_size = *command.image_size;
   std::unique_ptr<ProgressLine> cache_progress, progress;
   train::ProbeObserver observer;
-  observer.on_cache = [&](std::size_t done, std::size_t total) {
-    if (!cache_progress)
-      cache_progress = std::make_unique<ProgressLine>("frame cache", static_cast<double>(total), "frames");
-    if (done < total) {
-      cache_progress->update(static_cast<double>(done), "decoding PNGs");
-    } else {
-      cache_progress->finish("decoded");
-    }
-  };
+  observer.on_cache = cache_progress_line(cache_progress);
   observer.on_progress = [&](int epoch, int epochs, std::int64_t done, std::int64_t per_epoch, double loss) {
     if (!progress) progress = std::make_unique<ProgressLine>("probe", static_cast<double>(epochs * per_epoch), "frames");
     char detail[96];
@@ -195,15 +200,7 @@ int run_train(const TrainCommandOptions& command) {
   std::unique_ptr<ProgressLine> cache_progress, step_progress;
   std::int64_t first_step = -1;
   train::TrainingObserver observer;
-  observer.on_cache = [&](std::size_t done, std::size_t total) {
-    if (!cache_progress)
-      cache_progress = std::make_unique<ProgressLine>("frame cache", static_cast<double>(total), "frames");
-    if (done < total) {
-      cache_progress->update(static_cast<double>(done), "decoding PNGs");
-    } else {
-      cache_progress->finish("decoded");
-    }
-  };
+  observer.on_cache = cache_progress_line(cache_progress);
   observer.on_step = [&](std::int64_t step, std::int64_t steps, const train::WorldModelLosses& losses, double fps) {
     if (!step_progress) {
       first_step = step - 1;

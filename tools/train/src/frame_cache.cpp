@@ -213,4 +213,16 @@ void FrameCache::build(const FrameCacheOptions& options, std::uint64_t key) {
   std::filesystem::rename(partial, path_);
 }
 
+FrameCacheOptions frame_cache_options(const std::vector<std::string>& views, int image_size,
+                                     const std::string& dbc_path, int threads,
+                                     std::function<void(std::size_t, std::size_t)> on_progress) {
+  FrameCacheOptions options;
+  options.views = views;
+  options.image_size = image_size;
+  options.dbc_path = dbc_path;
+  options.threads = threads;
+  options.on_progress = std::move(on_progress);
+  return options;
+}
+
 }  // namespace lsre::train

@@ -140,13 +140,9 @@ nlohmann::json run_probe(const ProbeOptions& options, const ProbeObserver& obser
   const dataset::DatasetSplits splits = dataset::load_splits(options.dataset);
   std::vector<std::string> names = splits.all.train;
   names.insert(names.end(), splits.all.val.begin(), splits.all.val.end());
-  FrameCacheOptions cache_options;
-  cache_options.views = a.views;
-  cache_options.image_size = a.image_size;
-  cache_options.dbc_path = options.dbc_path;
-  cache_options.threads = options.threads;
-  cache_options.on_progress = observer.on_cache;
-  const FrameCache cache(options.dataset, names, cache_options);
+  const FrameCache cache(options.dataset, names,
+                         frame_cache_options(a.views, a.image_size, options.dbc_path, options.threads,
+                                             observer.on_cache));
 
   std::vector<std::size_t> train_clips;
   std::vector<ProbeFrame> train, val;

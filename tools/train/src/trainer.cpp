@@ -323,13 +323,9 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
   std::vector<std::size_t> train_clips, val_clips;
   for (std::size_t i = 0; i < names.size(); ++i) (i < splits.all.train.size() ? train_clips : val_clips).push_back(i);
 
-  FrameCacheOptions cache_options;
-  cache_options.views = a.views;
-  cache_options.image_size = a.image_size;
-  cache_options.dbc_path = options.dbc_path;
-  cache_options.threads = options.threads;
-  cache_options.on_progress = observer.on_cache;
-  const FrameCache cache(options.dataset, names, cache_options);
+  const FrameCache cache(options.dataset, names,
+                         frame_cache_options(a.views, a.image_size, options.dbc_path, options.threads,
+                                             observer.on_cache));
   const double cache_seconds = seconds_since(started);
   observer.on_message(std::string(cache.rebuilt() ? "frame cache built: " : "frame cache reused: ") + cache.path() +
                       " (" + std::to_string(cache.frame_count()) + " frames)");

@@ -35,6 +35,11 @@ struct FrameCacheOptions {
   std::function<void(std::size_t, std::size_t)> on_progress;
 };
 
+/// The options for a model's views and image size.
+[[nodiscard]] FrameCacheOptions frame_cache_options(const std::vector<std::string>& views, int image_size,
+                                                    const std::string& dbc_path, int threads,
+                                                    std::function<void(std::size_t, std::size_t)> on_progress);
+
 class FrameCache {
  public:
   /// Opens or (re)builds the cache of `clips` of the dataset in `dataset_folder`.
