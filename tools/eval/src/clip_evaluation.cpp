@@ -69,7 +69,7 @@ void check_rig(const dataset::ClipMeta& meta, const models::ModelMetadata& model
   for (std::size_t view = 0; view < meta.views.size(); ++view) {
     const double clip_fov = meta.horizontal_fov_deg[view];
     const double model_fov = model.horizontal_fov_deg[view];
-    if (std::abs(clip_fov - model_fov) > 0.01) {
+    if (clip_fov > 0.0 && std::abs(clip_fov - model_fov) > 0.01) {  // 0: meta.json does not say
       throw std::runtime_error(meta.folder + "/meta.json: the " + meta.views[view] + " camera's field of view is " +
                                std::to_string(clip_fov) + " degrees, the model was trained for " +
                                std::to_string(model_fov) + " (make the dataset with lsre sim --fov)");

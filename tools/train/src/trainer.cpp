@@ -259,8 +259,9 @@ std::vector<float> rig_of(const FrameCache& cache, const models::ModelArchitectu
       fov.push_back(static_cast<float>(clip.meta.horizontal_fov_deg[static_cast<std::size_t>(at)]));
     }
     if (std::find(fov.begin(), fov.end(), 0.0F) != fov.end()) {
-      throw std::runtime_error(clip.meta.folder + "/meta.json: a camera has no horizontal_fov_deg; the model file "
-                               "records the rig it was trained for");
+      throw std::runtime_error(clip.meta.folder +
+                               "/meta.json: a camera has no horizontal_fov_deg; add each camera's horizontal field "
+                               "of view in degrees (the model file records the rig it was trained for)");
     }
     if (rig.empty()) rig = fov;
     for (std::size_t v = 0; v < fov.size(); ++v) {
