@@ -1,5 +1,5 @@
-# lsre: on-vehicle semantic-risk monitor. Top-level build; see README.md and
-# ../shared/DESIGN.md section 2 for what each folder holds.
+# lsre: on-vehicle semantic-risk monitor. Top-level build; README.md's Layout
+# table says what each folder holds.
 cmake_minimum_required(VERSION 3.25)
 project(lsre VERSION 0.1.0 LANGUAGES C CXX)
 

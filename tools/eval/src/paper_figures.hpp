@@ -1,4 +1,4 @@
-// The paper's own figures (Tables I-IV of ../shared/paper/lsre-paper.tex),
+// The paper's own figures (Tables I-IV of the LSRE paper, arXiv 2512.24712),
 // printed next to ours. Private to tools/eval.
 #pragma once
 

@@ -83,31 +83,6 @@ std::pair<torch::Tensor, torch::Tensor> probe_inputs(const FrameCache& cache, co
   return {torch::cat({normalise_views(now), normalise_views(before)}, 2), ego};
 }
 
-/// Mean and standard deviation of the ego state over `clips` (the action is not used).
-models::Normalisation ego_normalisation(const FrameCache& cache, const std::vector<std::size_t>& clips) {
-  std::array<double, 4> sum{}, square{};
-  double count = 0.0;
-  for (const std::size_t index : clips) {
-    for (const dataset::EgoSample& sample : cache.clips()[index].ego) {
-      for (std::size_t k = 0; k < 4; ++k) {
-        sum[k] += sample.ego[k];
-        square[k] += static_cast<double>(sample.ego[k]) * sample.ego[k];
-      }
-      count += 1.0;
-    }
-  }
-  models::Normalisation n;
-  for (std::size_t k = 0; k < 4; ++k) {
-    const double mean = sum[k] / count;
-    const double deviation = std::sqrt(std::max(0.0, square[k] / count - mean * mean));
-    n.ego_mean.push_back(static_cast<float>(mean));
-    n.ego_std.push_back(static_cast<float>(deviation > 1e-3 ? deviation : 1.0));
-  }
-  n.action_mean = {0.0F, 0.0F};
-  n.action_std = {1.0F, 1.0F};
-  return n;
-}
-
 struct Counts {
   long frames = 0, unsafe = 0, hits = 0, right = 0, safe = 0, false_alarms = 0;
   void add(bool truth, bool flagged) {
@@ -169,7 +144,7 @@ nlohmann::json run_probe(const ProbeOptions& options, const ProbeObserver& obser
   const double count = static_cast<double>(train.size());
   const auto unsafe_weight = static_cast<float>(count / (2.0 * static_cast<double>(unsafe_count)));
   const auto safe_weight = static_cast<float>(count / (2.0 * (count - static_cast<double>(unsafe_count))));
-  const models::Normalisation normalisation = ego_normalisation(cache, train_clips);
+  const models::Normalisation normalisation = normalisation_of(cache, train_clips);
 
   ProbeNet net(a);
   use_channels_last(*net);

@@ -2,6 +2,8 @@
 #include "lsre/train/sequence_loader.hpp"
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstring>
 #include <random>
 #include <stdexcept>
@@ -14,6 +16,31 @@ namespace {
 constexpr std::size_t kBatchesAhead = 3;
 
 }  // namespace
+
+models::Normalisation normalisation_of(const FrameCache& cache, const std::vector<std::size_t>& clips) {
+  std::array<double, 6> sum{}, square{};
+  double count = 0.0;
+  for (const std::size_t index : clips) {
+    for (const dataset::EgoSample& sample : cache.clips()[index].ego) {
+      for (std::size_t k = 0; k < 6; ++k) {
+        const double value = k < 4 ? sample.ego[k] : sample.action[k - 4];
+        sum[k] += value;
+        square[k] += value * value;
+      }
+      count += 1.0;
+    }
+  }
+  models::Normalisation n;
+  for (std::size_t k = 0; k < 6; ++k) {
+    const double mean = sum[k] / count;
+    const double deviation = std::sqrt(std::max(0.0, square[k] / count - mean * mean));
+    // A quantity that never changes in the data (a steering command always 0) is left unscaled.
+    const auto spread = static_cast<float>(deviation > 1e-3 ? deviation : 1.0);
+    (k < 4 ? n.ego_mean : n.action_mean).push_back(static_cast<float>(mean));
+    (k < 4 ? n.ego_std : n.action_std).push_back(spread);
+  }
+  return n;
+}
 
 void normalised_ego_and_action(const CachedClip& clip, int first, int count, const models::Normalisation& n,
                                float* ego_out, float* action_out) {

@@ -29,32 +29,6 @@ using models::torch_reference::WorldModel;
 
 double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
-/// Mean and standard deviation of the ego state and the action over the training frames.
-models::Normalisation normalisation_of(const FrameCache& cache, const std::vector<std::size_t>& clips) {
-  std::array<double, 6> sum{}, square{};
-  double count = 0.0;
-  for (const std::size_t index : clips) {
-    for (const dataset::EgoSample& sample : cache.clips()[index].ego) {
-      for (std::size_t k = 0; k < 6; ++k) {
-        const double value = k < 4 ? sample.ego[k] : sample.action[k - 4];
-        sum[k] += value;
-        square[k] += value * value;
-      }
-      count += 1.0;
-    }
-  }
-  models::Normalisation n;
-  for (std::size_t k = 0; k < 6; ++k) {
-    const double mean = sum[k] / count;
-    const double deviation = std::sqrt(std::max(0.0, square[k] / count - mean * mean));
-    // A quantity that never changes in the data (a steering command always 0) is left unscaled.
-    const auto spread = static_cast<float>(deviation > 1e-3 ? deviation : 1.0);
-    (k < 4 ? n.ego_mean : n.action_mean).push_back(static_cast<float>(mean));
-    (k < 4 ? n.ego_std : n.action_std).push_back(spread);
-  }
-  return n;
-}
-
 /// What a checkpoint must agree on to be resumed. Not the step count: a
 /// finished run can be resumed with more steps.
 std::string fingerprint_of(const TrainingOptions& o, const std::string& data_hash) {

@@ -27,6 +27,9 @@ struct SequenceBatch {
   torch::Tensor known;   ///< float [T, B]: 1 where the frame has an observed label, 0 where it is unknown
 };
 
+/// Mean and standard deviation of the ego state and the action over the frames of `clips`.
+models::Normalisation normalisation_of(const FrameCache& cache, const std::vector<std::size_t>& clips);
+
 /// Ego and action tensors of frames [first, first + count) of the cache, normalised.
 void normalised_ego_and_action(const CachedClip& clip, int first, int count, const models::Normalisation& normalisation,
                                float* ego_out, float* action_out);
