@@ -130,10 +130,10 @@ Calibration calibrate(const std::vector<ClipSignals>& clips, const CalibrationOp
   if (normal < options.minimum_normal_drives) {
     throw std::invalid_argument("calibration: the val split holds " + std::to_string(normal) +
                                 " normal drives, at least " + std::to_string(options.minimum_normal_drives) +
-                                " are needed to measure false alarms");
+                                " are needed to measure false alarms (add normal drives to splits.json's val)");
   }
   if (normal == static_cast<long>(clips.size())) {
-    throw std::invalid_argument("calibration: the val split holds no scenario clip to detect events in");
+    throw std::invalid_argument("calibration: the val split holds no scenario clip to detect events in (add some to splits.json's val)");
   }
   const float delta = options.margin;
 

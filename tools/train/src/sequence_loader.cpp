@@ -159,8 +159,9 @@ SequenceBatch SequenceLoader::assemble(std::uint64_t index) const {
       std::memcpy(batch.ego[t][b].data_ptr<float>(), ego.data() + t * ego_dim, sizeof(float) * ego_dim);
       std::memcpy(batch.action[t][b].data_ptr<float>(), action.data() + t * action_dim, sizeof(float) * action_dim);
       const float label = labels_[picked][static_cast<std::size_t>(start + t)];
-      batch.unsafe[t][b] = label > 0.0F ? 1.0F : 0.0F;
-      batch.known[t][b] = label >= 0.0F ? 1.0F : 0.0F;
+      const auto at = static_cast<std::size_t>(t) * static_cast<std::size_t>(batch_) + static_cast<std::size_t>(b);
+      batch.unsafe.data_ptr<float>()[at] = label > 0.0F ? 1.0F : 0.0F;
+      batch.known.data_ptr<float>()[at] = label >= 0.0F ? 1.0F : 0.0F;
     }
   }
   return batch;
