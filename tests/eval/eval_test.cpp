@@ -14,6 +14,8 @@
 
 using lsre::dataset::ClipEvent;
 using lsre::eval::count_frames;
+using lsre::eval::false_alarm_spread;
+using lsre::eval::FalseAlarmSpread;
 using lsre::eval::score_events;
 
 namespace {
@@ -50,6 +52,23 @@ TEST(FrameMetrics, AlwaysSafeHasNoRecallAndNoFalseAlarms) {
   counts += count_frames(flags("11"), flags("11"));
   EXPECT_EQ(counts.frames(), 6);
   EXPECT_DOUBLE_EQ(counts.recall(), 0.5);
+}
+
+// Which drives alarm and where along them: a drive flagged only in its last
+// tenth shows in that tenth alone, and an unflagged drive counts as a drive.
+TEST(FrameMetrics, FalseAlarmSpreadFindsTheDrivesAndTheTenths) {
+  std::vector<bool> late(20), clean(20), early(40);
+  late[18] = late[19] = true;  // the last tenth of 20 frames
+  early[0] = true;             // the first tenth of 40 frames (frames 0-3)
+  const FalseAlarmSpread spread = false_alarm_spread({late, clean, early});
+  EXPECT_EQ(spread.drives, 3);
+  EXPECT_EQ(spread.drives_alarmed, 2);
+  EXPECT_DOUBLE_EQ(spread.worst_drive_rate, 0.1);
+  // 2 + 2 + 4 frames in each tenth: the first holds 1 flag, the last 2.
+  EXPECT_DOUBLE_EQ(spread.by_tenth[0], 1.0 / 8.0);
+  EXPECT_DOUBLE_EQ(spread.by_tenth[9], 2.0 / 8.0);
+  for (int part = 1; part < 9; ++part) EXPECT_EQ(spread.by_tenth[static_cast<std::size_t>(part)], 0.0) << part;
+  EXPECT_EQ(false_alarm_spread({}).drives, 0);
 }
 
 TEST(EventMetrics, LeadTimeCountsFlagsBeforeTheOnsetWithinTheWindow) {

@@ -208,15 +208,15 @@ TEST(SequenceLoader, BatchIDependsOnlyOnTheSeedAndI) {
   const auto normalisation = models::ModelMetadata::with_identity_normalisation(small_architecture()).normalisation;
   std::vector<train::SequenceBatch> first;
   {
-    train::SequenceLoader loader(cache, {0, 1}, normalisation, 3, 5, 11, 0);
+    train::SequenceLoader loader(cache, {0, 1}, normalisation, 3, 5, 4, 11, 0);
     for (int i = 0; i < 3; ++i) first.push_back(loader.next());
   }
   EXPECT_EQ(first[0].views.sizes(), (std::vector<std::int64_t>{5, 3, 4 * 16 * 16 * 3}));
-  train::SequenceLoader resumed(cache, {0, 1}, normalisation, 3, 5, 11, 2);
+  train::SequenceLoader resumed(cache, {0, 1}, normalisation, 3, 5, 4, 11, 2);
   const train::SequenceBatch third = resumed.next();
   EXPECT_TRUE(torch::equal(third.views, first[2].views));
   EXPECT_TRUE(torch::equal(third.action, first[2].action));
-  train::SequenceLoader other(cache, {0, 1}, normalisation, 3, 5, 12, 0);
+  train::SequenceLoader other(cache, {0, 1}, normalisation, 3, 5, 4, 12, 0);
   EXPECT_FALSE(torch::equal(other.next().views, first[0].views));
   // Each sequence is consecutive frames of one clip, views and ego state aligned:
   // find where the first sequence starts in the cache and compare every step.
@@ -237,6 +237,30 @@ TEST(SequenceLoader, BatchIDependsOnlyOnTheSeedAndI) {
     EXPECT_EQ(first[0].known[t][0].item<float>(), label ? 1.0F : 0.0F) << t;
     EXPECT_EQ(first[0].unsafe[t][0].item<float>(), label && *label ? 1.0F : 0.0F) << t;
   }
+  // After the window, the 4 frames ahead carry their actions and labels, and no views.
+  const auto labels = train::observed_labels(clip.labels);
+  for (int t = 5; t < 9; ++t) {
+    const auto frame = static_cast<std::size_t>(start + t - clip.first_frame);
+    if (frame >= labels.size()) break;
+    EXPECT_EQ(first[0].action[t][0][0].item<float>(), clip.ego[frame].action[0]) << t;
+    EXPECT_EQ(first[0].known[t][0].item<float>(), labels[frame] ? 1.0F : 0.0F) << t;
+  }
+}
+
+// Frames ahead past a clip's end are unknown and repeat its last action: with
+// 60-frame clips, a 5-frame window and 60 frames ahead always reach past it.
+TEST(SequenceLoader, FramesAheadPastTheClipsEndAreUnknown) {
+  const train::FrameCache cache(small_dataset(), {"normal_1", "emergency_vehicle_0"}, cache_options());
+  const auto normalisation = models::ModelMetadata::with_identity_normalisation(small_architecture()).normalisation;
+  train::SequenceLoader loader(cache, {0, 1}, normalisation, 6, 5, 60, 3, 0);
+  const train::SequenceBatch batch = loader.next();
+  EXPECT_EQ(batch.views.size(0), 5);
+  EXPECT_EQ(batch.action.size(0), 65);
+  EXPECT_EQ(batch.known.size(0), 65);
+  EXPECT_EQ(batch.known[64].sum().item<float>(), 0.0F);
+  EXPECT_TRUE(torch::equal(batch.action[64], batch.action[63]));
+  // Within the clip some frames ahead are known: key frames are every 10th.
+  EXPECT_GT(batch.known.slice(0, 5, 55).sum().item<float>(), 0.0F);
 }
 
 // The semantic head's gradient reaches the encoder: on a batch whose label is
@@ -251,20 +275,22 @@ TEST(WorldModelStage, TheSemanticHeadLearnsTheLabelsOnPosteriorAndPriorFeatures)
   options.decoder_side = 8;
   options.semantic_weight = 10.0;
   options.overshoot = 3;
+  options.overshoot_stride = 2;
   options.learning_rate = 1e-3;
   train::WorldModelStage stage(model, a, options, 0.5);
   train::SequenceBatch batch;
-  const std::int64_t length = 6, count = 4, bytes = 4 * 16 * 16 * 3;
+  // Actions and labels reach 3 frames past the views, as far as the overshooting looks.
+  const std::int64_t length = 6, ahead = 3, count = 4, bytes = 4 * 16 * 16 * 3;
   batch.views = torch::empty({length, count, bytes}, torch::kUInt8);
-  batch.unsafe = torch::zeros({length, count});
+  batch.unsafe = torch::zeros({length + ahead, count});
   for (std::int64_t b = 0; b < count; ++b) {
     const bool bright = b % 2 == 1;
     batch.views.select(1, b).fill_(bright ? 220 : 30);
     batch.unsafe.select(1, b).fill_(bright ? 1.0F : 0.0F);
   }
-  batch.known = torch::ones({length, count});
+  batch.known = torch::ones({length + ahead, count});
   batch.ego = torch::zeros({length, count, 4});
-  batch.action = torch::zeros({length, count, 2});
+  batch.action = torch::zeros({length + ahead, count, 2});
   const train::WorldModelLosses first = stage.train_step(batch, 0);
   EXPECT_GT(first.semantic, 0.0);
   EXPECT_GT(first.overshoot, 0.0);

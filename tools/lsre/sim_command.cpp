@@ -206,13 +206,15 @@ std::vector<Job> dataset_jobs(const SimOptions& options) {
     }
   }
   // Beyond the test drives, normal drives to train on and to calibrate with:
-  // 12 of each for the paper (1 % false alarms is 72 frames of 12 minutes,
-  // not 30 of 5), 2 of each for tiny, whose drives are shorter.
-  const int normal_extra = paper ? 24 : 4;
+  // for the paper 18 to train on and 36 to calibrate with (1 % false alarms
+  // is 216 frames of 36 minutes: a drive with a lookalike in it no longer
+  // decides the band alone), 2 of each for tiny, whose drives are shorter.
+  const int normal_extra = paper ? 54 : 4;
   for (int i = 0; i < normal_clips + normal_extra; ++i) {
     const sim::ClipSpec spec{sim::Scenario::normal, sim::Variant::indist, seed++, paper ? 60.0 : 20.0};
-    // The 30 minutes are the false-alarm test set; the rest train and calibrate.
-    jobs.push_back({spec, clip_name(spec, i), i < normal_clips ? "test" : (i % 2 == 0 ? "train" : "val")});
+    // The 30 minutes are the false-alarm test set; of the rest one in three trains, two calibrate.
+    const char* split = i < normal_clips ? "test" : (i - normal_clips) % (paper ? 3 : 2) == 0 ? "train" : "val";
+    jobs.push_back({spec, clip_name(spec, i), split});
   }
   return jobs;
 }

@@ -27,7 +27,7 @@ struct TrainCommandOptions {
   bool resume = false;
   std::string world_model;
   bool probe = false;
-  std::optional<int> image_size, overshoot;
+  std::optional<int> image_size, overshoot, overshoot_stride;
   std::optional<double> semantic_weight;
   std::vector<double> view_weights;
 };
@@ -192,6 +192,7 @@ int run_train(const TrainCommandOptions& command) {
   if (command.image_size) options.architecture.image_size = *command.image_size;
   if (command.semantic_weight) options.world_model.semantic_weight = *command.semantic_weight;
   if (command.overshoot) options.world_model.overshoot = *command.overshoot;
+  if (command.overshoot_stride) options.world_model.overshoot_stride = *command.overshoot_stride;
   if (!command.view_weights.empty()) options.world_model.view_weights = command.view_weights;
   if (const std::string problem = options.architecture.problem(); !problem.empty()) {
     throw std::invalid_argument("--image-size: " + problem);
@@ -265,6 +266,9 @@ void add_train_command(CLI::App& app, int& exit_code) {
   command->add_option("--overshoot", options->overshoot,
                       "Open-loop prior steps the semantic head learns on (overrides the preset)")
       ->check(CLI::Range(0, 1000));
+  command->add_option("--overshoot-stride", options->overshoot_stride,
+                      "Overshoot from one frame in this many of each sequence (overrides the preset)")
+      ->check(CLI::Range(1, 1000));
   command->add_option("--view-weights", options->view_weights,
                       "Reconstruction weight of each view in the model's order, e.g. 1,0.3,0.3,1")
       ->delimiter(',')

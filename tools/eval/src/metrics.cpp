@@ -1,6 +1,7 @@
 // The paper's metrics (see metrics.hpp).
 #include "lsre/eval/metrics.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -99,6 +100,26 @@ EventSummary& EventSummary::operator+=(const EventSummary& other) noexcept {
   detected += other.detected;
   lead_sum_s += other.lead_sum_s;
   return *this;
+}
+
+FalseAlarmSpread false_alarm_spread(const std::vector<std::vector<bool>>& drives) noexcept {
+  constexpr int kParts = FalseAlarmSpread::kParts;
+  FalseAlarmSpread spread;
+  std::array<long, kParts> flagged{}, frames{};
+  for (const std::vector<bool>& drive : drives) {
+    const auto length = static_cast<long>(drive.size());
+    long count = 0;
+    for (long i = 0; i < length; ++i) {
+      const auto part = static_cast<std::size_t>(i * kParts / length);
+      ++frames[part];
+      if (drive[static_cast<std::size_t>(i)]) ++flagged[part], ++count;
+    }
+    ++spread.drives;
+    spread.drives_alarmed += count > 0 ? 1 : 0;
+    spread.worst_drive_rate = std::max(spread.worst_drive_rate, share(count, length));
+  }
+  for (std::size_t part = 0; part < kParts; ++part) spread.by_tenth[part] = share(flagged[part], frames[part]);
+  return spread;
 }
 
 }  // namespace lsre::eval

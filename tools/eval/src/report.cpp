@@ -123,6 +123,20 @@ json event_warning(const std::vector<ClipResult>& clips, double window_s) {
   return rows;
 }
 
+/// Where a method's false alarms fall over the normal drives (metrics.hpp).
+json spread_along_drives(const std::vector<ClipResult>& clips, const FlagsOf& flags,
+                         const std::function<bool(const ClipResult&)>& keep) {
+  std::vector<std::vector<bool>> drives;
+  for (const ClipResult& clip : clips) {
+    if (keep(clip)) drives.push_back(flags(clip));
+  }
+  const FalseAlarmSpread spread = false_alarm_spread(drives);
+  return {{"drives", spread.drives},
+          {"drives_alarmed", spread.drives_alarmed},
+          {"worst_drive_rate", spread.worst_drive_rate},
+          {"by_tenth_of_drive", spread.by_tenth}};
+}
+
 json false_alarms(const std::vector<ClipResult>& clips, const models::ModelMetadata& model) {
   const auto normal = [](const ClipResult& clip) { return clip.meta.category == "normal"; };
   const FlagsOf state_unfiltered = [&](const ClipResult& clip) {
@@ -137,7 +151,9 @@ json false_alarms(const std::vector<ClipResult>& clips, const models::ModelMetad
   json rows = json::array();
   const auto row = [&](const std::string& method, const FlagsOf& flags) {
     const FrameCounts counts = frames_of(clips, flags, normal);
-    rows.push_back({{"method", method}, {"frames", counts.frames()}, {"false_alarm_rate", counts.false_alarm_rate()}});
+    json item = {{"method", method}, {"frames", counts.frames()}, {"false_alarm_rate", counts.false_alarm_rate()}};
+    item.update(spread_along_drives(clips, flags, normal));
+    rows.push_back(item);
   };
   row("LSRE w/o filter", state_unfiltered);
   row("LSRE", method_flags("LSRE"));

@@ -103,13 +103,24 @@ void event_section(std::string& out, const json& rows, const json& paper, double
 
 void false_alarm_section(std::string& out, const json& section, const json& paper) {
   out += "## Table III: false alarms in normal driving (" + number(section["minutes"].get<double>(), "%.0f") +
-         " minutes)\n\n| method | frames | false-alarm rate | paper |\n|---|---|---|---|\n";
+         " minutes)\n\n| method | frames | false-alarm rate | drives with an alarm | worst drive | paper |\n"
+         "|---|---|---|---|---|---|\n";
   for (const json& row : section["rows"]) {
     const std::string method = row["method"];
     const json& figures = paper["false_alarms"];
     out += "| " + method + " | " + std::to_string(row["frames"].get<long>()) + " | " +
-           percent(row["false_alarm_rate"]) + " | " +
+           percent(row["false_alarm_rate"]) + " | " + std::to_string(row["drives_alarmed"].get<long>()) + " of " +
+           std::to_string(row["drives"].get<long>()) + " | " + percent(row["worst_drive_rate"]) + " | " +
            (figures.contains(method) ? number(figures[method].get<double>(), "%.2f %%") : "—") + " |\n";
+  }
+  out += "\nAlong the drives (does a long drive drift?), the false-alarm rate in each tenth of a drive:\n\n";
+  out += "| method | 1st | 2nd | 3rd | 4th | 5th | 6th | 7th | 8th | 9th | 10th |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const json& row : section["rows"]) {
+    const std::string method = row["method"];
+    if (method.rfind("LSRE", 0) != 0 || method.find("w/o") != std::string::npos) continue;
+    out += "| " + method;
+    for (const json& rate : row["by_tenth_of_drive"]) out += " | " + percent(rate);
+    out += " |\n";
   }
   out += "\n";
 }

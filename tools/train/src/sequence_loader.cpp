@@ -59,13 +59,14 @@ void normalised_ego_and_action(const CachedClip& clip, int first, int count, con
 }
 
 SequenceLoader::SequenceLoader(const FrameCache& cache, std::vector<std::size_t> clips,
-                               const models::Normalisation& normalisation, int batch, int length, std::uint64_t seed,
-                               std::uint64_t first_batch)
+                               const models::Normalisation& normalisation, int batch, int length, int ahead,
+                               std::uint64_t seed, std::uint64_t first_batch)
     : cache_(cache),
       clips_(std::move(clips)),
       normalisation_(normalisation),
       batch_(batch),
       length_(length),
+      ahead_(ahead),
       seed_(seed),
       next_index_(first_batch) {
   double total = 0.0;
@@ -136,14 +137,15 @@ SequenceBatch SequenceLoader::assemble(std::uint64_t index) const {
   const auto frame_bytes = static_cast<std::int64_t>(cache_.frame_bytes());
   const auto ego_dim = static_cast<std::int64_t>(normalisation_.ego_mean.size());
   const auto action_dim = static_cast<std::int64_t>(normalisation_.action_mean.size());
+  const int frames = length_ + ahead_;
   SequenceBatch batch;
   batch.views = torch::empty({length_, batch_, frame_bytes}, torch::kUInt8);
   batch.ego = torch::empty({length_, batch_, ego_dim});
-  batch.action = torch::empty({length_, batch_, action_dim});
-  batch.unsafe = torch::empty({length_, batch_});
-  batch.known = torch::empty({length_, batch_});
-  std::vector<float> ego(static_cast<std::size_t>(length_ * ego_dim)),
-      action(static_cast<std::size_t>(length_ * action_dim));
+  batch.action = torch::empty({frames, batch_, action_dim});
+  batch.unsafe = torch::zeros({frames, batch_});
+  batch.known = torch::zeros({frames, batch_});
+  std::vector<float> ego(static_cast<std::size_t>(frames * ego_dim)),
+      action(static_cast<std::size_t>(frames * action_dim));
   for (int b = 0; b < batch_; ++b) {
     const double draw = pick(random);
     const auto slot = static_cast<std::size_t>(
@@ -152,16 +154,20 @@ SequenceBatch SequenceLoader::assemble(std::uint64_t index) const {
     const CachedClip& clip = cache_.clips()[clips_[picked]];
     std::uniform_int_distribution<int> start_of(0, clip.meta.frames - length_);
     const int start = start_of(random);
-    normalised_ego_and_action(clip, start, length_, normalisation_, ego.data(), action.data());
-    for (int t = 0; t < length_; ++t) {
-      std::memcpy(batch.views[t][b].data_ptr<std::uint8_t>(),
-                  cache_.frame(clip.first_frame + static_cast<std::size_t>(start + t)), cache_.frame_bytes());
-      std::memcpy(batch.ego[t][b].data_ptr<float>(), ego.data() + t * ego_dim, sizeof(float) * ego_dim);
-      std::memcpy(batch.action[t][b].data_ptr<float>(), action.data() + t * action_dim, sizeof(float) * action_dim);
-      const float label = labels_[picked][static_cast<std::size_t>(start + t)];
+    const int in_clip = std::min(frames, clip.meta.frames - start);
+    normalised_ego_and_action(clip, start, in_clip, normalisation_, ego.data(), action.data());
+    for (int t = 0; t < frames; ++t) {
+      const int source = std::min(t, in_clip - 1);  // past the clip's end: its last action, no label
+      std::memcpy(batch.action[t][b].data_ptr<float>(), action.data() + source * action_dim,
+                  sizeof(float) * action_dim);
+      const float label = t < in_clip ? labels_[picked][static_cast<std::size_t>(start + t)] : -1.0F;
       const auto at = static_cast<std::size_t>(t) * static_cast<std::size_t>(batch_) + static_cast<std::size_t>(b);
       batch.unsafe.data_ptr<float>()[at] = label > 0.0F ? 1.0F : 0.0F;
       batch.known.data_ptr<float>()[at] = label >= 0.0F ? 1.0F : 0.0F;
+      if (t >= length_) continue;
+      std::memcpy(batch.views[t][b].data_ptr<std::uint8_t>(),
+                  cache_.frame(clip.first_frame + static_cast<std::size_t>(start + t)), cache_.frame_bytes());
+      std::memcpy(batch.ego[t][b].data_ptr<float>(), ego.data() + t * ego_dim, sizeof(float) * ego_dim);
     }
   }
   return batch;

@@ -37,7 +37,7 @@ std::string fingerprint_of(const TrainingOptions& o, const std::string& data_has
   return data_hash + "/seed " + std::to_string(o.seed) + "/" + std::to_string(o.batch) + "x" +
          std::to_string(o.length) + "/decoder " + std::to_string(o.world_model.decoder_side) + "/views" + weights +
          "/semantic " + std::to_string(o.world_model.semantic_weight) + " overshoot " +
-         std::to_string(o.world_model.overshoot);
+         std::to_string(o.world_model.overshoot) + " every " + std::to_string(o.world_model.overshoot_stride);
 }
 
 void save_checkpoint(const TrainingOptions& options, const std::string& fingerprint, std::int64_t step,
@@ -164,7 +164,8 @@ Stage1Result run_stage1(WorldModel& model, const TrainingOptions& options, const
   const std::int64_t first_step = step;
   const double frames_per_step = static_cast<double>(options.batch) * options.length;
   Stage1Result result;
-  SequenceLoader loader(cache, train_clips, normalisation, options.batch, options.length, options.seed,
+  SequenceLoader loader(cache, train_clips, normalisation, options.batch, options.length,
+                        options.world_model.semantic_weight > 0.0 ? options.world_model.overshoot : 0, options.seed,
                         static_cast<std::uint64_t>(step));
   while (step < options.steps) {
     const SequenceBatch batch = loader.next();
@@ -266,11 +267,12 @@ TrainingOptions preset_options(const std::string& preset) {
   } else if (preset == "paper") {
     options.batch = 16;
     options.length = 32;
-    options.steps = 2200;
+    options.steps = 2600;
     options.checkpoint_every = 250;
     options.classifier.epochs = 40;
     options.world_model.semantic_weight = 100.0;
-    options.world_model.overshoot = 20;
+    options.world_model.overshoot = 50;
+    options.world_model.overshoot_stride = 4;
     options.world_model.view_weights = {1.0, 0.3, 0.3, 1.0};
   } else {
     throw std::invalid_argument("--preset " + preset + ": expected tiny or paper");
@@ -431,6 +433,7 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
         {"last_overshoot", mean_of(history.size() - window, window, &WorldModelLosses::overshoot)},
         {"semantic_weight", options.world_model.semantic_weight},
         {"overshoot", options.world_model.overshoot},
+        {"overshoot_stride", options.world_model.overshoot_stride},
         {"view_weights", options.world_model.view_weights},
         {"image_size", a.image_size}}},
       {"stage2",

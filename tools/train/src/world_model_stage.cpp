@@ -95,7 +95,7 @@ torch::Tensor WorldModelStage::reconstruction_loss(const torch::Tensor& feature,
   return (per_view * view_weights_).sum(1).mean();
 }
 
-WorldModelLosses WorldModelStage::forward(const SequenceBatch& batch, torch::Tensor& total) {
+WorldModelLosses WorldModelStage::forward(const SequenceBatch& batch, std::int64_t phase, torch::Tensor& total) {
   const models::ModelArchitecture& a = architecture_;
   const std::int64_t length = batch.views.size(0);
   const std::int64_t count = batch.views.size(1);
@@ -132,23 +132,31 @@ WorldModelLosses WorldModelStage::forward(const SequenceBatch& batch, torch::Ten
   total = reconstruction + options_.ego_weight * ego + kl;
   WorldModelLosses losses;
   if (options_.semantic_weight > 0.0) {
-    const auto [posterior_sum, posterior_count] = semantic_loss(feature, batch.unsafe, batch.known);
+    const auto [posterior_sum, posterior_count] =
+        semantic_loss(feature, batch.unsafe.slice(0, 0, length), batch.known.slice(0, 0, length));
     const torch::Tensor semantic = posterior_sum / posterior_count.clamp_min(1.0);
-    // Open loop from every frame's posterior mean (as Monitor's rollout
-    // starts), with the actions the ego then took: step k predicts frame t + k.
+    // Open loop from the posterior means (as Monitor's rollout starts) of
+    // one frame in `overshoot_stride`, a different phase each step, with the
+    // actions the ego then took: step k predicts frame t + k, past the
+    // sequence's end too (the batch carries those frames' actions and labels).
+    const std::int64_t stride = options_.overshoot_stride;
+    const torch::Tensor starts = torch::arange(phase % stride, length, stride, torch::kLong);
     torch::Tensor over_sum = torch::zeros({});
     torch::Tensor over_count = torch::zeros({});
-    torch::Tensor h_ahead = torch::stack(deterministic);
-    torch::Tensor z_ahead = torch::stack(posterior_means);
-    for (std::int64_t k = 1; k <= options_.overshoot && k < length; ++k) {
-      const std::int64_t starts = length - k;
+    torch::Tensor h_ahead = torch::stack(deterministic).index_select(0, starts);
+    torch::Tensor z_ahead = torch::stack(posterior_means).index_select(0, starts);
+    const std::int64_t carried = batch.action.size(0);
+    for (std::int64_t k = 1; k <= options_.overshoot; ++k) {
+      const torch::Tensor reached = starts.masked_select(starts + k < carried) + k;
+      const std::int64_t n = reached.size(0);
+      if (n == 0) break;
       h_ahead = model_->rssm
-                    ->transition(h_ahead.slice(0, 0, starts).flatten(0, 1), z_ahead.slice(0, 0, starts).flatten(0, 1),
-                                 batch.action.slice(0, k).flatten(0, 1))
-                    .reshape({starts, count, a.deter});
-      z_ahead = model_->rssm->prior(h_ahead.flatten(0, 1)).mean.reshape({starts, count, a.stoch});
-      const auto [sum, known] =
-          semantic_loss(torch::cat({h_ahead, z_ahead}, -1), batch.unsafe.slice(0, k), batch.known.slice(0, k));
+                    ->transition(h_ahead.slice(0, 0, n).flatten(0, 1), z_ahead.slice(0, 0, n).flatten(0, 1),
+                                 batch.action.index_select(0, reached).flatten(0, 1))
+                    .reshape({n, count, a.deter});
+      z_ahead = model_->rssm->prior(h_ahead.flatten(0, 1)).mean.reshape({n, count, a.stoch});
+      const auto [sum, known] = semantic_loss(torch::cat({h_ahead, z_ahead}, -1), batch.unsafe.index_select(0, reached),
+                                              batch.known.index_select(0, reached));
       over_sum = over_sum + sum;
       over_count = over_count + known;
     }
@@ -166,7 +174,7 @@ WorldModelLosses WorldModelStage::forward(const SequenceBatch& batch, torch::Ten
 
 WorldModelLosses WorldModelStage::train_step(const SequenceBatch& batch, std::int64_t step) {
   torch::Tensor total;
-  const WorldModelLosses losses = forward(batch, total);
+  const WorldModelLosses losses = forward(batch, step, total);
   check_finite(losses.reconstruction, "reconstruction", step);
   check_finite(losses.ego, "ego-state", step);
   check_finite(losses.kl, "KL", step);

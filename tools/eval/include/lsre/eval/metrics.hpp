@@ -6,9 +6,11 @@
 //     time: the onset minus the start of the unbroken run of flags that
 //     reaches the detection, counted back at most `lead_window_s` before the
 //     onset (a warning must last into the event; one that stopped before the
-//     onset warned of nothing). Negative when the detection comes late.
+//     onset warned of nothing). Negative when the detection comes late;
+//   - where false alarms fall over normal drives (which drives, which part).
 #pragma once
 
+#include <array>
 #include <optional>
 #include <vector>
 
@@ -57,5 +59,19 @@ struct EventSummary {
   void add(const std::vector<EventOutcome>& outcomes) noexcept;
   EventSummary& operator+=(const EventSummary& other) noexcept;
 };
+
+/// Where the flags of normal drives (every frame safe) fall.
+struct FalseAlarmSpread {
+  static constexpr int kParts = 10;
+  long drives = 0;
+  long drives_alarmed = 0;        ///< drives with at least one flag
+  double worst_drive_rate = 0.0;  ///< the highest flagged share of one drive
+  /// Flagged share of the frames in each tenth of a drive's length: a model that drifts over a long drive
+  /// alarms more in the late tenths.
+  std::array<double, kParts> by_tenth{};
+};
+
+/// The spread of `drives`' flags (one vector of flags per normal drive).
+[[nodiscard]] FalseAlarmSpread false_alarm_spread(const std::vector<std::vector<bool>>& drives) noexcept;
 
 }  // namespace lsre::eval

@@ -1,5 +1,6 @@
 // SequenceLoader: batches of B sequences of T consecutive frames, sampled
-// from the training clips of a FrameCache, assembled on a background thread
+// from the training clips of a FrameCache (with the actions and labels of
+// the frames after each, for overshooting), assembled on a background thread
 // so the training thread only computes. Batch i is drawn from a generator
 // seeded with (seed, i): the same seed gives the same batches, and a resumed
 // run continues with batch i without replaying the ones before.
@@ -22,9 +23,13 @@ namespace lsre::train {
 struct SequenceBatch {
   torch::Tensor views;   ///< uint8 [T, B, frame bytes]: per frame V views of S x S x RGB
   torch::Tensor ego;     ///< float [T, B, ego_dim], normalised
-  torch::Tensor action;  ///< float [T, B, action_dim], normalised: a_t, the action applied since frame t - 1
-  torch::Tensor unsafe;  ///< float [T, B]: 1 where the observed label (observed_labels.hpp) is unsafe, else 0
-  torch::Tensor known;   ///< float [T, B]: 1 where the frame has an observed label, 0 where it is unknown
+  /// float [T + ahead, B, action_dim], normalised: a_t, the action applied since frame t - 1; past the clip's
+  /// end, its last action.
+  torch::Tensor action;
+  /// float [T + ahead, B]: 1 where the observed label (observed_labels.hpp) is unsafe, else 0
+  torch::Tensor unsafe;
+  /// float [T + ahead, B]: 1 where the frame has an observed label, 0 where it is unknown or past the clip's end
+  torch::Tensor known;
 };
 
 /// Mean and standard deviation of the ego state and the action over the frames of `clips`.
@@ -36,9 +41,10 @@ void normalised_ego_and_action(const CachedClip& clip, int first, int count, con
 
 class SequenceLoader {
  public:
-  /// Samples from `clips` (indices into cache.clips(), each at least `length` frames long).
+  /// Samples from `clips` (indices into cache.clips(), each at least `length` frames long); each sequence
+  /// also carries the actions and labels of the `ahead` frames after it, which open-loop steps learn on.
   SequenceLoader(const FrameCache& cache, std::vector<std::size_t> clips, const models::Normalisation& normalisation,
-                 int batch, int length, std::uint64_t seed, std::uint64_t first_batch);
+                 int batch, int length, int ahead, std::uint64_t seed, std::uint64_t first_batch);
   ~SequenceLoader();
   SequenceLoader(const SequenceLoader&) = delete;
   SequenceLoader& operator=(const SequenceLoader&) = delete;
@@ -55,7 +61,7 @@ class SequenceLoader {
   std::vector<double> cumulative_weight_;  // clips drawn in proportion to their usable starts
   std::vector<std::vector<float>> labels_;  // per clip and frame: 1 unsafe, 0 safe, -1 unknown
   models::Normalisation normalisation_;
-  int batch_, length_;
+  int batch_, length_, ahead_;
   std::uint64_t seed_, next_index_;
   std::mutex mutex_;
   std::condition_variable changed_;

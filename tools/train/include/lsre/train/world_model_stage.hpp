@@ -29,6 +29,9 @@ struct WorldModelOptions {
   std::vector<double> view_weights;
   double semantic_weight = 0.0;  ///< of the semantic head's loss; 0: no semantic head (the paper's stage 1)
   int overshoot = 0;             ///< open-loop prior steps the semantic head also learns on
+  /// Overshooting starts from one frame in this many, a different one each step: its cost falls as
+  /// much, and over the steps every frame is a start.
+  int overshoot_stride = 1;
   double learning_rate = 3e-4;
   double gradient_clip = 100.0;  ///< on the global norm
   double kl_dynamics = 0.5;
@@ -60,7 +63,8 @@ class WorldModelStage {
   void load(torch::serialize::InputArchive& archive);
 
  private:
-  WorldModelLosses forward(const SequenceBatch& batch, torch::Tensor& total);
+  /// `phase`: which frames the overshooting starts from (see overshoot_stride).
+  WorldModelLosses forward(const SequenceBatch& batch, std::int64_t phase, torch::Tensor& total);
   /// Class-balanced cross-entropy of the semantic head on `feature` [N, F] against labels [N]; summed, with the count.
   std::pair<torch::Tensor, torch::Tensor> semantic_loss(const torch::Tensor& feature, const torch::Tensor& unsafe,
                                                         const torch::Tensor& known);
