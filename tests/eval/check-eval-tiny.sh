@@ -17,6 +17,10 @@ done
 grep -Eq '^\| overall \| indist \| LSRE \| [0-9]+ \| \*\*[0-9.]+ %\*\*' report/report.md || fail "no overall LSRE row"
 grep -Eq '^\| school bus \| fewshot \| VLM-Only \| 400 \|' report/report.md || fail "no few-shot teacher row"
 grep -q '"model_sha256": "[0-9a-f]\{64\}"' report/report.json || fail "no model hash in report.json"
+# Table III says how many of the normal drives alarm, and where along them.
+grep -Eq '^\| LSRE \| [0-9]+ \| [0-9.]+ % \| [0-9]+ of [0-9]+ \| [0-9.]+ % \|' report/report.md || fail "no drive spread in Table III"
+grep -Eq '^\| LSRE warning( \| [0-9.]+ %){10} \|$' report/report.md || fail "no tenths of the drives in Table III"
+grep -q '"by_tenth_of_drive"' report/report.json || fail "no tenths in report.json"
 grep -q '"frame_detection"' report/report.json && grep -q '"event_warning"' report/report.json || fail "report.json"
 grep -q "^## Table I: frame-wise" stdout.txt || fail "the tables are not on stdout"
 for scenario in emergency_vehicle construction_zone school_bus normal; do

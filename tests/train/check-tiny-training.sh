@@ -2,7 +2,9 @@
 # The tiny preset end to end, as a user runs it: simulate, label with the
 # emulated teacher, train, inspect. Passes when stage 1 at least halves its
 # loss, the classifier's val accuracy against the ground truth beats
-# Always-Safe by 5 points, and the model file carries its calibration.
+# Always-Safe by 5 points, and the model file carries its calibration. Then
+# tools/train/ablations.sh on the same data, two rows of 4 steps each: its
+# table holds both, and the held-labels run read its labels held.
 # Usage: check-tiny-training.sh LSRE WORK_FOLDER
 set -eu
 lsre=$1
@@ -25,4 +27,13 @@ awk -v a="$accuracy" -v s="$always_safe" 'BEGIN { exit !(a > s + 5) }' || { echo
 "$lsre" inspect "$work/model.safetensors" > "$work/inspect.txt"
 grep -q '"theta_low"' "$work/inspect.txt" && grep -q '"data_hash": "[0-9a-f]\{16\}"' "$work/inspect.txt" ||
   { echo "the model's metadata lacks its calibration or data hash"; exit 1; }
+
+sh "$(dirname "$0")/../../tools/train/ablations.sh" --preset tiny --steps 4 "$lsre" "$work/data" "$work/ablations" \
+  reference held-labels > "$work/ablations.txt" 2>&1 || { tail -5 "$work/ablations.txt"; exit 1; }
+rows=$(grep -Ec '^\| (the reference recipe|labels held over ten frames, not observed) \| [0-9.]+ % \|' \
+  "$work/ablations/ablations.md")
+[ "$rows" = 2 ] || { cat "$work/ablations/ablations.md"; echo "the ablation table lacks a row"; exit 1; }
+grep -q '"labels": "held"' "$work/ablations/held-labels/model.safetensors.report.json" &&
+  grep -q '"labels": "observed"' "$work/ablations/reference/model.safetensors.report.json" ||
+  { echo "the ablation runs did not read their labels as asked"; exit 1; }
 rm -rf "$work"

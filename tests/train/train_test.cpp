@@ -203,20 +203,32 @@ TEST(ObservedLabels, KeyFramesAreObservationsAndOnlyAgreeingNeighboursCarry) {
   EXPECT_EQ(as_is, (std::vector<std::optional<bool>>{true, std::nullopt, false}));
 }
 
+// The ablation reads labels.csv as written: every frame after a key frame
+// holds its judgement, across a change too; the observed reading is the default.
+TEST(ObservedLabels, HeldLabelsAreTheFileAsWritten) {
+  const auto labels = held_labels({false, true, std::nullopt}, 30);
+  const auto held = train::training_labels(labels, train::LabelReading::held);
+  for (int t = 0; t < 10; ++t) EXPECT_EQ(held[t], std::optional<bool>(false)) << t;
+  for (int t = 10; t < 20; ++t) EXPECT_EQ(held[t], std::optional<bool>(true)) << t;
+  for (int t = 20; t < 30; ++t) EXPECT_FALSE(held[t].has_value()) << t << ": a failed key frame holds nothing";
+  EXPECT_EQ(train::training_labels(labels, train::LabelReading::observed), train::observed_labels(labels));
+  EXPECT_FALSE(train::training_labels(labels, train::LabelReading::observed)[5].has_value());
+}
+
 TEST(SequenceLoader, BatchIDependsOnlyOnTheSeedAndI) {
   const train::FrameCache cache(small_dataset(), {"normal_1", "emergency_vehicle_0"}, cache_options());
   const auto normalisation = models::ModelMetadata::with_identity_normalisation(small_architecture()).normalisation;
   std::vector<train::SequenceBatch> first;
   {
-    train::SequenceLoader loader(cache, {0, 1}, normalisation, 3, 5, 4, 11, 0);
+    train::SequenceLoader loader(cache, {0, 1}, normalisation, train::LabelReading::observed, 3, 5, 4, 11, 0);
     for (int i = 0; i < 3; ++i) first.push_back(loader.next());
   }
   EXPECT_EQ(first[0].views.sizes(), (std::vector<std::int64_t>{5, 3, 4 * 16 * 16 * 3}));
-  train::SequenceLoader resumed(cache, {0, 1}, normalisation, 3, 5, 4, 11, 2);
+  train::SequenceLoader resumed(cache, {0, 1}, normalisation, train::LabelReading::observed, 3, 5, 4, 11, 2);
   const train::SequenceBatch third = resumed.next();
   EXPECT_TRUE(torch::equal(third.views, first[2].views));
   EXPECT_TRUE(torch::equal(third.action, first[2].action));
-  train::SequenceLoader other(cache, {0, 1}, normalisation, 3, 5, 4, 12, 0);
+  train::SequenceLoader other(cache, {0, 1}, normalisation, train::LabelReading::observed, 3, 5, 4, 12, 0);
   EXPECT_FALSE(torch::equal(other.next().views, first[0].views));
   // Each sequence is consecutive frames of one clip, views and ego state aligned:
   // find where the first sequence starts in the cache and compare every step.
@@ -252,7 +264,7 @@ TEST(SequenceLoader, BatchIDependsOnlyOnTheSeedAndI) {
 TEST(SequenceLoader, FramesAheadPastTheClipsEndAreUnknown) {
   const train::FrameCache cache(small_dataset(), {"normal_1", "emergency_vehicle_0"}, cache_options());
   const auto normalisation = models::ModelMetadata::with_identity_normalisation(small_architecture()).normalisation;
-  train::SequenceLoader loader(cache, {0, 1}, normalisation, 6, 5, 60, 3, 0);
+  train::SequenceLoader loader(cache, {0, 1}, normalisation, train::LabelReading::observed, 6, 5, 60, 3, 0);
   const train::SequenceBatch batch = loader.next();
   EXPECT_EQ(batch.views.size(0), 5);
   EXPECT_EQ(batch.action.size(0), 65);

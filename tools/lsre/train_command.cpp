@@ -30,6 +30,7 @@ struct TrainCommandOptions {
   std::optional<int> image_size, overshoot, overshoot_stride;
   std::optional<double> semantic_weight;
   std::vector<double> view_weights;
+  std::string labels = "observed";
 };
 
 std::string percent(const nlohmann::json& value) {
@@ -194,6 +195,7 @@ int run_train(const TrainCommandOptions& command) {
   if (command.overshoot) options.world_model.overshoot = *command.overshoot;
   if (command.overshoot_stride) options.world_model.overshoot_stride = *command.overshoot_stride;
   if (!command.view_weights.empty()) options.world_model.view_weights = command.view_weights;
+  options.labels = command.labels == "held" ? train::LabelReading::held : train::LabelReading::observed;
   if (const std::string problem = options.architecture.problem(); !problem.empty()) {
     throw std::invalid_argument("--image-size: " + problem);
   }
@@ -273,6 +275,12 @@ void add_train_command(CLI::App& app, int& exit_code) {
                       "Reconstruction weight of each view in the model's order, e.g. 1,0.3,0.3,1")
       ->delimiter(',')
       ->expected(4);
+  command
+      ->add_option("--labels", options->labels,
+                   "observed: key frames and frames between agreeing ones; held: labels.csv as written, each key "
+                   "frame's judgement held over the frames after it (the ablation)")
+      ->check(CLI::IsMember({"observed", "held"}))
+      ->capture_default_str();
   command->add_flag("--resume", options->resume, "Continue from <out>.checkpoint when it is there");
   command
       ->add_option("--world-model", options->world_model,

@@ -31,4 +31,11 @@ std::vector<std::optional<bool>> observed_labels(const std::vector<dataset::Fram
   return observed;
 }
 
+std::vector<std::optional<bool>> training_labels(const std::vector<dataset::FrameLabel>& labels, LabelReading reading) {
+  if (reading == LabelReading::observed) return observed_labels(labels);
+  std::vector<std::optional<bool>> held(labels.size());
+  for (std::size_t t = 0; t < labels.size(); ++t) held[t] = labels[t].teacher_unsafe;
+  return held;
+}
+
 }  // namespace lsre::train

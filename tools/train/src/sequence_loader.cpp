@@ -59,8 +59,8 @@ void normalised_ego_and_action(const CachedClip& clip, int first, int count, con
 }
 
 SequenceLoader::SequenceLoader(const FrameCache& cache, std::vector<std::size_t> clips,
-                               const models::Normalisation& normalisation, int batch, int length, int ahead,
-                               std::uint64_t seed, std::uint64_t first_batch)
+                               const models::Normalisation& normalisation, LabelReading labels, int batch,
+                               int length, int ahead, std::uint64_t seed, std::uint64_t first_batch)
     : cache_(cache),
       clips_(std::move(clips)),
       normalisation_(normalisation),
@@ -71,9 +71,9 @@ SequenceLoader::SequenceLoader(const FrameCache& cache, std::vector<std::size_t>
       next_index_(first_batch) {
   double total = 0.0;
   for (const std::size_t clip : clips_) {
-    std::vector<float>& labels = labels_.emplace_back();
-    for (const std::optional<bool>& label : observed_labels(cache_.clips()[clip].labels)) {
-      labels.push_back(label ? (*label ? 1.0F : 0.0F) : -1.0F);
+    std::vector<float>& clip_labels = labels_.emplace_back();
+    for (const std::optional<bool>& label : training_labels(cache_.clips()[clip].labels, labels)) {
+      clip_labels.push_back(label ? (*label ? 1.0F : 0.0F) : -1.0F);
     }
     const int frames = cache_.clips()[clip].meta.frames;
     if (frames < length_) {

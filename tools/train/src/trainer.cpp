@@ -37,7 +37,8 @@ std::string fingerprint_of(const TrainingOptions& o, const std::string& data_has
   return data_hash + "/seed " + std::to_string(o.seed) + "/" + std::to_string(o.batch) + "x" +
          std::to_string(o.length) + "/decoder " + std::to_string(o.world_model.decoder_side) + "/views" + weights +
          "/semantic " + std::to_string(o.world_model.semantic_weight) + " overshoot " +
-         std::to_string(o.world_model.overshoot) + " every " + std::to_string(o.world_model.overshoot_stride);
+         std::to_string(o.world_model.overshoot) + " every " + std::to_string(o.world_model.overshoot_stride) +
+         (o.labels == LabelReading::held ? "/labels held" : "");
 }
 
 void save_checkpoint(const TrainingOptions& options, const std::string& fingerprint, std::int64_t step,
@@ -93,7 +94,9 @@ ClipResults filter_clips(WorldModel& model, const TrainingOptions& options, cons
     const CachedClip& clip = cache.clips()[index];
     results.latents.push_back(filter_clip(model, options.architecture, cache, clip, normalisation));
     std::vector<float> t, g;
-    for (const std::optional<bool>& label : observed_labels(clip.labels)) t.push_back(signed_label(label));
+    for (const std::optional<bool>& label : training_labels(clip.labels, options.labels)) {
+      t.push_back(signed_label(label));
+    }
     for (const dataset::FrameLabel& label : clip.labels) g.push_back(signed_label(label.gt_unsafe));
     const torch::Tensor observed = torch::tensor(t);
     const torch::Tensor ground = torch::tensor(g);
@@ -135,10 +138,10 @@ struct Stage1Result {
 };
 
 /// Share of the observed labels of `clips` that are unsafe (0 when none is labelled).
-double unsafe_share(const FrameCache& cache, const std::vector<std::size_t>& clips) {
+double unsafe_share(const FrameCache& cache, const std::vector<std::size_t>& clips, LabelReading reading) {
   double labelled = 0.0, unsafe = 0.0;
   for (const std::size_t index : clips) {
-    for (const std::optional<bool>& label : observed_labels(cache.clips()[index].labels)) {
+    for (const std::optional<bool>& label : training_labels(cache.clips()[index].labels, reading)) {
       labelled += label ? 1.0 : 0.0;
       unsafe += label && *label ? 1.0 : 0.0;
     }
@@ -150,7 +153,7 @@ Stage1Result run_stage1(WorldModel& model, const TrainingOptions& options, const
                         const std::vector<std::size_t>& train_clips, const models::Normalisation& normalisation,
                         const TrainingObserver& observer) {
   const std::string fingerprint = fingerprint_of(options, cache.data_hash());
-  WorldModelStage stage(model, options.architecture, options.world_model, unsafe_share(cache, train_clips));
+  WorldModelStage stage(model, options.architecture, options.world_model, unsafe_share(cache, train_clips, options.labels));
   std::int64_t step = 0;
   if (options.resume && fs::exists(options.checkpoint_path())) {
     step = load_checkpoint(options, fingerprint, stage);
@@ -164,7 +167,7 @@ Stage1Result run_stage1(WorldModel& model, const TrainingOptions& options, const
   const std::int64_t first_step = step;
   const double frames_per_step = static_cast<double>(options.batch) * options.length;
   Stage1Result result;
-  SequenceLoader loader(cache, train_clips, normalisation, options.batch, options.length,
+  SequenceLoader loader(cache, train_clips, normalisation, options.labels, options.batch, options.length,
                         options.world_model.semantic_weight > 0.0 ? options.world_model.overshoot : 0, options.seed,
                         static_cast<std::uint64_t>(step));
   while (step < options.steps) {
@@ -267,12 +270,11 @@ TrainingOptions preset_options(const std::string& preset) {
   } else if (preset == "paper") {
     options.batch = 16;
     options.length = 32;
-    options.steps = 2600;
+    options.steps = 2200;
     options.checkpoint_every = 250;
     options.classifier.epochs = 40;
     options.world_model.semantic_weight = 100.0;
-    options.world_model.overshoot = 50;
-    options.world_model.overshoot_stride = 4;
+    options.world_model.overshoot = 20;
     options.world_model.view_weights = {1.0, 0.3, 0.3, 1.0};
   } else {
     throw std::invalid_argument("--preset " + preset + ": expected tiny or paper");
@@ -434,6 +436,7 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
         {"semantic_weight", options.world_model.semantic_weight},
         {"overshoot", options.world_model.overshoot},
         {"overshoot_stride", options.world_model.overshoot_stride},
+        {"labels", options.labels == LabelReading::held ? "held" : "observed"},
         {"view_weights", options.world_model.view_weights},
         {"image_size", a.image_size}}},
       {"stage2",

@@ -4,7 +4,9 @@
 // change (about 0.45 s of lag at each onset), so training reads them this way
 // instead: a key frame's judgement is an observation; a frame between two key
 // frames that agree carries their label; a frame between key frames that
-// disagree, or after the last key frame, is unknown.
+// disagree, or after the last key frame, is unknown. Reading them held (as
+// labels.csv has them, the paper's assumption of a label stable over each
+// ten-frame window) stays as the ablation.
 #pragma once
 
 #include <optional>
@@ -18,5 +20,13 @@ namespace lsre::train {
 /// labels.csv marks no key frame (a teacher that judged every frame) are taken
 /// as they are.
 std::vector<std::optional<bool>> observed_labels(const std::vector<dataset::FrameLabel>& labels);
+
+enum class LabelReading {
+  observed,  ///< observed_labels: key frames, and frames between agreeing key frames
+  held,      ///< labels.csv as written: each key frame's judgement held over the frames after it (the ablation)
+};
+
+/// The labels training uses, read as `reading` says.
+std::vector<std::optional<bool>> training_labels(const std::vector<dataset::FrameLabel>& labels, LabelReading reading);
 
 }  // namespace lsre::train

@@ -17,6 +17,7 @@
 
 #include "lsre/models/model_metadata.hpp"
 #include "lsre/train/frame_cache.hpp"
+#include "lsre/train/observed_labels.hpp"
 
 namespace lsre::train {
 
@@ -26,7 +27,7 @@ struct SequenceBatch {
   /// float [T + ahead, B, action_dim], normalised: a_t, the action applied since frame t - 1; past the clip's
   /// end, its last action.
   torch::Tensor action;
-  /// float [T + ahead, B]: 1 where the observed label (observed_labels.hpp) is unsafe, else 0
+  /// float [T + ahead, B]: 1 where the training label (observed_labels.hpp) is unsafe, else 0
   torch::Tensor unsafe;
   /// float [T + ahead, B]: 1 where the frame has an observed label, 0 where it is unknown or past the clip's end
   torch::Tensor known;
@@ -44,7 +45,7 @@ class SequenceLoader {
   /// Samples from `clips` (indices into cache.clips(), each at least `length` frames long); each sequence
   /// also carries the actions and labels of the `ahead` frames after it, which open-loop steps learn on.
   SequenceLoader(const FrameCache& cache, std::vector<std::size_t> clips, const models::Normalisation& normalisation,
-                 int batch, int length, int ahead, std::uint64_t seed, std::uint64_t first_batch);
+                 LabelReading labels, int batch, int length, int ahead, std::uint64_t seed, std::uint64_t first_batch);
   ~SequenceLoader();
   SequenceLoader(const SequenceLoader&) = delete;
   SequenceLoader& operator=(const SequenceLoader&) = delete;

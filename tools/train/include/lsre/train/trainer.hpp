@@ -13,6 +13,7 @@
 #include "lsre/models/architecture.hpp"
 #include "lsre/train/calibration.hpp"
 #include "lsre/train/classifier_stage.hpp"
+#include "lsre/train/observed_labels.hpp"
 #include "lsre/train/world_model_stage.hpp"
 
 namespace lsre::train {
@@ -35,6 +36,7 @@ struct TrainingOptions {
   models::ModelArchitecture architecture;
   int horizon = 50;
   float gamma = 0.97F;
+  LabelReading labels = LabelReading::observed;  ///< how both stages read labels.csv
   WorldModelOptions world_model;
   ClassifierOptions classifier;
   CalibrationOptions calibration;

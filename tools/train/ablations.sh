@@ -1,0 +1,110 @@
+#!/bin/sh
+# The ablation table of the reference recipe: each change the paper's recipe
+# did not have is taken out alone, a model trained from scratch without it
+# (same seed, same steps), and every model scored on the test split by
+# `lsre eval` (on val the false alarms would be the calibration's own: every
+# model is calibrated there). Nothing is chosen from these figures. The
+# paper's design (no semantic head, labels held, views unweighted, the
+# 90-degree rig) is one row too, and so is a change tried and not kept
+# (overshooting over V_t's whole horizon). Short runs rank the changes; they
+# do not reach the reference model's figures.
+#
+# Usage: tools/train/ablations.sh [--preset P] [--steps N] LSRE DATASET OUT [VARIANT...]
+#   --preset P  the training preset of every run (default paper)
+#   --steps N   stage-1 steps of every run (default 800)
+#   LSRE        the lsre binary (build/tools/lsre)
+#   DATASET     the labelled dataset of that preset (data/paper)
+#   OUT         where each variant's model, eval report and ablations.md go
+#   VARIANT     only these rows (default: all of them); a row already in OUT is kept
+# The rig rows make and label a second dataset, DATASET-rig90, when missing.
+set -eu
+preset=paper steps=800
+while [ $# -gt 0 ]; do
+  case $1 in
+    --preset) preset=$2; shift 2 ;;
+    --steps) steps=$2; shift 2 ;;
+    *) break ;;
+  esac
+done
+[ $# -ge 3 ] || { sed -n '/^# Usage/,/^# The rig/p' "$0" >&2; exit 2; }
+lsre=$1 dataset=$2 out=$3
+shift 3
+variants=${*:-reference no-head no-overshoot overshoot-50 held-labels unweighted-views rig-90 paper-design}
+flags_of() {
+  case $1 in
+    reference) echo "" ;;
+    no-head) echo "--semantic-weight 0" ;;
+    no-overshoot) echo "--overshoot 0" ;;
+    overshoot-50) echo "--overshoot 50 --overshoot-stride 4" ;;
+    held-labels) echo "--labels held" ;;
+    unweighted-views) echo "--view-weights 1,1,1,1" ;;
+    rig-90) echo "" ;;
+    paper-design) echo "--semantic-weight 0 --labels held --view-weights 1,1,1,1" ;;
+    *) echo "ablations: unknown variant $1" >&2; exit 2 ;;
+  esac
+}
+
+dataset_of() {
+  case $1 in
+    rig-90 | paper-design)
+      rig="$dataset-rig90"
+      if [ ! -f "$rig/splits.json" ]; then
+        "$lsre" sim dataset --preset "$preset" --fov 90,90,90,90 --out "$rig" >&2
+        "$lsre" label --dataset "$rig" --teacher sim >&2
+      fi
+      echo "$rig" ;;
+    *) echo "$dataset" ;;
+  esac
+}
+
+for variant in $variants; do flags_of "$variant" > /dev/null; done
+mkdir -p "$out"
+for variant in $variants; do
+  run="$out/$variant"
+  [ -f "$run/eval/report.json" ] && continue
+  data=$(dataset_of "$variant")
+  mkdir -p "$run"
+  echo "ablations: $variant ($(flags_of "$variant")) on $data, $steps steps" >&2
+  # shellcheck disable=SC2046 # the flags are words
+  "$lsre" train --preset "$preset" --dataset "$data" --steps "$steps" --out "$run/model.safetensors" \
+    $(flags_of "$variant") > "$run/train.txt"
+  "$lsre" eval --dataset "$data" --split test --model "$run/model.safetensors" --out "$run/eval" --no-plots \
+    > "$run/eval.txt"
+done
+
+python3 - "$out" "$steps" $variants <<'PYTHON'
+import json, sys
+out, steps, variants = sys.argv[1], sys.argv[2], sys.argv[3:]
+what = {
+    "reference": "the reference recipe",
+    "no-head": "no semantic head (the paper's stage 1)",
+    "no-overshoot": "semantic head on posterior features only",
+    "overshoot-50": "overshooting 50 steps (V_t's horizon) from one start in 4, not 20 from each (tried, not kept)",
+    "held-labels": "labels held over ten frames, not observed",
+    "unweighted-views": "views weighted 1, 1, 1, 1",
+    "rig-90": "the 90-degree rig",
+    "paper-design": "the paper's design: no head, held labels, unweighted views, 90-degree rig",
+}
+def pct(x): return "—" if x is None else "%.1f %%" % (100 * x)
+rows = []
+for v in variants:
+    try:
+        r = json.load(open(f"{out}/{v}/eval/report.json"))
+    except FileNotFoundError:
+        continue
+    frame = {(x["variant"], x["method"]): x for x in r["frame_detection"] if x["category"] == "overall"}
+    indist = frame[("indist", "LSRE")]
+    events = next(x for x in r["event_warning"] if x["method"] == "LSRE")["overall"]
+    alarms = {x["method"]: x["false_alarm_rate"] for x in r["false_alarms"]["rows"]}
+    fewshot = frame.get(("fewshot", "LSRE"), {}).get("accuracy")
+    rows.append("| %s | %s | %s | %s | %s | %+.2f s | %s | %s |" % (
+        what[v], pct(indist["accuracy"]), pct(indist["recall"]), pct(fewshot), pct(events["recall"]),
+        events["mean_lead_s"],
+        pct(alarms.get("LSRE")), pct(alarms.get("LSRE warning"))))
+table = ["Ablations: every model trained from scratch with %s stage-1 steps (seed 1), scored on the test split" % steps,
+         "(accuracy and recall in distribution; events by state or warning; false alarms on the 30 normal test drives).", "",
+         "| model | accuracy | recall | few-shot accuracy | event recall | mean lead | false alarms (state) | false alarms (warning) |",
+         "|---|---|---|---|---|---|---|---|"] + rows
+open(f"{out}/ablations.md", "w").write("\n".join(table) + "\n")
+print("\n".join(table))
+PYTHON
