@@ -31,13 +31,14 @@ if(LSRE_WITH_TORCH)
   target_compile_definitions(lsre PRIVATE LSRE_BENCH_WITH_TORCH=1 LSRE_WITH_TRAINING=1)
   target_sources(lsre PRIVATE lsre/train_command.cpp)
   target_link_libraries(lsre PRIVATE lsre::torch_models lsre::train)
-  # The model file records the revision it was trained from.
-  execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-    OUTPUT_VARIABLE lsre_revision OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-  if(NOT lsre_revision)
-    set(lsre_revision "unknown")
-  endif()
-  set_source_files_properties(lsre/train_command.cpp PROPERTIES COMPILE_DEFINITIONS "LSRE_SOURCE_REVISION=\"${lsre_revision}\"")
+  # The model file records the revision it was trained from, as it is at build time.
+  set(lsre_revision_header ${CMAKE_CURRENT_BINARY_DIR}/generated/lsre/source_revision.hpp)
+  add_custom_target(lsre_source_revision
+    COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${lsre_revision_header}
+      -P ${PROJECT_SOURCE_DIR}/cmake/write_source_revision.cmake
+    BYPRODUCTS ${lsre_revision_header})
+  add_dependencies(lsre lsre_source_revision)
+  target_include_directories(lsre PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 endif()
 if(LSRE_WITH_CUDA)
   target_link_libraries(lsre PRIVATE lsre::models_cuda)

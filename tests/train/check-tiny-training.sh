@@ -27,6 +27,10 @@ awk -v a="$accuracy" -v s="$always_safe" 'BEGIN { exit !(a > s + 5) }' || { echo
 "$lsre" inspect "$work/model.safetensors" > "$work/inspect.txt"
 grep -q '"theta_low"' "$work/inspect.txt" && grep -q '"data_hash": "[0-9a-f]\{16\}"' "$work/inspect.txt" ||
   { echo "the model's metadata lacks its calibration or data hash"; exit 1; }
+# The revision the binary was built from (at build time, not at cmake's last run).
+revision=$(git -C "$(dirname "$0")" rev-parse --short=12 HEAD 2> /dev/null || echo unknown)
+grep -q "\"source_revision\": \"$revision" "$work/inspect.txt" ||
+  { grep source_revision "$work/inspect.txt"; echo "the model does not record revision $revision"; exit 1; }
 
 sh "$(dirname "$0")/../../tools/train/ablations.sh" --preset tiny --steps 4 "$lsre" "$work/data" "$work/ablations" \
   reference held-labels > "$work/ablations.txt" 2>&1 || { tail -5 "$work/ablations.txt"; exit 1; }

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "lsre/source_revision.hpp"
 #include "lsre/train/pixel_probe.hpp"
 #include "lsre/train/trainer.hpp"
 #include "progress_line.hpp"
