@@ -191,7 +191,9 @@ TEST(ObservedLabels, KeyFramesAreObservationsAndOnlyAgreeingNeighboursCarry) {
   for (int t = 0; t <= 10; ++t) EXPECT_EQ(observed[t], std::optional<bool>(false)) << t;
   for (int t = 11; t < 20; ++t) EXPECT_FALSE(observed[t].has_value()) << t << ": between safe and unsafe";
   for (int t = 20; t <= 30; ++t) EXPECT_EQ(observed[t], std::optional<bool>(true)) << t;
-  for (int t = 31; t < 50; ++t) EXPECT_FALSE(observed[t].has_value()) << t << ": nothing carries over a failed key frame";
+  for (int t = 31; t < 50; ++t) {
+    EXPECT_FALSE(observed[t].has_value()) << t << ": nothing carries over a failed key frame";
+  }
   EXPECT_EQ(observed[50], std::optional<bool>(true));
   for (int t = 51; t < 60; ++t) EXPECT_FALSE(observed[t].has_value()) << t << ": after the last key frame";
 
@@ -310,6 +312,13 @@ TEST(WorldModelStage, TheSemanticHeadLearnsTheLabelsOnPosteriorAndPriorFeatures)
   for (int step = 1; step < 40; ++step) last = stage.train_step(batch, step);
   EXPECT_LT(last.semantic, 0.4 * first.semantic);
   EXPECT_LT(last.overshoot, 0.5 * first.overshoot);
+  // Labels past the views reach the overshooting alone: with only those known,
+  // the posterior loss is 0 and the open-loop one is not.
+  batch.known.zero_();
+  batch.known.slice(0, length).fill_(1.0F);
+  const train::WorldModelLosses beyond = stage.train_step(batch, 40);
+  EXPECT_EQ(beyond.semantic, 0.0);
+  EXPECT_GT(beyond.overshoot, 0.0);
   // Unknown frames teach nothing: with no frame known, both losses are 0.
   batch.known.zero_();
   const train::WorldModelLosses unknown = stage.train_step(batch, 40);

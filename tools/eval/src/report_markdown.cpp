@@ -114,11 +114,10 @@ void false_alarm_section(std::string& out, const json& section, const json& pape
            (figures.contains(method) ? number(figures[method].get<double>(), "%.2f %%") : "—") + " |\n";
   }
   out += "\nAlong the drives (does a long drive drift?), the false-alarm rate in each tenth of a drive:\n\n";
-  out += "| method | 1st | 2nd | 3rd | 4th | 5th | 6th | 7th | 8th | 9th | 10th |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+  out += "| method | 1st | 2nd | 3rd | 4th | 5th | 6th | 7th | 8th | 9th | 10th |\n";
+  out += "|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const json& row : section["rows"]) {
-    const std::string method = row["method"];
-    if (method.rfind("LSRE", 0) != 0 || method.find("w/o") != std::string::npos) continue;
-    out += "| " + method;
+    out += "| " + row["method"].get<std::string>();
     for (const json& rate : row["by_tenth_of_drive"]) out += " | " + percent(rate);
     out += " |\n";
   }

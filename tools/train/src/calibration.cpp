@@ -100,7 +100,8 @@ OutputScores score_outputs(const std::vector<ClipSignals>& clips, const std::vec
     const auto window = static_cast<int>(std::lround(options.lead_window_s * clip.fps));
     std::vector<bool> excused(either.size(), false);  // the lead window and the events themselves
     for (const ClipSignals::Event& event : clip.events) {
-      for (int t = std::max(0, event.onset - window); t < std::min<int>(event.end, static_cast<int>(either.size())); ++t)
+      const int end = std::min<int>(event.end, static_cast<int>(either.size()));
+      for (int t = std::max(0, event.onset - window); t < end; ++t)
         excused[static_cast<std::size_t>(t)] = true;
     }
     for (std::size_t t = 0; t < either.size(); ++t) {
@@ -133,7 +134,8 @@ Calibration calibrate(const std::vector<ClipSignals>& clips, const CalibrationOp
                                 " are needed to measure false alarms (add normal drives to splits.json's val)");
   }
   if (normal == static_cast<long>(clips.size())) {
-    throw std::invalid_argument("calibration: the val split holds no scenario clip to detect events in (add some to splits.json's val)");
+    throw std::invalid_argument(
+        "calibration: the val split holds no scenario clip to detect events in (add some to splits.json's val)");
   }
   const float delta = options.margin;
 

@@ -153,7 +153,8 @@ Stage1Result run_stage1(WorldModel& model, const TrainingOptions& options, const
                         const std::vector<std::size_t>& train_clips, const models::Normalisation& normalisation,
                         const TrainingObserver& observer) {
   const std::string fingerprint = fingerprint_of(options, cache.data_hash());
-  WorldModelStage stage(model, options.architecture, options.world_model, unsafe_share(cache, train_clips, options.labels));
+  WorldModelStage stage(model, options.architecture, options.world_model,
+                        unsafe_share(cache, train_clips, options.labels));
   std::int64_t step = 0;
   if (options.resume && fs::exists(options.checkpoint_path())) {
     step = load_checkpoint(options, fingerprint, stage);
