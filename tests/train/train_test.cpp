@@ -99,7 +99,7 @@ train::TrainingOptions small_options(const std::string& out) {
   options.checkpoint_every = 3;
   options.classifier.epochs = 3;
   options.calibration.minimum_normal_drives = 1;
-  options.horizon = 10;
+  options.rollout_shapes = {{10, 0.97F}};
   return options;
 }
 
@@ -358,6 +358,16 @@ TEST(LatentFilter, RolloutFeaturesAreTheStepsVtAverages) {
   torch::Tensor expected = torch::zeros({7});
   for (int k = 0; k <= 3; ++k) expected += std::pow(0.5, k) * model->classifier->forward(by_hand[k]);
   EXPECT_TRUE(torch::allclose(value, expected / 1.875, 1e-5, 1e-6));
+  // The margins along the rollout, and a shorter V_t taken from them.
+  const torch::Tensor margins = train::clip_rollout_margins(model, a, latents, 3);
+  ASSERT_EQ(margins.sizes(), (std::vector<std::int64_t>{7, 4}));
+  for (int k = 0; k <= 3; ++k) {
+    EXPECT_TRUE(torch::allclose(margins.select(1, k), model->classifier->forward(by_hand[k]), 1e-5, 1e-6))
+        << "column " << k;
+  }
+  const torch::Tensor shorter = train::rollout_values(margins, 2, 1.0F);
+  EXPECT_TRUE(torch::allclose(shorter, (margins.select(1, 0) + margins.select(1, 1) + margins.select(1, 2)) / 3.0F,
+                              1e-5, 1e-6));
 }
 
 TEST(PixelProbe, ScoresEveryValFramePerCategoryAgainstTheTruth) {
@@ -401,6 +411,87 @@ TEST(WorldModelStage, ANaNStopsTrainingNamingTheStepAndTheLoss) {
     EXPECT_NE(std::string(error.what()).find("stage 1 step 7: the reconstruction loss is NaN"), std::string::npos)
         << error.what();
   }
+}
+
+TEST(Calibration, TheFalseAlarmTargetHoldsWithTheDrivesSpread) {
+  // g dips to -0.3 over the hazard clip's event (frames 50..79), and for 12
+  // frames in one of two normal drives (longer than any state window):
+  // flagging -0.3 costs 6 % false alarms (12 of 200 frames), within a 6.5 %
+  // target; but the alarms all sit in one drive, so the rate's standard
+  // error across the drives is 6 % too.
+  train::ClipSignals hazard, lookalike, quiet_drive;
+  for (int t = 0; t < 100; ++t) {
+    hazard.margin.push_back(t >= 50 && t < 80 ? -0.3F : 0.8F);
+    hazard.unsafe.push_back(t >= 50 && t < 80);
+    lookalike.margin.push_back(t >= 20 && t < 32 ? -0.3F : 0.8F);
+    lookalike.unsafe.push_back(false);
+    quiet_drive.margin.push_back(0.8F);
+    quiet_drive.unsafe.push_back(false);
+  }
+  hazard.value = hazard.margin;
+  lookalike.value = lookalike.margin;
+  quiet_drive.value = quiet_drive.margin;
+  hazard.events = {{50, 80}};
+  lookalike.normal_drive = quiet_drive.normal_drive = true;
+  const std::vector<train::ClipSignals> clips = {hazard, lookalike, quiet_drive};
+  train::CalibrationOptions options;
+  options.minimum_normal_drives = 2;
+  options.state_false_alarm_rate = options.warning_false_alarm_rate = 0.065;
+
+  const std::vector<std::vector<bool>> at_the_dip = {train::hysteresis_flags(hazard.margin, {-0.2F, 0.0F}),
+                                                     train::hysteresis_flags(lookalike.margin, {-0.2F, 0.0F}),
+                                                     train::hysteresis_flags(quiet_drive.margin, {-0.2F, 0.0F})};
+  const train::OutputScores scores = train::score_outputs(clips, at_the_dip, {}, options);
+  EXPECT_NEAR(scores.normal_false_alarm_rate, 0.06, 1e-9);
+  EXPECT_NEAR(scores.normal_false_alarm_error, 0.06, 1e-9) << "drives at 12 % and 0 %";
+
+  options.false_alarm_standard_errors = 0.0;
+  const train::Calibration on_the_rate = train::calibrate(clips, options);
+  EXPECT_TRUE(on_the_rate.state_target_met);
+  EXPECT_DOUBLE_EQ(on_the_rate.state.frame_accuracy, 1.0) << "6 % meets 6.5 %: the dips are flagged";
+  EXPECT_NEAR(on_the_rate.state.normal_false_alarm_rate, 0.06, 1e-9);
+
+  options.false_alarm_standard_errors = 1.0;
+  const train::Calibration with_the_spread = train::calibrate(clips, options);
+  EXPECT_TRUE(with_the_spread.state_target_met);
+  EXPECT_DOUBLE_EQ(with_the_spread.state.normal_false_alarm_rate, 0.0)
+      << "any flag of the look-alike costs at least 4 % + 4 %: none is raised";
+  EXPECT_DOUBLE_EQ(with_the_spread.state.frame_accuracy, 0.7);
+  EXPECT_LT(with_the_spread.state_band.theta_low, -0.3F);
+}
+
+TEST(Calibration, TheWarningKeepsTheRolloutThatWarnsEarlier) {
+  // One event at frames 50..79 that the state catches; V_t of one rollout
+  // dips from frame 45 (0.5 s early), of another from frame 35 (1.5 s).
+  train::ClipSignals hazard, drive;
+  for (int t = 0; t < 100; ++t) {
+    hazard.margin.push_back(t >= 50 && t < 80 ? -1.0F : 0.8F);
+    hazard.value.push_back(t >= 45 && t < 80 ? -1.0F : 0.8F);
+    hazard.unsafe.push_back(t >= 50 && t < 80);
+    drive.margin.push_back(0.8F);
+    drive.unsafe.push_back(false);
+  }
+  drive.value = drive.margin;
+  hazard.events = {{50, 80}};
+  drive.normal_drive = true;
+  train::CalibrationOptions options;
+  options.minimum_normal_drives = 1;
+  std::vector<train::ClipSignals> clips = {hazard, drive};
+  const train::Calibration short_rollout = train::calibrate(clips, options);
+  EXPECT_NEAR(short_rollout.combined.mean_lead_s, 0.5, 1e-9);
+
+  for (int t = 35; t < 45; ++t) clips[0].value[static_cast<std::size_t>(t)] = -1.0F;
+  train::Calibration long_rollout = short_rollout;
+  train::calibrate_warning(clips, long_rollout, options);
+  EXPECT_NEAR(long_rollout.combined.mean_lead_s, 1.5, 1e-9);
+  EXPECT_EQ(long_rollout.state_band.theta_low, short_rollout.state_band.theta_low) << "the state is left as it was";
+  EXPECT_TRUE(train::better_warning(long_rollout, short_rollout, options));
+  EXPECT_FALSE(train::better_warning(short_rollout, long_rollout, options));
+
+  // A warning that breaks its false-alarm target loses to one that meets it, however early.
+  train::Calibration noisy = long_rollout;
+  noisy.warning_target_met = false;
+  EXPECT_TRUE(train::better_warning(short_rollout, noisy, options));
 }
 
 TEST(Calibration, TheStateFollowsTheEventAndTheWarningLeadsIt) {

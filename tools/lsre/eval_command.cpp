@@ -44,8 +44,13 @@ struct EvalOptions {
   bool plots = true;
 };
 
-const std::vector<eval::RolloutVariant> kVariants = {
-    {"K = 10", 10, 0.97F}, {"K = 25", 25, 0.97F}, {"gamma = 0.90", 50, 0.90F}, {"gamma = 0.99", 50, 0.99F}};
+// Rollouts beside the model's own (its K and gamma are chosen at calibration),
+// through the warning's band: the design's starting point and its neighbours.
+const std::vector<eval::RolloutVariant> kVariants = {{"K = 10, gamma = 0.97", 10, 0.97F},
+                                                     {"K = 25, gamma = 0.97", 25, 0.97F},
+                                                     {"K = 50, gamma = 0.97", 50, 0.97F},
+                                                     {"K = 50, gamma = 0.90", 50, 0.90F},
+                                                     {"K = 50, gamma = 0.99", 50, 0.99F}};
 
 std::vector<std::string> split_clips(const dataset::DatasetSplits& splits, const std::string& split,
                                      const std::string& folder) {

@@ -216,6 +216,18 @@ std::vector<Job> dataset_jobs(const SimOptions& options) {
     const char* split = i < normal_clips ? "test" : (i - normal_clips) % (paper ? 3 : 2) == 0 ? "train" : "val";
     jobs.push_back({spec, clip_name(spec, i), split});
   }
+  // More labelled in-distribution drives, as a fleet team would label: the
+  // 70 training clips per category were too few for the latent to tell a
+  // hazard from its look-alike. Seeded after everything above, so the
+  // evaluation clips stay what they were; 70 train, 30 calibrate.
+  const int indist_extra = paper ? 100 : 0;
+  for (sim::Scenario scenario :
+       {sim::Scenario::emergency_vehicle, sim::Scenario::construction_zone, sim::Scenario::school_bus}) {
+    for (int i = 0; i < indist_extra; ++i) {
+      const sim::ClipSpec spec{scenario, sim::Variant::indist, seed++, 10.0};
+      jobs.push_back({spec, clip_name(spec, indist_clips + i), i < indist_extra * 7 / 10 ? "train" : "val"});
+    }
+  }
   return jobs;
 }
 

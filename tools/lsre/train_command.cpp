@@ -79,8 +79,9 @@ void print_summary(const nlohmann::json& report) {
       100 * state["scores"]["frame_accuracy"].get<double>());
   const auto& combined = warning["scores_with_state"];
   std::printf(
-      "             warning on V_t, band [%.3f, %.3f]: %.2f %% false alarms on normal drives (target %.2f %%%s); "
-      "with the state: event recall %s, mean lead %s\n",
+      "             warning on V_t (K = %d, gamma = %.2f, best of %zu), band [%.3f, %.3f]: %.2f %% false alarms on "
+      "normal drives (target %.2f %%%s); with the state: event recall %s, mean lead %s\n",
+      warning["horizon"].get<int>(), warning["gamma"].get<double>(), warning["rollouts_tried"].size(),
       warning["theta_low"].get<double>(), warning["theta_high"].get<double>(),
       100 * combined["normal_false_alarm_rate"].get<double>(), 100 * warning["target_false_alarm_rate"].get<double>(),
       warning["target_met"].get<bool>() ? "" : ", NOT met", percent(combined["event_recall"]).c_str(),

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <utility>
 
 #include "lsre/eval/metrics.hpp"
 #include "lsre/models/hysteresis.hpp"
@@ -46,6 +47,27 @@ std::vector<std::vector<bool>> flags_of(const std::vector<std::vector<float>>& s
   return flags;
 }
 
+/// The standard error of a pooled rate (sum of flags / sum of frames) across
+/// drives, by the ratio estimator's linearisation: drives of any length.
+double ratio_standard_error(const std::vector<std::pair<long, long>>& drives, double rate) {
+  const auto n = static_cast<double>(drives.size());
+  if (drives.size() < 2) return 0.0;
+  double frames = 0.0, squares = 0.0;
+  for (const auto& [flags, count] : drives) frames += static_cast<double>(count);
+  const double mean_frames = frames / n;
+  for (const auto& [flags, count] : drives) {
+    const double residual = (static_cast<double>(flags) - rate * static_cast<double>(count)) / mean_frames;
+    squares += residual * residual;
+  }
+  return std::sqrt(squares / (n * (n - 1.0)));
+}
+
+/// Whether the false alarms of `scores` meet `target`, with the margin the options ask.
+bool false_alarms_within(const OutputScores& scores, double target, const CalibrationOptions& options) {
+  return scores.normal_false_alarm_rate + options.false_alarm_standard_errors * scores.normal_false_alarm_error <=
+         target;
+}
+
 struct Candidate {
   models::HysteresisBand band;
   int window = 1;
@@ -84,13 +106,16 @@ std::vector<bool> hysteresis_flags(const std::vector<float>& signal, models::Hys
 OutputScores score_outputs(const std::vector<ClipSignals>& clips, const std::vector<std::vector<bool>>& state,
                            const std::vector<std::vector<bool>>& warning, const CalibrationOptions& options) {
   long normal_frames = 0, normal_flags = 0, right = 0, known = 0, safe = 0, stray = 0;
+  std::vector<std::pair<long, long>> per_drive;  // flags, frames of each normal drive
   eval::EventSummary events;
   for (std::size_t c = 0; c < clips.size(); ++c) {
     const ClipSignals& clip = clips[c];
     const std::vector<bool>& alarms = warning.empty() ? state[c] : warning[c];
     if (clip.normal_drive) {
       normal_frames += static_cast<long>(alarms.size());
-      normal_flags += std::count(alarms.begin(), alarms.end(), true);
+      const long flags = std::count(alarms.begin(), alarms.end(), true);
+      normal_flags += flags;
+      per_drive.emplace_back(flags, static_cast<long>(alarms.size()));
       continue;
     }
     std::vector<bool> either = state[c];
@@ -118,6 +143,7 @@ OutputScores score_outputs(const std::vector<ClipSignals>& clips, const std::vec
   const auto share = [](long a, long b) { return b > 0 ? static_cast<double>(a) / static_cast<double>(b) : 0.0; };
   OutputScores scores;
   scores.normal_false_alarm_rate = share(normal_flags, normal_frames);
+  scores.normal_false_alarm_error = ratio_standard_error(per_drive, scores.normal_false_alarm_rate);
   scores.frame_accuracy = share(right, known);
   scores.event_recall = events.recall();
   scores.mean_lead_s = events.mean_lead_s();
@@ -149,19 +175,41 @@ Calibration calibrate(const std::vector<ClipSignals>& clips, const CalibrationOp
       for (const float fraction : kBandFractions) {
         Candidate candidate{{low, low + fraction * delta}, window, {}, false, 0.0};
         candidate.scores = score_outputs(clips, flags_of(signals, candidate.band), {}, options);
-        candidate.met = candidate.scores.normal_false_alarm_rate <= options.state_false_alarm_rate;
+        candidate.met = false_alarms_within(candidate.scores, options.state_false_alarm_rate, options);
         candidate.objective = candidate.scores.frame_accuracy;
         if (!have_state || better(candidate, state)) state = candidate;
         have_state = true;
       }
     }
   }
+  Calibration result;
+  result.state_band = state.band;
+  result.state_window = state.window;
+  result.state = state.scores;
+  result.state_target_met = state.met;
+  calibrate_warning(clips, result, options);
+  return result;
+}
+
+double warning_objective(const OutputScores& scores, const CalibrationOptions& options) {
+  return 100.0 * scores.event_recall + scores.mean_lead_s - options.lead_window_s * scores.stray_share;
+}
+
+bool better_warning(const Calibration& a, const Calibration& b, const CalibrationOptions& options) {
+  if (a.warning_target_met != b.warning_target_met) return a.warning_target_met;
+  if (!a.warning_target_met) return a.combined.normal_false_alarm_rate < b.combined.normal_false_alarm_rate;
+  return warning_objective(a.combined, options) > warning_objective(b.combined, options);
+}
+
+void calibrate_warning(const std::vector<ClipSignals>& clips, Calibration& calibration,
+                       const CalibrationOptions& options) {
+  const float delta = options.margin;
   std::vector<std::vector<float>> state_signals, values;
   for (const ClipSignals& clip : clips) {
-    state_signals.push_back(state_signal(clip.margin, state.window));
+    state_signals.push_back(state_signal(clip.margin, calibration.state_window));
     values.push_back(clip.value);
   }
-  const std::vector<std::vector<bool>> state_flags = flags_of(state_signals, state.band);
+  const std::vector<std::vector<bool>> state_flags = flags_of(state_signals, calibration.state_band);
 
   // The warning: the most events, then the longest lead, less stray warnings.
   Candidate warning;
@@ -170,22 +218,15 @@ Calibration calibrate(const std::vector<ClipSignals>& clips, const CalibrationOp
     for (const float fraction : kBandFractions) {
       Candidate candidate{{low, low + fraction * delta}, 1, {}, false, 0.0};
       candidate.scores = score_outputs(clips, state_flags, flags_of(values, candidate.band), options);
-      candidate.met = candidate.scores.normal_false_alarm_rate <= options.warning_false_alarm_rate;
-      candidate.objective = 100.0 * candidate.scores.event_recall + candidate.scores.mean_lead_s -
-                            options.lead_window_s * candidate.scores.stray_share;
+      candidate.met = false_alarms_within(candidate.scores, options.warning_false_alarm_rate, options);
+      candidate.objective = warning_objective(candidate.scores, options);
       if (!have_warning || better(candidate, warning)) warning = candidate;
       have_warning = true;
     }
   }
-  Calibration result;
-  result.state_band = state.band;
-  result.state_window = state.window;
-  result.warning_band = warning.band;
-  result.state = state.scores;
-  result.combined = warning.scores;
-  result.state_target_met = state.met;
-  result.warning_target_met = warning.met;
-  return result;
+  calibration.warning_band = warning.band;
+  calibration.combined = warning.scores;
+  calibration.warning_target_met = warning.met;
 }
 
 }  // namespace lsre::train

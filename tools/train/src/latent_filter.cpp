@@ -65,22 +65,38 @@ std::vector<torch::Tensor> rollout_features(models::torch_reference::WorldModel&
   return reached;
 }
 
-torch::Tensor clip_values(models::torch_reference::WorldModel& world_model, const models::ModelArchitecture& a,
-                          const ClipLatents& latents, int horizon, float gamma) {
+torch::Tensor clip_rollout_margins(models::torch_reference::WorldModel& world_model,
+                                   const models::ModelArchitecture& a, const ClipLatents& latents, int horizon) {
   torch::NoGradGuard no_grad;
   torch::Tensor h = latents.feature.slice(1, 0, a.deter);
   torch::Tensor z = latents.feature.slice(1, a.deter);
-  torch::Tensor weighted = world_model->classifier->forward(latents.feature);
-  double discount = 1.0;
-  double discount_sum = 1.0;
+  std::vector<torch::Tensor> margins = {world_model->classifier->forward(latents.feature)};
   for (int k = 0; k < horizon; ++k) {
     h = world_model->rssm->transition(h, z, latents.action);
     z = world_model->rssm->prior(h).mean;
-    discount *= gamma;
-    discount_sum += discount;
-    weighted = weighted + discount * world_model->classifier->forward(torch::cat({h, z}, 1));
+    margins.push_back(world_model->classifier->forward(torch::cat({h, z}, 1)));
   }
-  return weighted / discount_sum;
+  return torch::stack(margins, 1);
+}
+
+torch::Tensor rollout_values(const torch::Tensor& margins, int horizon, float gamma) {
+  torch::NoGradGuard no_grad;
+  // The discount in double, as the engine accumulates it step by step.
+  std::vector<float> weights;
+  double discount = 1.0;
+  double discount_sum = 0.0;
+  for (int k = 0; k <= horizon; ++k) {
+    weights.push_back(static_cast<float>(discount));
+    discount_sum += discount;
+    discount *= gamma;
+  }
+  const torch::Tensor weight = torch::tensor(weights) / static_cast<float>(discount_sum);
+  return (margins.slice(1, 0, horizon + 1) * weight).sum(1);
+}
+
+torch::Tensor clip_values(models::torch_reference::WorldModel& world_model, const models::ModelArchitecture& a,
+                          const ClipLatents& latents, int horizon, float gamma) {
+  return rollout_values(clip_rollout_margins(world_model, a, latents, horizon), horizon, gamma);
 }
 
 }  // namespace lsre::train

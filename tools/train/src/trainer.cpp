@@ -90,8 +90,16 @@ ClipResults filter_clips(WorldModel& model, const TrainingOptions& options, cons
   ClipResults results;
   std::vector<torch::Tensor> features, teacher, truth, weight;
   const auto prior_weight = rollout_steps.empty() ? 0.0F : 1.0F / static_cast<float>(rollout_steps.size());
+  std::map<std::string, std::map<std::string, int>> variants;  // category -> variant -> clips
+  for (const std::size_t index : clips) ++variants[cache.clips()[index].meta.category][cache.clips()[index].meta.variant];
   for (const std::size_t index : clips) {
     const CachedClip& clip = cache.clips()[index];
+    const std::map<std::string, int>& of_category = variants[clip.meta.category];
+    int in_category = 0;
+    for (const auto& [variant, count] : of_category) in_category += count;
+    const auto clip_weight = static_cast<float>(std::pow(
+        static_cast<double>(in_category) / (static_cast<double>(of_category.size()) * of_category.at(clip.meta.variant)),
+        options.classifier.variant_balance));
     results.latents.push_back(filter_clip(model, options.architecture, cache, clip, normalisation));
     std::vector<float> t, g;
     for (const std::optional<bool>& label : training_labels(clip.labels, options.labels)) {
@@ -103,7 +111,7 @@ ClipResults filter_clips(WorldModel& model, const TrainingOptions& options, cons
     features.push_back(results.latents.back().feature);
     teacher.push_back(observed);
     truth.push_back(ground);
-    weight.push_back(torch::ones({observed.size(0)}));
+    weight.push_back(torch::full({observed.size(0)}, clip_weight));
     const std::vector<torch::Tensor> ahead =
         rollout_features(model, options.architecture, results.latents.back(), rollout_steps);
     for (std::size_t i = 0; i < ahead.size(); ++i) {
@@ -111,7 +119,7 @@ ClipResults filter_clips(WorldModel& model, const TrainingOptions& options, cons
       features.push_back(ahead[i]);
       teacher.push_back(observed.slice(0, k));
       truth.push_back(ground.slice(0, k));
-      weight.push_back(torch::full({ahead[i].size(0)}, prior_weight));
+      weight.push_back(torch::full({ahead[i].size(0)}, prior_weight * clip_weight));
     }
   }
   results.features = {torch::cat(features), torch::cat(teacher), torch::cat(truth), torch::cat(weight)};
@@ -124,6 +132,7 @@ nlohmann::json scores_json(const DetectionScores& s) {
 
 nlohmann::json outputs_json(const OutputScores& s) {
   return {{"normal_false_alarm_rate", s.normal_false_alarm_rate},
+          {"normal_false_alarm_standard_error", s.normal_false_alarm_error},
           {"frame_accuracy", s.frame_accuracy},
           {"events", s.events},
           {"event_recall", s.events > 0 ? nlohmann::json(s.event_recall) : nlohmann::json(nullptr)},
@@ -205,6 +214,42 @@ models::Normalisation reuse_world_model(WorldModel& model, const TrainingOptions
   return source.metadata.normalisation;
 }
 
+struct RolloutChoice {
+  RolloutShape shape;
+  Calibration calibration;
+  nlohmann::json tried = nlohmann::json::array();  ///< each shape's warning on val
+};
+
+/// Calibrates the state once, then the warning on V_t of each rollout shape
+/// (from the val clips' rollout margins); keeps the shape whose warning is
+/// better_warning() than the others'. Leaves the chosen V_t in `signals`.
+RolloutChoice choose_rollout(std::vector<ClipSignals>& signals, const std::vector<torch::Tensor>& rollout_margins,
+                             const std::vector<RolloutShape>& shapes, const CalibrationOptions& options) {
+  if (shapes.empty()) throw std::invalid_argument("training options: no rollout shape for V_t to calibrate");
+  const auto fill_values = [&](const RolloutShape& shape) {
+    for (std::size_t i = 0; i < signals.size(); ++i) {
+      const torch::Tensor v = rollout_values(rollout_margins[i], shape.horizon, shape.gamma);
+      signals[i].value.assign(v.data_ptr<float>(), v.data_ptr<float>() + v.numel());
+    }
+  };
+  RolloutChoice choice;
+  for (std::size_t s = 0; s < shapes.size(); ++s) {
+    fill_values(shapes[s]);
+    Calibration calibration = s == 0 ? calibrate(signals, options) : choice.calibration;
+    if (s > 0) calibrate_warning(signals, calibration, options);
+    choice.tried.push_back({{"horizon", shapes[s].horizon},
+                            {"gamma", shapes[s].gamma},
+                            {"target_met", calibration.warning_target_met},
+                            {"scores_with_state", outputs_json(calibration.combined)}});
+    if (s == 0 || better_warning(calibration, choice.calibration, options)) {
+      choice.shape = shapes[s];
+      choice.calibration = calibration;
+    }
+  }
+  fill_values(choice.shape);
+  return choice;
+}
+
 /// Shifts the classifier's output so that the state's band sits around zero:
 /// decisions stay the same (the state signal and V_t are weighted means of
 /// g, so they shift alike and both bands move with them), but g_t < 0 means
@@ -277,6 +322,12 @@ TrainingOptions preset_options(const std::string& preset) {
     options.world_model.semantic_weight = 100.0;
     options.world_model.overshoot = 20;
     options.world_model.view_weights = {1.0, 0.3, 0.3, 1.0};
+    options.calibration.false_alarm_standard_errors = 1.0;
+    options.classifier.variant_balance = 1.0;
+    options.rollout_shapes.clear();
+    for (const int horizon : {10, 20, 30, 50}) {
+      for (const float gamma : {0.9F, 0.95F, 0.97F, 1.0F}) options.rollout_shapes.push_back({horizon, gamma});
+    }
   } else {
     throw std::invalid_argument("--preset " + preset + ": expected tiny or paper");
   }
@@ -335,15 +386,17 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
   // Calibration on the val clips.
   const auto calibration_started = Clock::now();
   std::vector<ClipSignals> signals;
+  std::vector<torch::Tensor> rollout_margins;  // per val clip, [frames, longest_horizon + 1]
+  int longest_horizon = 0;
+  for (const RolloutShape& shape : options.rollout_shapes) longest_horizon = std::max(longest_horizon, shape.horizon);
   std::map<std::string, std::vector<std::size_t>> val_by_category;
   for (std::size_t i = 0; i < val_clips.size(); ++i) {
     const CachedClip& clip = cache.clips()[val_clips[i]];
     ClipSignals s;
     s.name = clip.name;
     const torch::Tensor g = clip_margins(model, val.latents[i]);
-    const torch::Tensor v = clip_values(model, a, val.latents[i], options.horizon, options.gamma);
     s.margin.assign(g.data_ptr<float>(), g.data_ptr<float>() + g.numel());
-    s.value.assign(v.data_ptr<float>(), v.data_ptr<float>() + v.numel());
+    rollout_margins.push_back(clip_rollout_margins(model, a, val.latents[i], longest_horizon));
     s.fps = clip.meta.fps;
     s.normal_drive = clip.meta.category == "normal";
     for (const dataset::FrameLabel& label : clip.labels) {
@@ -360,7 +413,8 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
   }
   CalibrationOptions calibration_options = options.calibration;
   calibration_options.margin = options.classifier.margin;
-  Calibration calibration = calibrate(signals, calibration_options);
+  const RolloutChoice rollout = choose_rollout(signals, rollout_margins, options.rollout_shapes, calibration_options);
+  Calibration calibration = rollout.calibration;
   const float centre = recentre(model, options.architecture, calibration, signals);
   const double calibration_seconds = seconds_since(calibration_started);
 
@@ -368,8 +422,8 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
   models::ModelMetadata metadata = models::ModelMetadata::with_identity_normalisation(a);
   metadata.name = options.model_name;
   metadata.normalisation = normalisation;
-  metadata.horizon = options.horizon;
-  metadata.gamma = options.gamma;
+  metadata.horizon = rollout.shape.horizon;
+  metadata.gamma = rollout.shape.gamma;
   metadata.margin = options.classifier.margin;
   metadata.horizontal_fov_deg = rig_of(cache, a);
   metadata.state_band = calibration.state_band;
@@ -458,11 +512,15 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
           {"scores", outputs_json(calibration.state)}}},
         {"warning",
          {{"signal", "V_t"},
+          {"horizon", rollout.shape.horizon},
+          {"gamma", rollout.shape.gamma},
+          {"rollouts_tried", rollout.tried},
           {"theta_low", calibration.warning_band.theta_low},
           {"theta_high", calibration.warning_band.theta_high},
           {"target_false_alarm_rate", calibration_options.warning_false_alarm_rate},
           {"target_met", calibration.warning_target_met},
           {"scores_with_state", outputs_json(calibration.combined)}}},
+        {"false_alarm_standard_errors", calibration_options.false_alarm_standard_errors},
         {"classifier_output_shifted_by", -centre},
         {"seconds", calibration_seconds}}},
       {"val_by_category", per_category},

@@ -4,7 +4,8 @@
 //   - the risk state watches g_t averaged over a short window. Its window
 //     and band are chosen for the most correct frames of the scenario clips,
 //     with at most `state_false_alarm_rate` of the normal drives' frames
-//     flagged;
+//     flagged (the rate plus `false_alarm_standard_errors` of its standard
+//     errors, so that the target holds on drives calibration never saw);
 //   - the early warning watches V_t. Its band is chosen for the most events
 //     detected (state or warning in [onset, end)), then the longest lead of
 //     the unbroken warning-or-state run that reaches the detection, less the
@@ -38,6 +39,10 @@ struct ClipSignals {
 struct CalibrationOptions {
   double state_false_alarm_rate = 0.01;    ///< of the normal drives' frames flagged by the state
   double warning_false_alarm_rate = 0.01;  ///< of the normal drives' frames flagged by the warning
+  /// The target must hold for the rate plus this many standard errors of
+  /// it across the normal drives: false alarms come in bursts at a few
+  /// look-alikes, so the val rate alone promises too little for new drives.
+  double false_alarm_standard_errors = 0.0;
   double lead_window_s = 3.0;              ///< as lsre eval's --lead-window
   float margin = 1.0F;                     ///< delta: bands are fractions of it
   int minimum_normal_drives = 10;          ///< fewer in val is refused: 1 % of 5 drives is noise
@@ -46,6 +51,7 @@ struct CalibrationOptions {
 /// What the state or the warning scores on the val clips.
 struct OutputScores {
   double normal_false_alarm_rate = 0.0;  ///< flagged share of the normal drives' frames
+  double normal_false_alarm_error = 0.0;  ///< its standard error across the normal drives
   double frame_accuracy = 0.0;           ///< over the scenario clips' known frames
   double event_recall = 0.0;             ///< 0 when there are no events
   double mean_lead_s = 0.0;              ///< over detected events
@@ -66,6 +72,19 @@ struct Calibration {
 /// Throws std::invalid_argument naming what is missing: fewer normal drives
 /// than the options ask, or no scenario clip.
 Calibration calibrate(const std::vector<ClipSignals>& clips, const CalibrationOptions& options);
+
+/// Chooses the warning's band alone for `calibration`'s state (window and
+/// band as calibrate() chose them), from the clips' values: calibrate()'s
+/// second half, run again for each rollout (horizon, discount) tried.
+void calibrate_warning(const std::vector<ClipSignals>& clips, Calibration& calibration,
+                       const CalibrationOptions& options);
+
+/// What the warning's choice maximises: events first, then lead, less stray warnings.
+double warning_objective(const OutputScores& scores, const CalibrationOptions& options);
+
+/// Whether `a`'s warning is the better choice: target met first; then the
+/// higher objective if met, the fewer false alarms if not.
+bool better_warning(const Calibration& a, const Calibration& b, const CalibrationOptions& options);
 
 /// g_t averaged over the last `window` frames (fewer at the start), as Monitor computes its state signal.
 std::vector<float> state_signal(const std::vector<float>& margin, int window);

@@ -34,6 +34,9 @@ struct ClassifierOptions {
   /// the label at t + k), together weighing as much as the posterior features;
   /// empty: posterior features only (the paper's stage 2).
   std::vector<int> rollout_steps = {5, 10, 20, 30, 40};
+  /// How far each scenario's variants are balanced in the loss: a clip weighs
+  /// (its category's clips / (variants x its variant's clips))^balance; 0: every clip alike.
+  double variant_balance = 0.0;
 };
 
 struct DetectionScores {

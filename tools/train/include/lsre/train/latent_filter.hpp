@@ -35,6 +35,15 @@ std::vector<torch::Tensor> rollout_features(models::torch_reference::WorldModel&
                                             const models::ModelArchitecture& architecture,
                                             const ClipLatents& latents, const std::vector<int>& steps);
 
+/// g of every frame's rollout, a_t held: [frames, horizon + 1], column k the
+/// margin k steps ahead (column 0 is g_t).
+torch::Tensor clip_rollout_margins(models::torch_reference::WorldModel& world_model,
+                                   const models::ModelArchitecture& architecture, const ClipLatents& latents,
+                                   int horizon);
+
+/// V_t from clip_rollout_margins' columns 0..horizon (horizon <= its own), discounted by gamma: [frames].
+torch::Tensor rollout_values(const torch::Tensor& margins, int horizon, float gamma);
+
 /// V_t of every frame (DESIGN.md section 4): [frames].
 torch::Tensor clip_values(models::torch_reference::WorldModel& world_model,
                           const models::ModelArchitecture& architecture, const ClipLatents& latents, int horizon,

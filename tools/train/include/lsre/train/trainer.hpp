@@ -18,6 +18,12 @@
 
 namespace lsre::train {
 
+/// A rollout for V_t: K steps, discount gamma (DESIGN.md section 4).
+struct RolloutShape {
+  int horizon = 50;
+  float gamma = 0.97F;
+};
+
 struct TrainingOptions {
   std::string dataset;  ///< folder with splits.json and labelled clips
   std::string out;      ///< the model file to write
@@ -34,8 +40,10 @@ struct TrainingOptions {
   std::string model_name = "lsre-v1";
   std::string source_revision;
   models::ModelArchitecture architecture;
-  int horizon = 50;
-  float gamma = 0.97F;
+  /// The rollouts V_t may use: calibration chooses the warning's band for
+  /// each and keeps the one whose warning scores best on val (events, lead,
+  /// then stray warnings); its horizon K and discount go into the model file.
+  std::vector<RolloutShape> rollout_shapes = {{50, 0.97F}};
   LabelReading labels = LabelReading::observed;  ///< how both stages read labels.csv
   WorldModelOptions world_model;
   ClassifierOptions classifier;
