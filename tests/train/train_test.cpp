@@ -413,6 +413,21 @@ TEST(WorldModelStage, ANaNStopsTrainingNamingTheStepAndTheLoss) {
   }
 }
 
+TEST(ClassifierStage, EachScenariosVariantsWeighAlike) {
+  // 14 in-distribution and 2 few-shot school-bus clips, 3 normal drives.
+  std::vector<train::ClipGroup> clips(14, {"school_bus", "indist"});
+  clips.insert(clips.end(), 2, {"school_bus", "fewshot"});
+  clips.insert(clips.end(), 3, {"normal", "indist"});
+  const std::vector<float> balanced = train::variant_balanced_weights(clips, 1.0);
+  ASSERT_EQ(balanced.size(), clips.size());
+  EXPECT_FLOAT_EQ(balanced[0], 16.0F / 28.0F);
+  EXPECT_FLOAT_EQ(balanced[14], 16.0F / 4.0F);
+  EXPECT_FLOAT_EQ(14 * balanced[0], 2 * balanced[14]) << "both variants weigh as much";
+  EXPECT_FLOAT_EQ(balanced[16], 1.0F) << "a category of one variant keeps its weight";
+  for (const float weight : train::variant_balanced_weights(clips, 0.0)) EXPECT_FLOAT_EQ(weight, 1.0F);
+  EXPECT_FLOAT_EQ(train::variant_balanced_weights(clips, 0.5)[14], 2.0F);
+}
+
 TEST(Calibration, TheFalseAlarmTargetHoldsWithTheDrivesSpread) {
   // g dips to -0.3 over the hazard clip's event (frames 50..79), and for 12
   // frames in one of two normal drives (longer than any state window):

@@ -2,11 +2,28 @@
 #include "lsre/train/classifier_stage.hpp"
 
 #include <cmath>
+#include <map>
 #include <stdexcept>
 
 #include "lsre/train/training_diverged.hpp"
 
 namespace lsre::train {
+
+std::vector<float> variant_balanced_weights(const std::vector<ClipGroup>& clips, double balance) {
+  std::map<std::string, std::map<std::string, int>> variants;  // category -> variant -> clips
+  for (const ClipGroup& clip : clips) ++variants[clip.category][clip.variant];
+  std::vector<float> weights;
+  weights.reserve(clips.size());
+  for (const ClipGroup& clip : clips) {
+    const std::map<std::string, int>& of_category = variants[clip.category];
+    int in_category = 0;
+    for (const auto& [variant, count] : of_category) in_category += count;
+    const double share = static_cast<double>(in_category) /
+                         (static_cast<double>(of_category.size()) * of_category.at(clip.variant));
+    weights.push_back(static_cast<float>(std::pow(share, balance)));
+  }
+  return weights;
+}
 
 DetectionScores detection_scores(const torch::Tensor& margin, const torch::Tensor& labels) {
   const torch::Tensor known = labels != 0;

@@ -90,16 +90,14 @@ ClipResults filter_clips(WorldModel& model, const TrainingOptions& options, cons
   ClipResults results;
   std::vector<torch::Tensor> features, teacher, truth, weight;
   const auto prior_weight = rollout_steps.empty() ? 0.0F : 1.0F / static_cast<float>(rollout_steps.size());
-  std::map<std::string, std::map<std::string, int>> variants;  // category -> variant -> clips
-  for (const std::size_t index : clips) ++variants[cache.clips()[index].meta.category][cache.clips()[index].meta.variant];
+  std::vector<ClipGroup> groups;
   for (const std::size_t index : clips) {
-    const CachedClip& clip = cache.clips()[index];
-    const std::map<std::string, int>& of_category = variants[clip.meta.category];
-    int in_category = 0;
-    for (const auto& [variant, count] : of_category) in_category += count;
-    const auto clip_weight = static_cast<float>(std::pow(
-        static_cast<double>(in_category) / (static_cast<double>(of_category.size()) * of_category.at(clip.meta.variant)),
-        options.classifier.variant_balance));
+    groups.push_back({cache.clips()[index].meta.category, cache.clips()[index].meta.variant});
+  }
+  const std::vector<float> clip_weights = variant_balanced_weights(groups, options.classifier.variant_balance);
+  for (std::size_t c = 0; c < clips.size(); ++c) {
+    const CachedClip& clip = cache.clips()[clips[c]];
+    const float clip_weight = clip_weights[c];
     results.latents.push_back(filter_clip(model, options.architecture, cache, clip, normalisation));
     std::vector<float> t, g;
     for (const std::optional<bool>& label : training_labels(clip.labels, options.labels)) {

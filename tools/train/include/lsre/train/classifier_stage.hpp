@@ -11,6 +11,7 @@
 #include <torch/torch.h>
 #include <cstdint>
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "lsre/models/torch/world_model.hpp"
@@ -44,6 +45,15 @@ struct DetectionScores {
   double recall = 0.0;  ///< of unsafe frames
   long frames = 0;
 };
+
+/// A clip's category and variant, as meta.json names them.
+struct ClipGroup {
+  std::string category, variant;
+};
+
+/// Each clip's weight in stage 2's loss: (its category's clips / (the
+/// category's variants x its variant's clips))^balance; 0 gives 1 each.
+std::vector<float> variant_balanced_weights(const std::vector<ClipGroup>& clips, double balance);
 
 /// Accuracy and recall of sign(g) < 0 against `labels` (+1 / -1; 0 skipped).
 DetectionScores detection_scores(const torch::Tensor& margin, const torch::Tensor& labels);
