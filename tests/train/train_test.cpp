@@ -354,12 +354,12 @@ TEST(LatentFilter, RolloutFeaturesAreTheStepsVtAverages) {
   EXPECT_TRUE(torch::allclose(ahead[0], by_hand[1].slice(0, 0, 6)));
   EXPECT_TRUE(torch::allclose(ahead[1], by_hand[3].slice(0, 0, 4)));
   // V_t = sum gamma^k g(f_{t+k}) / sum gamma^k over the same features.
-  const torch::Tensor value = train::clip_values(model, a, latents, 3, 0.5F);
+  const torch::Tensor margins = train::clip_rollout_margins(model, a, latents, 3);
+  const torch::Tensor value = train::rollout_values(margins, 3, 0.5F);
   torch::Tensor expected = torch::zeros({7});
   for (int k = 0; k <= 3; ++k) expected += std::pow(0.5, k) * model->classifier->forward(by_hand[k]);
   EXPECT_TRUE(torch::allclose(value, expected / 1.875, 1e-5, 1e-6));
-  // The margins along the rollout, and a shorter V_t taken from them.
-  const torch::Tensor margins = train::clip_rollout_margins(model, a, latents, 3);
+  // The margins along the rollout, and a shorter V_t taken from them; never a longer one.
   ASSERT_EQ(margins.sizes(), (std::vector<std::int64_t>{7, 4}));
   for (int k = 0; k <= 3; ++k) {
     EXPECT_TRUE(torch::allclose(margins.select(1, k), model->classifier->forward(by_hand[k]), 1e-5, 1e-6))
@@ -368,6 +368,7 @@ TEST(LatentFilter, RolloutFeaturesAreTheStepsVtAverages) {
   const torch::Tensor shorter = train::rollout_values(margins, 2, 1.0F);
   EXPECT_TRUE(torch::allclose(shorter, (margins.select(1, 0) + margins.select(1, 1) + margins.select(1, 2)) / 3.0F,
                               1e-5, 1e-6));
+  EXPECT_THROW((void)train::rollout_values(margins, 4, 1.0F), std::invalid_argument);
 }
 
 TEST(PixelProbe, ScoresEveryValFramePerCategoryAgainstTheTruth) {
@@ -616,7 +617,8 @@ TEST(Training, ExportedModelRunsInMonitorAsInTraining) {
   const train::ClipLatents latents =
       train::filter_clip(reloaded, options.architecture, cache, clip, model.metadata.normalisation);
   const torch::Tensor margins = train::clip_margins(reloaded, latents);
-  const torch::Tensor values = train::clip_values(reloaded, options.architecture, latents, 10, model.metadata.gamma);
+  const torch::Tensor values = train::rollout_values(
+      train::clip_rollout_margins(reloaded, options.architecture, latents, 10), 10, model.metadata.gamma);
 
   models::MonitorConfig config;
   config.counterfactual_plans.clear();

@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 namespace lsre::train {
@@ -80,8 +82,13 @@ torch::Tensor clip_rollout_margins(models::torch_reference::WorldModel& world_mo
 }
 
 torch::Tensor rollout_values(const torch::Tensor& margins, int horizon, float gamma) {
+  if (horizon < 0 || horizon >= margins.size(1)) {
+    throw std::invalid_argument("rollout_values: horizon " + std::to_string(horizon) + " needs " +
+                                std::to_string(horizon + 1) + " margin columns, the rollout has " +
+                                std::to_string(margins.size(1)) + " (roll out at least as far)");
+  }
   torch::NoGradGuard no_grad;
-  // The discount in double, as the engine accumulates it step by step.
+  // Weights gamma^k for k = 0..K, normalised by their sum, as Rollout::run weighs the margins.
   std::vector<float> weights;
   double discount = 1.0;
   double discount_sum = 0.0;
@@ -92,11 +99,6 @@ torch::Tensor rollout_values(const torch::Tensor& margins, int horizon, float ga
   }
   const torch::Tensor weight = torch::tensor(weights) / static_cast<float>(discount_sum);
   return (margins.slice(1, 0, horizon + 1) * weight).sum(1);
-}
-
-torch::Tensor clip_values(models::torch_reference::WorldModel& world_model, const models::ModelArchitecture& a,
-                          const ClipLatents& latents, int horizon, float gamma) {
-  return rollout_values(clip_rollout_margins(world_model, a, latents, horizon), horizon, gamma);
 }
 
 }  // namespace lsre::train

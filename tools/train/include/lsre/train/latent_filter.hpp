@@ -41,12 +41,9 @@ torch::Tensor clip_rollout_margins(models::torch_reference::WorldModel& world_mo
                                    const models::ModelArchitecture& architecture, const ClipLatents& latents,
                                    int horizon);
 
-/// V_t from clip_rollout_margins' columns 0..horizon (horizon <= its own), discounted by gamma: [frames].
+/// V_t of every frame (DESIGN.md section 4) from clip_rollout_margins'
+/// columns 0..horizon, discounted by gamma: [frames]. Throws
+/// std::invalid_argument when the margins reach fewer than `horizon` steps.
 torch::Tensor rollout_values(const torch::Tensor& margins, int horizon, float gamma);
-
-/// V_t of every frame (DESIGN.md section 4): [frames].
-torch::Tensor clip_values(models::torch_reference::WorldModel& world_model,
-                          const models::ModelArchitecture& architecture, const ClipLatents& latents, int horizon,
-                          float gamma);
 
 }  // namespace lsre::train
