@@ -99,22 +99,32 @@ endif()
 
 add_subdirectory(bench)
 
-# The `lsre` command, run as a user would run it.
+# The `lsre` command, run as a user would run it. A test that checks output
+# runs through expect_output.sh, which checks the exit status too (ctest's
+# PASS_REGULAR_EXPRESSION would ignore it).
+set(EXPECT_OUTPUT ${CMAKE_CURRENT_SOURCE_DIR}/support/expect_output.sh)
+# Every tick runs; how many overran depends on the machine's load, which the
+# benchmark reports and no test asserts.
 add_test(NAME lsre.bench_scheduler.runs_every_tick
-  COMMAND lsre bench scheduler --period-ms 10 --seconds 0.3 --work-ms 0)
-set_tests_properties(lsre.bench_scheduler.runs_every_tick PROPERTIES
-  LABELS tools PASS_REGULAR_EXPRESSION "ticks 30, overruns 0")
+  COMMAND ${EXPECT_OUTPUT} 0 "ticks 30, overruns [0-9]+, deadline misses [0-9]+"
+          $<TARGET_FILE:lsre> bench scheduler --period-ms 10 --seconds 0.3 --work-ms 0)
+set_tests_properties(lsre.bench_scheduler.runs_every_tick PROPERTIES LABELS tools)
 add_test(NAME lsre.bench_scheduler.exits_1_on_a_missed_deadline
   COMMAND sh -c "$<TARGET_FILE:lsre> bench scheduler --period-ms 10 --seconds 0.2 --work-ms 15 --fail-on-miss; test $? -eq 1")
 set_tests_properties(lsre.bench_scheduler.exits_1_on_a_missed_deadline PROPERTIES LABELS tools)
 add_test(NAME lsre.bench_scheduler.refuses_a_budget_above_the_period
-  COMMAND lsre bench scheduler --period-ms 10 --budget-ms 20)
-set_tests_properties(lsre.bench_scheduler.refuses_a_budget_above_the_period PROPERTIES
-  LABELS tools PASS_REGULAR_EXPRESSION "--budget-ms: must not exceed --period-ms")
+  COMMAND ${EXPECT_OUTPUT} 2 "--budget-ms: must not exceed --period-ms"
+          $<TARGET_FILE:lsre> bench scheduler --period-ms 10 --budget-ms 20)
+set_tests_properties(lsre.bench_scheduler.refuses_a_budget_above_the_period PROPERTIES LABELS tools)
+add_test(NAME lsre.bench_scheduler.refuses_a_negative_period
+  COMMAND ${EXPECT_OUTPUT} 2 "--period-ms: Value -1 not in range"
+          $<TARGET_FILE:lsre> bench scheduler --period-ms -1)
+set_tests_properties(lsre.bench_scheduler.refuses_a_negative_period PROPERTIES LABELS tools)
+# Each stage's row with its median and p99, and the whole step's.
 add_test(NAME lsre.bench_model.prints_the_stage_table
-  COMMAND lsre bench model --ticks 20 --plans 1 --no-torch)
-set_tests_properties(lsre.bench_model.prints_the_stage_table PROPERTIES
-  LABELS tools PASS_REGULAR_EXPRESSION "lsre cpu \\| whole step")
+  COMMAND ${EXPECT_OUTPUT} 0 "20 ticks.*\\| lsre cpu \\| encode +\\| +[0-9]+[.][0-9]+ \\| +[0-9]+[.][0-9]+ \\|.*\\| lsre cpu \\| filter +\\| +[0-9.]+ .*\\| lsre cpu \\| rollout +\\| +[0-9.]+ .*\\| lsre cpu \\| whole step +\\| +[0-9]+[.][0-9]+ \\| +[0-9]+[.][0-9]+ \\|"
+          $<TARGET_FILE:lsre> bench model --ticks 20 --plans 1 --no-torch)
+set_tests_properties(lsre.bench_model.prints_the_stage_table PROPERTIES LABELS tools)
 
 add_executable(daemon_tests daemon/daemon_config_test.cpp daemon/risk_frame_test.cpp daemon/sha256_test.cpp)
 target_link_libraries(daemon_tests PRIVATE lsre::daemon_core lsre_allocation_counter GTest::gtest_main
@@ -254,10 +264,10 @@ add_test(NAME lsre.sim.dataset_tiny_has_its_splits
 set_tests_properties(lsre.sim.dataset_tiny_has_its_splits PROPERTIES LABELS "sim;tools" TIMEOUT 300)
 
 # `lsre inspect` on the committed golden model, and on a file that is not one.
+# The checksum printed is the file's own, as sha256sum computes it.
 add_test(NAME lsre.inspect.prints_metadata_tensors_and_checksum
-  COMMAND lsre inspect ${CMAKE_CURRENT_SOURCE_DIR}/models/golden/golden_model.safetensors)
-set_tests_properties(lsre.inspect.prints_metadata_tensors_and_checksum PROPERTIES LABELS tools
-  PASS_REGULAR_EXPRESSION "sha256     [0-9a-f]+.*\"horizon\".*rssm.gru.weight.*tensors, [0-9]+ parameters")
+  COMMAND sh -c "golden=${CMAKE_CURRENT_SOURCE_DIR}/models/golden/golden_model.safetensors && sum=$(sha256sum $golden | cut -d' ' -f1) && ${EXPECT_OUTPUT} 0 \"sha256 +$sum .*horizon.*rssm.gru.weight.*tensors, [0-9]+ parameters\" $<TARGET_FILE:lsre> inspect $golden")
+set_tests_properties(lsre.inspect.prints_metadata_tensors_and_checksum PROPERTIES LABELS tools)
 add_test(NAME lsre.inspect.refuses_a_file_that_is_not_a_model
   COMMAND sh -c "$<TARGET_FILE:lsre> inspect ${CMAKE_CURRENT_SOURCE_DIR}/hal/dbc/vehicle.dbc; test $? -eq 1")
 set_tests_properties(lsre.inspect.refuses_a_file_that_is_not_a_model PROPERTIES LABELS tools)

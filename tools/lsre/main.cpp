@@ -33,6 +33,13 @@ int main(int argc, char** argv) {
   lsre::tools::add_train_command(app, exit_code);
 #endif
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& error) {
+    // CLI11 prints the message; its own exit codes (105 for a failed check,
+    // 106 for a missing option, ...) become the project's one usage status, 2,
+    // as the subcommands' own refusals exit. --help stays 0.
+    return app.exit(error) == 0 ? 0 : 2;
+  }
   return exit_code;
 }
