@@ -7,6 +7,11 @@ add_library(lsre_allocation_counter OBJECT support/allocation_counter.cpp)
 target_include_directories(lsre_allocation_counter PUBLIC support)
 target_link_libraries(lsre_allocation_counter PRIVATE lsre::project_flags)
 
+# A model whose margins are known by hand (for the Monitor's and lsred's numbers).
+add_library(lsre_known_value_model STATIC support/known_value_model.cpp)
+target_include_directories(lsre_known_value_model PUBLIC support)
+target_link_libraries(lsre_known_value_model PUBLIC lsre::models PRIVATE lsre::project_flags)
+
 add_executable(rt_tests
   rt/allocation_counter_test.cpp
   rt/fixed_arena_test.cpp
@@ -76,7 +81,7 @@ target_include_directories(models_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(models_tests PRIVATE LSRE_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models/golden")
 # The conv kernel is internal to the engine: its test reads models/src directly.
 target_include_directories(models_tests PRIVATE ${PROJECT_SOURCE_DIR}/models/src)
-target_link_libraries(models_tests PRIVATE lsre::models lsre_allocation_counter nlohmann_json::nlohmann_json
+target_link_libraries(models_tests PRIVATE lsre::models lsre_allocation_counter lsre_known_value_model nlohmann_json::nlohmann_json
   GTest::gtest_main lsre::project_flags)
 gtest_discover_tests(models_tests PROPERTIES LABELS models DISCOVERY_TIMEOUT 60)
 
@@ -146,7 +151,7 @@ target_link_libraries(lsre_daemon_test_clip PUBLIC lsre::hal lsre::models GTest:
 target_compile_definitions(lsre_daemon_test_clip PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 
 add_executable(daemon_wiring_tests daemon/daemon_test.cpp)
-target_link_libraries(daemon_wiring_tests PRIVATE lsre::daemon lsre_daemon_test_clip lsre_allocation_counter
+target_link_libraries(daemon_wiring_tests PRIVATE lsre::daemon lsre_daemon_test_clip lsre_allocation_counter lsre_known_value_model
   GTest::gtest_main lsre::project_flags)
 target_compile_definitions(daemon_wiring_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 gtest_discover_tests(daemon_wiring_tests PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)

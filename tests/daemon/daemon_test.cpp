@@ -2,7 +2,9 @@
 // (image folders, a candump log), Monitor, the publisher thread with DDS on
 // loopback. Its reports equal Monitor run directly on the clip, bit for bit;
 // its tick allocates nothing over 1000 ticks; broken inputs give FAULT with
-// their reason; bad files stop start-up naming the file.
+// their reason, and the model restarts with its warm-up after them; the
+// config's hysteresis overrides reach the Monitor; bad files stop start-up
+// naming the file.
 #include "lsre/daemon/daemon.hpp"
 
 #include <gtest/gtest.h>
@@ -16,6 +18,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "allocation_counter.hpp"
+#include "known_value_model.hpp"
 #include "lsre/daemon/config_error.hpp"
 #include "lsre/daemon/daemon_config.hpp"
 #include "lsre/daemon/fault_flags.hpp"
@@ -175,6 +178,88 @@ TEST_F(DaemonLockstep, CanSilenceIsAnEgoStaleFaultNeverSafe) {
     EXPECT_EQ(reports[frame].state, models::RiskState::fault) << frame;
     EXPECT_EQ(reports[frame].faults, kFaultEgoStale) << frame;
     EXPECT_GT(reports[frame].ego_age_ms, 200.0F);
+  }
+}
+
+/// A model with g_t = 0.5 and V_t = -0.22 on every tick (tests/support/known_value_model.hpp),
+/// both bands [-0.1, 0.1]: safe now, warned.
+void write_known_value_model(const std::string& path) {
+  models::Model model = test::known_value_model(0.5F, -0.25F);
+  model.metadata.state_band = {-0.1F, 0.1F};
+  model.metadata.warning_band = {-0.1F, 0.1F};
+  models::save_model(path, model);
+}
+
+// lsred.toml's [hysteresis] overrides are what the Monitor's bands become:
+// the same model and clip give CAUTION (warned) with the file's bands, SAFE
+// with a warning band below V_t, UNSAFE with a state band above g_t.
+TEST_F(DaemonLockstep, TheConfigsHysteresisOverridesReachTheMonitor) {
+  const auto states_after_warm_up = [this](const std::string& extra) {
+    reports_.clear();
+    prepare({.frames = 12}, extra);
+    write_known_value_model(model_);
+    config_ = load_daemon_config(folder_ + "/lsred.toml");
+    Daemon daemon(config_, options_);
+    daemon.run_lockstep();
+    std::vector<TickReport> reports = tick_reports();
+    EXPECT_EQ(reports.size(), 12U);
+    for (const TickReport& report : reports) {
+      EXPECT_EQ(report.faults, 0U);
+      EXPECT_EQ(report.margin, 0.5F);
+    }
+    reports.erase(reports.begin(), reports.begin() + MonitorTick::kWarmUpTicks);
+    return reports;
+  };
+  for (const TickReport& report : states_after_warm_up("")) {
+    EXPECT_EQ(report.state, models::RiskState::caution) << "the model file's bands: warned";
+    EXPECT_TRUE(report.early_warning);
+  }
+  for (const TickReport& report :
+       states_after_warm_up("[hysteresis]\nwarning_theta_low = -0.5\nwarning_theta_high = -0.4\n")) {
+    EXPECT_EQ(report.state, models::RiskState::safe) << "V_t = -0.22 is above the overriding warning band";
+    EXPECT_FALSE(report.early_warning);
+  }
+  for (const TickReport& report :
+       states_after_warm_up("[hysteresis]\nstate_theta_low = 0.6\nstate_theta_high = 0.7\n")) {
+    EXPECT_EQ(report.state, models::RiskState::unsafe) << "g_t = 0.5 is below the overriding state band";
+    EXPECT_FLOAT_EQ(report.risk, 0.25F);
+  }
+}
+
+// After a fault the model restarts from a reset latent state, and its first
+// ticks are warm-up: five ticks that say CAUTION where the Monitor says SAFE,
+// then SAFE. CAN is silent from 1.0 to 2.0 s of a 4 s clip.
+TEST_F(DaemonLockstep, AfterAFaultTheModelRestartsWithFiveWarmUpTicks) {
+  prepare({.frames = 40, .can_gap_from = 1.0, .can_gap_to = 2.0},
+          "[hysteresis]\nwarning_theta_low = -0.5\nwarning_theta_high = -0.4\n");
+  write_known_value_model(model_);
+  Daemon daemon(config_, options_);
+  daemon.run_lockstep();
+  const std::vector<TickReport> reports = tick_reports();
+  ASSERT_EQ(reports.size(), 40U);
+  const auto state_at = [&](std::size_t frame) { return reports[frame].state; };
+  for (std::size_t frame = 0; frame < 5; ++frame) EXPECT_EQ(state_at(frame), models::RiskState::caution) << frame;
+  EXPECT_EQ(state_at(5), models::RiskState::safe);
+  // The fault: from the CAN timeout (200 ms into the gap) until frames come again.
+  std::size_t first_fault = 0, last_fault = 0;
+  for (std::size_t frame = 0; frame < reports.size(); ++frame) {
+    if (reports[frame].faults == 0) continue;
+    EXPECT_EQ(reports[frame].faults, kFaultEgoStale) << frame;
+    EXPECT_EQ(state_at(frame), models::RiskState::fault) << frame;
+    EXPECT_TRUE(reports[frame].early_warning) << frame << ": a FAULT warns";
+    if (first_fault == 0) first_fault = frame;
+    last_fault = frame;
+  }
+  ASSERT_GT(first_fault, 10U);
+  ASSERT_LT(last_fault, 25U);
+  for (std::size_t frame = first_fault; frame <= last_fault; ++frame) EXPECT_NE(reports[frame].faults, 0U) << frame;
+  // Recovery: five CAUTION ticks, then SAFE to the end.
+  for (std::size_t frame = last_fault + 1; frame < last_fault + 6; ++frame) {
+    EXPECT_EQ(state_at(frame), models::RiskState::caution) << frame << ": warming up after the fault";
+    EXPECT_EQ(reports[frame].faults, 0U);
+  }
+  for (std::size_t frame = last_fault + 6; frame < reports.size(); ++frame) {
+    EXPECT_EQ(state_at(frame), models::RiskState::safe) << frame;
   }
 }
 

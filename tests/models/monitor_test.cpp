@@ -1,7 +1,8 @@
 // Hysteresis, Rollout and Monitor on random models: band transitions, the
 // value formula, counterfactual batches equal to separate rollouts, anytime
 // cut-off, determinism, zero allocations per step, and FAULT (never SAFE) on
-// broken inputs or a model that produces NaN.
+// broken inputs or a model that produces NaN; and on a model whose margins are
+// known by hand, every output of a step against its hand-computed value.
 #include "lsre/models/monitor.hpp"
 
 #include <gtest/gtest.h>
@@ -13,6 +14,7 @@
 #include <vector>
 
 #include "allocation_counter.hpp"
+#include "known_value_model.hpp"
 #include "lsre/rt/monotonic_clock.hpp"
 
 namespace lsre::models {
@@ -251,6 +253,50 @@ TEST(Monitor, TheStateWatchesTheMarginAndTheWarningTheValue) {
   const RiskReport inside = Monitor(model).step(data.observation());
   EXPECT_EQ(inside.state, RiskState::caution);
   EXPECT_FALSE(inside.unsafe);
+}
+
+// Every output of a step against values computed by hand from a model whose
+// g_t (0.5) and rollout margins (-0.25) are known: the margin, V_t, the state
+// signal, r_t = clamp((delta - signal) / 2 delta, 0, 1), which band each
+// output reads and the state that follows.
+TEST(Monitor, KnownMarginsGiveTheHandComputedValueRiskAndState) {
+  Model model = test::known_value_model(0.5F, -0.25F);
+  model.metadata.horizon = 50;
+  model.metadata.gamma = 0.97F;
+  model.metadata.margin = 1.0F;
+  model.metadata.state_band = {-0.1F, 0.1F};
+  model.metadata.warning_band = {-0.1F, 0.1F};
+  const ObservationData data(model.metadata.architecture, 2);
+  Monitor monitor(model);
+  const double expected_value = test::known_value(0.5F, -0.25F, 50, 0.97);  // = -0.2214 (to 4 places)
+  ASSERT_NEAR(expected_value, -0.2214, 1e-4);
+  for (int step = 0; step < 3; ++step) {
+    const RiskReport report = monitor.step(data.observation());
+    EXPECT_EQ(report.margin, 0.5F) << step;
+    EXPECT_NEAR(report.value, expected_value, 1e-5) << step;
+    EXPECT_EQ(report.state_signal, 0.5F);
+    EXPECT_FLOAT_EQ(report.risk, 0.25F) << "(1 - 0.5) / 2";
+    EXPECT_FALSE(report.unsafe) << "g_t = 0.5 is above the state's band";
+    EXPECT_TRUE(report.warning) << "V_t = -0.22 is below the warning's band";
+    EXPECT_EQ(report.state, RiskState::caution) << "safe now, warned";
+    EXPECT_EQ(report.steps, 50);
+    EXPECT_EQ(report.faults, 0U);
+  }
+
+  // Another delta scales the risk: (2 - 0.5) / 4; and a state band above g_t makes it UNSAFE.
+  model.metadata.margin = 2.0F;
+  model.metadata.state_band = {0.6F, 0.7F};
+  model.metadata.warning_band = {-0.5F, -0.4F};
+  const RiskReport other = Monitor(model).step(data.observation());
+  EXPECT_FLOAT_EQ(other.risk, 0.375F);
+  EXPECT_TRUE(other.unsafe);
+  EXPECT_FALSE(other.warning) << "V_t = -0.22 is above this warning band";
+  EXPECT_EQ(other.state, RiskState::unsafe);
+
+  // A margin beyond +-delta clamps the risk to 0 and 1.
+  model.metadata.margin = 0.25F;
+  EXPECT_EQ(Monitor(model).step(data.observation()).risk, 0.0F);
+  EXPECT_EQ(Monitor(test::known_value_model(-3.0F, -3.0F)).step(data.observation()).risk, 1.0F);
 }
 
 TEST(Monitor, BrokenInputsAreFaultsNeverSafe) {
