@@ -409,9 +409,12 @@ std::int64_t Daemon::lockstep_time_ns(std::uint64_t frame) const noexcept {
 bool Daemon::step_sources(std::uint64_t frame) {
   Parts& parts = *parts_;
   const std::int64_t time = lockstep_time_ns(frame);
-  for (hal::ImageDirectorySource* camera : parts.lockstep_cameras) {
-    if (!camera->next(time)) return false;
-  }
+  // A camera whose recording ends first is a camera that stopped delivering:
+  // its last frame ages into a stale fault while the others go on, as it
+  // would on the vehicle. The clip ends when no camera has a frame left.
+  bool any_frame = false;
+  for (hal::ImageDirectorySource* camera : parts.lockstep_cameras) any_frame = camera->next(time) || any_frame;
+  if (!any_frame) return false;
   parts.can_replay->advance_to(time);
   return true;
 }

@@ -263,6 +263,28 @@ TEST_F(DaemonLockstep, AfterAFaultTheModelRestartsWithFiveWarmUpTicks) {
   }
 }
 
+// A camera whose recording ends before the others' is a camera that stopped
+// delivering: once its last frame is older than its timeout, FAULT naming the
+// view and the kind, no assessment, never SAFE; the replay goes on to the
+// other cameras' end.
+TEST_F(DaemonLockstep, ACameraThatStopsDeliveringIsAStaleFault) {
+  prepare({.frames = 30, .front_frames = 10});
+  Daemon daemon(config_, options_);
+  EXPECT_EQ(daemon.run_lockstep(), 30U);
+  const std::vector<TickReport> reports = tick_reports();
+  ASSERT_EQ(reports.size(), 30U);
+  EXPECT_EQ(reports[9].faults, 0U);
+  for (std::size_t frame = 20; frame < 30; ++frame) {
+    const TickReport& stale = reports[frame];
+    EXPECT_EQ(stale.state, models::RiskState::fault) << frame;
+    EXPECT_EQ(stale.faults, kFaultCameraFront | kFaultCameraStale) << frame;
+    EXPECT_EQ(stale.camera_faults[0], hal::kCameraStale) << frame;
+    EXPECT_EQ(stale.camera_faults[1], 0U) << frame;
+    EXPECT_NEAR(stale.camera_age_ms[0], (frame - 9) * 100.0F, 1.0F) << frame << ": its last frame, 0.9 s in";
+    EXPECT_TRUE(std::isnan(stale.margin)) << "no assessment on a broken input";
+  }
+}
+
 TEST_F(DaemonLockstep, ACorruptModelOrAWrongChecksumStopsStartUpNamingTheFile) {
   prepare({.frames = 2});
   {

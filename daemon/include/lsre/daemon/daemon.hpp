@@ -64,7 +64,8 @@ class Daemon {
   /// Publishes the warm-up report and health (the first DDS writes allocate),
   /// then starts the HAL threads (not in lockstep) and the publisher thread.
   void start();
-  /// Steps the lockstep sources to frame `frame`; false when the clip has ended.
+  /// Steps the lockstep sources to frame `frame`; false when the clip has ended
+  /// (no camera has a frame left; one that ended earlier goes stale).
   bool step_sources(std::uint64_t frame);
   /// The time of lockstep frame `frame` on the sources' clock.
   [[nodiscard]] std::int64_t lockstep_time_ns(std::uint64_t frame) const noexcept;
