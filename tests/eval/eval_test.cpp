@@ -1,14 +1,19 @@
 // The evaluation's metrics on hand-made label sequences with known answers
 // (accuracy, recall, false alarms, F1, event recall, lead time with flags
 // before the onset, events never detected, clips without events), and the
-// clip evaluator's refusals of clips the model cannot judge.
+// clip evaluator's refusals of clips the model cannot judge; and the report's
+// tables (I-IV, the ablations, the counterfactuals) built from two hand-made
+// clip traces, each figure against its value counted by hand.
 #include <gtest/gtest.h>
 
+#include <array>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
 #include "lsre/eval/clip_evaluation.hpp"
 #include "lsre/eval/metrics.hpp"
+#include "lsre/eval/report.hpp"
 #include "lsre/models/model_file.hpp"
 #include "lsre/sim/clip_writer.hpp"
 
@@ -24,6 +29,69 @@ std::vector<bool> flags(const std::string& pattern) {
   std::vector<bool> out;
   for (const char c : pattern) out.push_back(c == '1');
   return out;
+}
+
+std::vector<float> floats(std::initializer_list<float> values) { return values; }
+
+/// A hand-made trace: a school bus clip (unsafe from 0.5 s) and a normal drive
+/// whose first frame is a FAULT, 10 frames each at 10 fps. Every figure the
+/// report test expects is counted by hand from these patterns.
+std::vector<lsre::eval::ClipResult> hand_made_clips() {
+  std::vector<lsre::eval::ClipResult> clips(2);
+  lsre::eval::ClipResult& bus = clips[0];
+  bus.meta.category = "school_bus";
+  bus.meta.variant = "indist";
+  bus.meta.frames = 10;
+  bus.meta.events = {{0.5, 1.0, "school_bus"}};
+  bus.truth = flags("0000011111");
+  // The state band [-0.1, 0.1]: 0.05 at frame 5 is inside it, so the state turns at frame 6.
+  bus.shipped.state_signal = floats({1, 1, 1, 1, 1, 0.05F, -0.5F, -0.5F, -0.5F, -0.5F});
+  bus.shipped.margin = bus.shipped.state_signal;
+  bus.shipped.flagged = flags("0000001111");
+  // The warning band [-0.1, 0.1] on V_t: on at frames 3-5.
+  bus.shipped.value = floats({1, 1, 1, -0.5F, -0.5F, -0.5F, 1, 1, 1, 1});
+  bus.shipped.warning = flags("0001110000");
+  bus.teacher_every_frame = flags("0000111111");
+  bus.heuristic = flags("0000011111");
+  bus.variant_values = {floats({1, 1, 1, 1, 1, 1, 1, 1, 1, 1})};  // a rollout variant that never warns
+
+  lsre::eval::ClipResult& normal = clips[1];
+  normal.meta.category = "normal";
+  normal.meta.variant = "indist";
+  normal.meta.frames = 10;
+  normal.truth = flags("0000000000");
+  // On the FAULT frame the signals say safe: only the fault bits can flag it.
+  normal.shipped.state_signal = floats({1, 1, 1, 1, 1, 1, 1, -0.05F, -1, -1});
+  normal.shipped.margin = normal.shipped.state_signal;
+  normal.shipped.flagged = flags("1000000011");  // the FAULT, then the state's hysteresis from frame 8
+  normal.shipped.value = floats({1, 1, 1, 1, 1, 1, 1, -0.5F, -0.5F, -0.5F});
+  normal.shipped.warning = flags("1000000111");
+  normal.teacher_every_frame = flags("0100000000");
+  normal.heuristic = flags("0000000000");
+  normal.variant_values = {floats({1, 1, 1, 1, 1, 1, 1, 1, 1, 1})};
+  for (lsre::eval::ClipResult& clip : clips) {
+    clip.shipped.faults.assign(10, 0U);
+    clip.shipped.step_ns.assign(10, 2'000'000);
+    // One plan: +0.5 on V_t where the truth is unsafe, -0.1 where it is safe.
+    for (std::size_t t = 0; t < 10; ++t) {
+      std::array<float, lsre::models::kMaxCounterfactualPlans> values{};
+      values[0] = clip.shipped.value[t] + (clip.truth[t] ? 0.5F : -0.1F);
+      clip.shipped.counterfactual_values.push_back(values);
+    }
+  }
+  normal.shipped.faults[0] = lsre::models::kFaultMissingView;
+  normal.shipped.counterfactual_values[0][0] = 100.0F;  // a FAULT frame's values mean nothing
+  normal.shipped.step_ns[0] = 0;
+  return clips;
+}
+
+const nlohmann::json& row_where(const nlohmann::json& rows, const std::string& key, const std::string& value,
+                                const std::string& key2 = "", const std::string& value2 = "",
+                                const std::string& key3 = "", const std::string& value3 = "") {
+  for (const nlohmann::json& row : rows) {
+    if (row[key] == value && (key2.empty() || row[key2] == value2) && (key3.empty() || row[key3] == value3)) return row;
+  }
+  throw std::runtime_error("no row with " + key + " = " + value + " " + value2 + " " + value3);
 }
 
 }  // namespace
@@ -166,4 +234,104 @@ TEST(ClipEvaluator, RefusesClipsTheModelCannotJudge) {
         << error.what();
   }
   std::filesystem::remove_all(root);
+}
+
+TEST(Report, TablesOfHandMadeTracesHoldTheHandCountedFigures) {
+  lsre::models::ModelMetadata model;
+  model.state_band = {-0.1F, 0.1F};
+  model.warning_band = {-0.1F, 0.1F};
+  model.state_window = 1;
+  lsre::eval::ReportContext context;
+  context.lead_window_s = 3.0;
+  const nlohmann::json report = lsre::eval::build_report(
+      hand_made_clips(), model, {{"brake", {-5.0F, std::nanf("")}}}, {{"K = 10", 10, 0.97F}}, context);
+
+  // Header: 20 frames, one of them a FAULT.
+  EXPECT_EQ(report["header"]["clips"], 2);
+  EXPECT_EQ(report["header"]["frames"], 20);
+  EXPECT_EQ(report["header"]["fault_frames"], 1);
+
+  // Table I on the bus clip: the state 0000001111 against 0000011111 is 9 of 10
+  // right, 4 of 5 unsafe found; the teacher 0000111111 9 of 10 and 5 of 5.
+  const nlohmann::json& frames = report["frame_detection"];
+  for (const std::string category : {"school_bus", "overall"}) {
+    SCOPED_TRACE(category);
+    const auto& lsre = row_where(frames, "category", category, "variant", "indist", "method", "LSRE");
+    EXPECT_DOUBLE_EQ(lsre["accuracy"].get<double>(), 0.9);
+    EXPECT_DOUBLE_EQ(lsre["recall"].get<double>(), 0.8);
+    EXPECT_EQ(lsre["frames"], 10) << "the normal drive is not a scenario clip";
+    const auto& teacher = row_where(frames, "category", category, "variant", "indist", "method", "VLM-Only");
+    EXPECT_DOUBLE_EQ(teacher["accuracy"].get<double>(), 0.9);
+    EXPECT_DOUBLE_EQ(teacher["recall"].get<double>(), 1.0);
+    const auto& always_safe = row_where(frames, "category", category, "variant", "indist", "method", "Always-Safe");
+    EXPECT_DOUBLE_EQ(always_safe["accuracy"].get<double>(), 0.5);
+    EXPECT_DOUBLE_EQ(always_safe["recall"].get<double>(), 0.0);
+    const auto& heuristic = row_where(frames, "category", category, "variant", "indist", "method", "Heuristic");
+    EXPECT_DOUBLE_EQ(heuristic["accuracy"].get<double>(), 1.0);
+  }
+  EXPECT_EQ(row_where(frames, "category", "emergency_vehicle", "variant", "indist", "method", "LSRE")["frames"], 0);
+
+  // Table II: LSRE's state or warning, 0001111111, detects at frame 5 and its
+  // run starts at frame 3: 0.2 s early; the teacher's run starts at 4 (0.1 s),
+  // the heuristic's at the onset.
+  const nlohmann::json& events = report["event_warning"];
+  const auto& lsre_events = row_where(events, "method", "LSRE");
+  EXPECT_EQ(lsre_events["school_bus"]["events"], 1);
+  EXPECT_DOUBLE_EQ(lsre_events["school_bus"]["recall"].get<double>(), 1.0);
+  EXPECT_NEAR(lsre_events["school_bus"]["mean_lead_s"].get<double>(), 0.2, 1e-9);
+  EXPECT_NEAR(lsre_events["overall"]["mean_lead_s"].get<double>(), 0.2, 1e-9);
+  EXPECT_EQ(lsre_events["emergency_vehicle"]["events"], 0);
+  EXPECT_NEAR(row_where(events, "method", "VLM-Only")["school_bus"]["mean_lead_s"].get<double>(), 0.1, 1e-9);
+  EXPECT_NEAR(row_where(events, "method", "Heuristic")["school_bus"]["mean_lead_s"].get<double>(), 0.0, 1e-9);
+
+  // Table III on the normal drive: the FAULT frame counts as flagged in every LSRE row.
+  const nlohmann::json& alarms = report["false_alarms"]["rows"];
+  EXPECT_DOUBLE_EQ(row_where(alarms, "method", "LSRE")["false_alarm_rate"].get<double>(), 0.3);
+  EXPECT_DOUBLE_EQ(row_where(alarms, "method", "LSRE w/o filter")["false_alarm_rate"].get<double>(), 0.4)
+      << "frame 7 (-0.05) is below the band's centre, inside the band";
+  EXPECT_DOUBLE_EQ(row_where(alarms, "method", "LSRE warning")["false_alarm_rate"].get<double>(), 0.4);
+  EXPECT_DOUBLE_EQ(row_where(alarms, "method", "LSRE warning w/o filter")["false_alarm_rate"].get<double>(), 0.4);
+  EXPECT_DOUBLE_EQ(row_where(alarms, "method", "VLM-Only")["false_alarm_rate"].get<double>(), 0.1);
+  EXPECT_DOUBLE_EQ(row_where(alarms, "method", "Heuristic")["false_alarm_rate"].get<double>(), 0.0);
+  EXPECT_EQ(row_where(alarms, "method", "LSRE")["drives_alarmed"], 1);
+  EXPECT_DOUBLE_EQ(row_where(alarms, "method", "LSRE")["worst_drive_rate"].get<double>(), 0.3);
+  EXPECT_NEAR(report["false_alarms"]["minutes"].get<double>(), 1.0 / 60.0, 1e-12);
+
+  // Latency over every step: nineteen of 2 ms and one of 0.
+  EXPECT_EQ(report["latency"]["steps"], 20);
+  EXPECT_DOUBLE_EQ(report["latency"]["median_ms"].get<double>(), 2.0);
+
+  // Ablations: each signal alone. The state's g_t detects at frame 6 (0.1 s
+  // late), V_t through its band flags 0001110000 (4 of 10 right, 1 of 5
+  // unsafe, events 0.2 s early), the variant never warns (nothing detected).
+  const nlohmann::json& ablations = report["ablations"];
+  ASSERT_EQ(ablations.size(), 5U) << "state and V_t, with and without the filter, and one variant";
+  const auto& state = ablations[0];
+  EXPECT_EQ(state["name"], "g_t over 1 ticks (state)");
+  EXPECT_TRUE(state["hysteresis"].get<bool>());
+  EXPECT_DOUBLE_EQ(state["accuracy"].get<double>(), 0.9);
+  EXPECT_DOUBLE_EQ(state["recall"].get<double>(), 0.8);
+  EXPECT_DOUBLE_EQ(state["normal_false_alarm_rate"].get<double>(), 0.3);
+  EXPECT_NEAR(state["mean_lead_s"].get<double>(), -0.1, 1e-9);
+  const auto& value = ablations[1];
+  EXPECT_EQ(value["name"], "V_t, K = 50, gamma = 0.97 (warning)");
+  EXPECT_DOUBLE_EQ(value["accuracy"].get<double>(), 0.4);
+  EXPECT_DOUBLE_EQ(value["recall"].get<double>(), 0.2);
+  EXPECT_DOUBLE_EQ(value["normal_false_alarm_rate"].get<double>(), 0.4);
+  EXPECT_NEAR(value["mean_lead_s"].get<double>(), 0.2, 1e-9);
+  EXPECT_FALSE(ablations[2]["hysteresis"].get<bool>());
+  EXPECT_DOUBLE_EQ(ablations[2]["normal_false_alarm_rate"].get<double>(), 0.4) << "without the filter";
+  const auto& variant = ablations[4];
+  EXPECT_EQ(variant["name"], "V_t, K = 10");
+  EXPECT_DOUBLE_EQ(variant["accuracy"].get<double>(), 0.5);
+  EXPECT_DOUBLE_EQ(variant["event_recall"].get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(variant["normal_false_alarm_rate"].get<double>(), 0.1) << "its FAULT frame only";
+
+  // Counterfactuals: +0.5 on the 5 unsafe frames, -0.1 on the 14 safe frames
+  // that are not FAULT.
+  const nlohmann::json& plan = report["counterfactuals"][0];
+  EXPECT_EQ(plan["plan"], "brake");
+  EXPECT_NEAR(plan["mean_change_unsafe"].get<double>(), 0.5, 1e-6);
+  EXPECT_NEAR(plan["mean_change_safe"].get<double>(), -0.1, 1e-6);
+  EXPECT_DOUBLE_EQ(plan["raised_on_unsafe"].get<double>(), 1.0);
 }
