@@ -285,6 +285,71 @@ TEST_F(DaemonLockstep, ACameraThatStopsDeliveringIsAStaleFault) {
   }
 }
 
+// A camera folder with no image stops start-up naming it (a replay that could
+// only ever say FAULT for that view is a mistake in the recording).
+TEST_F(DaemonLockstep, ACameraFolderWithNoImageStopsStartUpNamingIt) {
+  prepare({.frames = 10, .front_frames = 0});
+  try {
+    Daemon daemon(config_, options_);
+    FAIL() << "an empty camera folder was accepted";
+  } catch (const std::exception& error) {
+    EXPECT_NE(std::string(error.what()).find("/cam/front: no .png or .jpg images"), std::string::npos)
+        << error.what();
+  }
+}
+
+// A black image is an exposure fault on its view; the fault holds while the
+// images stay black (identical black frames are also frozen from the fifth).
+TEST_F(DaemonLockstep, ABlackCameraIsAnExposureFault) {
+  prepare({.frames = 12, .black_from = 6});
+  Daemon daemon(config_, options_);
+  daemon.run_lockstep();
+  const std::vector<TickReport> reports = tick_reports();
+  ASSERT_EQ(reports.size(), 12U);
+  EXPECT_EQ(reports[5].faults, 0U);
+  EXPECT_EQ(reports[6].faults, kFaultCameraFront | kFaultCameraExposure);
+  EXPECT_EQ(reports[6].camera_faults[0], hal::kCameraBlack);
+  for (std::size_t frame = 6; frame < 12; ++frame) {
+    EXPECT_EQ(reports[frame].state, models::RiskState::fault) << frame;
+    EXPECT_NE(reports[frame].faults & kFaultCameraExposure, 0U) << frame;
+  }
+}
+
+// One image of the wrong size: FAULT on that tick only; the next sound frame
+// restarts the model, warming up.
+TEST_F(DaemonLockstep, AnImageOfAnotherSizeIsAWrongSizeFaultForItsTick) {
+  prepare({.frames = 12, .small_front_frame = 7});
+  Daemon daemon(config_, options_);
+  daemon.run_lockstep();
+  const std::vector<TickReport> reports = tick_reports();
+  ASSERT_EQ(reports.size(), 12U);
+  EXPECT_EQ(reports[6].faults, 0U);
+  EXPECT_EQ(reports[7].state, models::RiskState::fault);
+  EXPECT_EQ(reports[7].faults, kFaultCameraFront | kFaultCameraWrongSize);
+  EXPECT_EQ(reports[8].faults, 0U) << "the next frame is sound";
+  EXPECT_NE(reports[8].state, models::RiskState::safe) << "warming up after the fault";
+}
+
+// A CAN value beyond its DBC range is an out-of-range fault, never an
+// assessment on it; the value is refused, so once the last sound one is older
+// than its timeout (200 ms) the quantity is stale too.
+TEST_F(DaemonLockstep, AnEgoValueBeyondItsDbcRangeIsAnOutOfRangeFault) {
+  prepare({.frames = 20, .speed_out_of_range_from = 1.0});
+  Daemon daemon(config_, options_);
+  daemon.run_lockstep();
+  const std::vector<TickReport> reports = tick_reports();
+  ASSERT_EQ(reports.size(), 20U);
+  EXPECT_EQ(reports[9].faults, 0U);
+  EXPECT_EQ(reports[11].faults, kFaultEgoOutOfRange) << "1.1 s: the last sound speed is 120 ms old";
+  for (std::size_t frame = 11; frame < 20; ++frame) {
+    EXPECT_EQ(reports[frame].state, models::RiskState::fault) << frame;
+    EXPECT_NE(reports[frame].faults & kFaultEgoOutOfRange, 0U) << frame;
+    EXPECT_EQ(reports[frame].faults & ~(kFaultEgoOutOfRange | kFaultEgoStale), 0U) << frame;
+    EXPECT_TRUE(std::isnan(reports[frame].margin)) << frame;
+  }
+  EXPECT_EQ(reports[19].faults, kFaultEgoOutOfRange | kFaultEgoStale);
+}
+
 TEST_F(DaemonLockstep, ACorruptModelOrAWrongChecksumStopsStartUpNamingTheFile) {
   prepare({.frames = 2});
   {

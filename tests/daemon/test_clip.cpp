@@ -34,16 +34,21 @@ cv::Mat test_image(int side, int view, int frame) {
   return image;
 }
 
+/// `values` encoded as the DBC says; with `beyond_range`, as if its ranges were not there
+/// (a sender that breaks the DBC).
 hal::CandumpRecord ego_frame(const hal::DbcDatabase& database, const std::string& message_name,
-                             const std::vector<std::pair<std::string, double>>& values, std::int64_t time_ns) {
+                             const std::vector<std::pair<std::string, double>>& values, std::int64_t time_ns,
+                             bool beyond_range = false) {
   const hal::DbcMessage& message = *database.message(message_name);
   hal::CandumpRecord record;
   record.interface = "can0";
   record.frame.id = message.id;
   record.frame.length = static_cast<std::uint8_t>(message.length);
   record.frame.timestamp_ns = time_ns;
-  for (const auto& [signal, value] : values) {
-    EXPECT_TRUE(hal::encode(*message.signal(signal), value, std::span(record.frame.data.data(), message.length)));
+  for (const auto& [name, value] : values) {
+    hal::DbcSignal signal = *message.signal(name);
+    if (beyond_range) signal.minimum = signal.maximum = 0.0;  // 0 and 0: unbounded
+    EXPECT_TRUE(hal::encode(signal, value, std::span(record.frame.data.data(), message.length)));
   }
   return record;
 }
@@ -59,7 +64,12 @@ void write_test_clip(const std::string& folder, const TestClipOptions& options) 
       const int content = view == 0 && options.frozen_from >= 0 ? std::min(frame, options.frozen_from) : frame;
       char name[16];
       std::snprintf(name, sizeof(name), "%06d.png", frame);
-      cv::imwrite((camera / name).string(), test_image(options.side, view, content));
+      cv::Mat image = test_image(options.side, view, content);
+      if (view == 0 && options.black_from >= 0 && frame >= options.black_from) image.setTo(cv::Scalar(0, 0, 0));
+      if (view == 0 && frame == options.small_front_frame) {
+        image = test_image(options.side / 2, view, content);
+      }
+      cv::imwrite((camera / name).string(), image);
     }
   }
   const hal::DbcDatabase database = hal::load_dbc(LSRE_CONFIG_DIR "/ego.dbc");
@@ -69,11 +79,12 @@ void write_test_clip(const std::string& folder, const TestClipOptions& options) 
     const double t = step * 0.02;
     if (t >= options.can_gap_from && t < options.can_gap_to) continue;  // the bus falls silent
     const std::int64_t time = kClipStartNs + static_cast<std::int64_t>(step) * 20'000'000;
+    const bool out_of_range = options.speed_out_of_range_from >= 0.0 && t >= options.speed_out_of_range_from;
     log.write(ego_frame(database, "EgoMotion",
-                        {{"Speed", 12.0 + 2.0 * std::sin(t)},
+                        {{"Speed", out_of_range ? 150.0 : 12.0 + 2.0 * std::sin(t)},
                          {"LongitudinalAcceleration", 0.5 * std::cos(t)},
                          {"YawRate", 0.05 * std::sin(2 * t)}},
-                        time));
+                        time, out_of_range));
     log.write(ego_frame(database, "EgoSteering", {{"SteeringAngle", 0.02 * std::sin(t)}}, time));
     log.write(ego_frame(database, "EgoCommand", {{"AccelerationCommand", -0.2}, {"SteeringCommand", 0.01}}, time));
   }

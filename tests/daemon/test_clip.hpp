@@ -18,6 +18,9 @@ struct TestClipOptions {
   double can_gap_from = -1.0;  ///< no CAN frames from this time ...
   double can_gap_to = -1.0;    ///< ... to this one (seconds; -1: no gap)
   double fps = 10.0;
+  int black_from = -1;                   ///< from this frame on, the front image is black (-1: never)
+  int small_front_frame = -1;            ///< this front frame is a quarter of the size (-1: none)
+  double speed_out_of_range_from = -1.0;  ///< from this time on, Speed is 150 m/s, beyond the DBC's [0, 100]
 };
 
 /// Writes the clip into `folder` (created). CAN frames every 20 ms from 1.7e9 s.
