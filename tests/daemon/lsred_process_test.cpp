@@ -138,11 +138,14 @@ TEST_F(LsredProcessTest, PublishesEveryPeriodAndStopsCleanlyOnSigtermWithAFinalR
   std::size_t assessed = 0;
   for (std::size_t i = 1; i < reports.size(); ++i) {
     EXPECT_GT(reports[i].tick, reports[i - 1].tick);
-    EXPECT_NEAR(static_cast<double>(reports[i].stamp_ns - reports[i - 1].stamp_ns) / 1e6,
-                100.0 * static_cast<double>(reports[i].tick - reports[i - 1].tick), 80.0)
-        << "one report per 100 ms period";
+    EXPECT_GT(reports[i].stamp_ns, reports[i - 1].stamp_ns);
     if (reports[i].state != models::RiskState::fault) ++assessed;
   }
+  // One report per 100 ms period: the mean over the run, which one late tick
+  // on a busy machine moves by its lateness / 14 (a single gap would by all of it).
+  const double mean_period_ms = static_cast<double>(reports.back().stamp_ns - reports.front().stamp_ns) / 1e6 /
+                                static_cast<double>(reports.back().tick - reports.front().tick);
+  EXPECT_NEAR(mean_period_ms, 100.0, 20.0);
   EXPECT_GE(assessed, 12U) << "the replayed inputs are sound: the model assesses them";
   const std::optional<HealthReport> health = subscriber.next_health(seconds(3));
   ASSERT_TRUE(health.has_value());

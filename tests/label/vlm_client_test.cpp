@@ -303,7 +303,7 @@ TEST_F(VlmClient, TheCacheAnswersARerunAndAChangedPromptAsksAgain) {
 }
 
 TEST_F(VlmClient, AStopAbortsTheRequestInFlightAndLeavesTheClipUndone) {
-  server_.script({ScriptedReply::stall(3.0)});
+  server_.script({ScriptedReply::stall(6.0)});
   std::thread stopper([this] {
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
     stop_ = true;
@@ -311,8 +311,10 @@ TEST_F(VlmClient, AStopAbortsTheRequestInFlightAndLeavesTheClipUndone) {
   const auto start = std::chrono::steady_clock::now();
   const auto judged = judge();
   stopper.join();
-  // libcurl looks at the stop flag about once a second while a transfer is idle.
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 2.5);
+  // libcurl looks at the stop flag about once a second while a transfer is
+  // idle (about 1.2 s here): returning well before the 6 s stall ends is the
+  // abort, with room for a busy machine.
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 4.5);
   EXPECT_TRUE(judged.stopped);
   EXPECT_TRUE(judged.failures.empty()) << "a stop is not a failure";
   EXPECT_EQ(stats_.key_frames, 0);

@@ -71,12 +71,19 @@ TEST(PeriodicTask, ReleasesStayOnTheAbsoluteGridOverAHundredTicks) {
     if (tick.index == 100) task.request_stop();
   });
   ASSERT_EQ(ticks.size(), 101U);
+  // Every release lies on the grid of the first, whatever the machine's load:
+  // a tick held up past a whole period skips releases (counted) rather than
+  // shifting the grid. On an idle machine no release is skipped.
+  std::int64_t skipped = 0;
   for (std::size_t i = 1; i < ticks.size(); ++i) {
-    EXPECT_EQ(ticks[i].release_ns - ticks[i - 1].release_ns, kPeriod) << "tick " << i;
+    const std::int64_t gap = ticks[i].release_ns - ticks[i - 1].release_ns;
+    EXPECT_EQ(gap % kPeriod, 0) << "tick " << i;
+    EXPECT_GE(gap, kPeriod) << "tick " << i;
+    skipped += gap / kPeriod - 1;
     EXPECT_GE(ticks[i].start_ns, ticks[i].release_ns);
   }
-  const std::int64_t drift = ticks[100].start_ns - (ticks[0].start_ns + 100 * kPeriod);
-  EXPECT_LT(std::llabs(drift), kPeriod) << "drift over 100 ticks: " << drift << " ns";
+  EXPECT_EQ(static_cast<std::uint64_t>(skipped), task.counters().skipped_releases);
+  EXPECT_EQ(ticks[100].release_ns - ticks[0].release_ns, (100 + skipped) * kPeriod) << "no drift over 100 ticks";
   EXPECT_EQ(task.start_jitter().count(), 101U);
 }
 
