@@ -1,0 +1,48 @@
+#!/bin/sh
+# A short mutation check, kept as a habit (not part of CI): plants each
+# mutation below in a scratch copy of the committed tree, builds the test
+# binary meant to catch it, runs that test, and says whether the mutation was
+# KILLED (the test failed, as it should) or SURVIVED (a gap in the suite). A
+# mutation whose text no longer matches the code says NOT APPLIED: update it.
+#
+# usage: tests/mutation-check.sh            (from anywhere in the repository)
+# Takes a few minutes: one configure and build, then one rebuild per mutation.
+set -eu
+root=$(git rev-parse --show-toplevel)
+scratch=$(mktemp -d "${TMPDIR:-/tmp}/lsre-mutation.XXXXXX")
+trap 'git -C "$root" worktree remove --force "$scratch" >/dev/null 2>&1 || rm -rf "$scratch"' EXIT
+git -C "$root" worktree add --detach --quiet "$scratch" HEAD
+cd "$scratch"
+cmake -S . -B build -G Ninja -DLSRE_WITH_TORCH=OFF -DLSRE_WITH_CUDA=OFF > build.log 2>&1
+cmake --build build --target models_tests daemon_wiring_tests eval_tests >> build.log 2>&1
+
+# file % sed expression % test binary % gtest filter % what the mutation breaks
+mutations='models/src/monitor.cpp%s/state_hysteresis_.update(report.state_signal)/state_hysteresis_.update(report.value)/%models_tests%Monitor.*%the state reads V_t
+models/src/monitor.cpp%s/(2.0F \* metadata.margin)/(2.0F)/%models_tests%Monitor.*%the risk forgets delta
+models/src/rollout.cpp%s/+= discount \* margins_\[column\]/+= margins_[column]/%models_tests%Monitor.*:Rollout.*%V_t undiscounted
+daemon/src/monitor_tick.cpp%s/    warm_up_left_ = kWarmUpTicks;/    ;/%daemon_wiring_tests%DaemonLockstep.*%no warm-up after a fault
+daemon/src/daemon.cpp%s/  apply("state", metadata.state_band/  if (false) apply("state", metadata.state_band/%daemon_wiring_tests%DaemonLockstep.*%state band overrides ignored
+daemon/src/daemon.cpp%s/  apply("warning", metadata.warning_band/  if (false) apply("warning", metadata.warning_band/%daemon_wiring_tests%DaemonLockstep.*%warning band overrides ignored
+daemon/src/daemon.cpp%s/any_frame = camera->next(time) || any_frame;/{ if (!camera->next(time)) return false; any_frame = true; }/%daemon_wiring_tests%DaemonLockstep.*%a camera that ends stops the replay
+daemon/src/sensor_inputs.cpp%s/if (check.out_of_range != 0)/if (check.out_of_range != 0 \&\& false)/%daemon_wiring_tests%DaemonLockstep.*%out-of-range ego values accepted
+tools/eval/src/report.cpp%s/flags.push_back(!(signal\[t\] >= centre) || faults\[t\] != 0);/flags.push_back(!(signal[t] >= centre) || (faults[t] != 0 \&\& false));/%eval_tests%Report.*%unfiltered rows skip FAULT frames
+tools/eval/src/report.cpp%s/flags.push_back(hysteresis.update(signal\[t\]) || faults\[t\] != 0);/flags.push_back(hysteresis.update(signal[t]) || (faults[t] != 0 \&\& false));/%eval_tests%Report.*%ablations skip FAULT frames
+tools/eval/src/report.cpp%s/return state_or_warning(clip.shipped);/return clip.shipped.flagged;/%eval_tests%Report.*%events without the warning
+tools/eval/src/report.cpp%s/if (clip.shipped.faults\[t\] != 0) continue;/;/%eval_tests%Report.*%counterfactuals count FAULT frames'
+
+echo "$mutations" | while IFS='%' read -r file expression binary filter what; do
+  cp "$file" "$file.original"
+  sed -i "$expression" "$file"
+  if cmp -s "$file" "$file.original"; then
+    result="NOT APPLIED"
+  elif ! cmake --build build --target "$binary" >> build.log 2>&1; then
+    result="NOT BUILT"
+  elif "build/tests/$binary" --gtest_filter="$filter" > test.log 2>&1; then
+    result=SURVIVED
+  else
+    result=KILLED
+  fi
+  mv "$file.original" "$file"
+  printf '%-11s %-30s %s\n' "$result" "$file" "$what"
+done | tee results.txt
+echo "$(grep -c '^KILLED' results.txt) of $(wc -l < results.txt) mutations killed"
