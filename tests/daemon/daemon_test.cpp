@@ -67,6 +67,16 @@ class DaemonLockstep : public ::testing::Test {
   }
   void TearDown() override { std::filesystem::remove_all(folder_); }
 
+  /// Replays the prepared clip in lockstep and returns its tick reports; the
+  /// replay ran one tick per frame it reports.
+  std::vector<TickReport> run_clip() {
+    Daemon daemon(config_, options_);
+    const std::uint64_t frames = daemon.run_lockstep();
+    std::vector<TickReport> ticks = tick_reports();
+    EXPECT_EQ(ticks.size(), frames);
+    return ticks;
+  }
+
   /// The reports of ticks (not the start-up and stopping ones).
   std::vector<TickReport> tick_reports() {
     const std::lock_guard<std::mutex> lock(mutex_);
@@ -86,9 +96,7 @@ class DaemonLockstep : public ::testing::Test {
 
 TEST_F(DaemonLockstep, ReportsEqualMonitorRunDirectlyOnTheClipBitForBit) {
   prepare({.frames = 30});
-  Daemon daemon(config_, options_);
-  EXPECT_EQ(daemon.run_lockstep(), 30U);
-  const std::vector<TickReport> reports = tick_reports();
+  const std::vector<TickReport> reports = run_clip();
   ASSERT_EQ(reports.size(), 30U);
 
   // Monitor by hand: the same images and ego frames, no daemon.
@@ -171,9 +179,7 @@ TEST_F(DaemonLockstep, TheTickAllocatesNothingOver1000TicksOfTheRealWiring) {
 
 TEST_F(DaemonLockstep, AFrozenCameraIsAFaultWithItsReason) {
   prepare({.frames = 20, .frozen_from = 5});
-  Daemon daemon(config_, options_);
-  daemon.run_lockstep();
-  const std::vector<TickReport> reports = tick_reports();
+  const std::vector<TickReport> reports = run_clip();
   ASSERT_EQ(reports.size(), 20U);
   EXPECT_EQ(reports[4].faults, 0U);
   // Frames 5.. repeat frame 5: the fifth identical frame in a row is frozen.
@@ -186,9 +192,7 @@ TEST_F(DaemonLockstep, AFrozenCameraIsAFaultWithItsReason) {
 
 TEST_F(DaemonLockstep, CanSilenceIsAnEgoStaleFaultNeverSafe) {
   prepare({.frames = 20, .can_seconds = 0.5});
-  Daemon daemon(config_, options_);
-  daemon.run_lockstep();
-  const std::vector<TickReport> reports = tick_reports();
+  const std::vector<TickReport> reports = run_clip();
   ASSERT_EQ(reports.size(), 20U);
   EXPECT_EQ(reports[5].faults, 0U) << "at 0.5 s the last CAN frames are fresh";
   for (std::size_t frame = 8; frame < 20; ++frame) {  // beyond 0.5 s + the 200 ms timeout
@@ -216,9 +220,7 @@ TEST_F(DaemonLockstep, TheConfigsHysteresisOverridesReachTheMonitor) {
     prepare({.frames = 12}, extra);
     write_known_value_model(model_);
     config_ = load_daemon_config(folder_ + "/lsred.toml");
-    Daemon daemon(config_, options_);
-    daemon.run_lockstep();
-    std::vector<TickReport> reports = tick_reports();
+    std::vector<TickReport> reports = run_clip();
     EXPECT_EQ(reports.size(), 12U);
     for (const TickReport& report : reports) {
       EXPECT_EQ(report.faults, 0U);
@@ -250,9 +252,7 @@ TEST_F(DaemonLockstep, AfterAFaultTheModelRestartsWithFiveWarmUpTicks) {
   prepare({.frames = 40, .can_gap_from = 1.0, .can_gap_to = 2.0},
           "[hysteresis]\nwarning_theta_low = -0.5\nwarning_theta_high = -0.4\n");
   write_known_value_model(model_);
-  Daemon daemon(config_, options_);
-  daemon.run_lockstep();
-  const std::vector<TickReport> reports = tick_reports();
+  const std::vector<TickReport> reports = run_clip();
   ASSERT_EQ(reports.size(), 40U);
   const auto state_at = [&](std::size_t frame) { return reports[frame].state; };
   for (std::size_t frame = 0; frame < 5; ++frame) EXPECT_EQ(state_at(frame), models::RiskState::caution) << frame;
@@ -286,9 +286,7 @@ TEST_F(DaemonLockstep, AfterAFaultTheModelRestartsWithFiveWarmUpTicks) {
 // other cameras' end.
 TEST_F(DaemonLockstep, ACameraThatStopsDeliveringIsAStaleFault) {
   prepare({.frames = 30, .front_frames = 10});
-  Daemon daemon(config_, options_);
-  EXPECT_EQ(daemon.run_lockstep(), 30U);
-  const std::vector<TickReport> reports = tick_reports();
+  const std::vector<TickReport> reports = run_clip();
   ASSERT_EQ(reports.size(), 30U);
   EXPECT_EQ(reports[9].faults, 0U);
   for (std::size_t frame = 20; frame < 30; ++frame) {
@@ -319,9 +317,7 @@ TEST_F(DaemonLockstep, ACameraFolderWithNoImageStopsStartUpNamingIt) {
 // images stay black (identical black frames are also frozen from the fifth).
 TEST_F(DaemonLockstep, ABlackCameraIsAnExposureFault) {
   prepare({.frames = 12, .black_from = 6});
-  Daemon daemon(config_, options_);
-  daemon.run_lockstep();
-  const std::vector<TickReport> reports = tick_reports();
+  const std::vector<TickReport> reports = run_clip();
   ASSERT_EQ(reports.size(), 12U);
   EXPECT_EQ(reports[5].faults, 0U);
   EXPECT_EQ(reports[6].faults, kFaultCameraFront | kFaultCameraExposure);
@@ -336,9 +332,7 @@ TEST_F(DaemonLockstep, ABlackCameraIsAnExposureFault) {
 // restarts the model, warming up.
 TEST_F(DaemonLockstep, AnImageOfAnotherSizeIsAWrongSizeFaultForItsTick) {
   prepare({.frames = 12, .small_front_frame = 7});
-  Daemon daemon(config_, options_);
-  daemon.run_lockstep();
-  const std::vector<TickReport> reports = tick_reports();
+  const std::vector<TickReport> reports = run_clip();
   ASSERT_EQ(reports.size(), 12U);
   EXPECT_EQ(reports[6].faults, 0U);
   EXPECT_EQ(reports[7].state, models::RiskState::fault);
@@ -352,9 +346,7 @@ TEST_F(DaemonLockstep, AnImageOfAnotherSizeIsAWrongSizeFaultForItsTick) {
 // than its timeout (200 ms) the quantity is stale too.
 TEST_F(DaemonLockstep, AnEgoValueBeyondItsDbcRangeIsAnOutOfRangeFault) {
   prepare({.frames = 20, .speed_out_of_range_from = 1.0});
-  Daemon daemon(config_, options_);
-  daemon.run_lockstep();
-  const std::vector<TickReport> reports = tick_reports();
+  const std::vector<TickReport> reports = run_clip();
   ASSERT_EQ(reports.size(), 20U);
   EXPECT_EQ(reports[9].faults, 0U);
   EXPECT_EQ(reports[11].faults, kFaultEgoOutOfRange) << "1.1 s: the last sound speed is 120 ms old";
