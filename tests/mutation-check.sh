@@ -28,7 +28,9 @@ daemon/src/sensor_inputs.cpp%s/if (check.out_of_range != 0)/if (check.out_of_ran
 tools/eval/src/report.cpp%s/flags.push_back(!(signal\[t\] >= centre) || faults\[t\] != 0);/flags.push_back(!(signal[t] >= centre) || (faults[t] != 0 \&\& false));/%eval_tests%Report.*%unfiltered rows skip FAULT frames
 tools/eval/src/report.cpp%s/flags.push_back(hysteresis.update(signal\[t\]) || faults\[t\] != 0);/flags.push_back(hysteresis.update(signal[t]) || (faults[t] != 0 \&\& false));/%eval_tests%Report.*%ablations skip FAULT frames
 tools/eval/src/report.cpp%s/return state_or_warning(clip.shipped);/return clip.shipped.flagged;/%eval_tests%Report.*%events without the warning
-tools/eval/src/report.cpp%s/if (clip.shipped.faults\[t\] != 0) continue;/;/%eval_tests%Report.*%counterfactuals count FAULT frames'
+tools/eval/src/report.cpp%s/if (clip.shipped.faults\[t\] != 0) continue;/;/%eval_tests%Report.*%counterfactuals count FAULT frames
+tools/eval/src/clip_evaluation.cpp%s/  changed.metadata.horizon = variant.horizon;/  ;/%eval_tests%ClipEvaluator.*%rollout variants keep the model's K
+tools/eval/src/clip_evaluation.cpp%s/return limits.school_bus_range;/return 0.5 * limits.school_bus_range;/%eval_tests%ClipEvaluator.*%the heuristic's school-bus range halved'
 
 echo "$mutations" | while IFS='%' read -r file expression binary filter what; do
   cp "$file" "$file.original"

@@ -1,7 +1,8 @@
 // The evaluation's metrics on hand-made label sequences with known answers
 // (accuracy, recall, false alarms, F1, event recall, lead time with flags
 // before the onset, events never detected, clips without events), and the
-// clip evaluator's refusals of clips the model cannot judge; and the report's
+// clip evaluator's refusals of clips the model cannot judge, its trace against
+// Monitor run directly on a clip and its heuristic baseline; and the report's
 // tables (I-IV, the ablations, the counterfactuals) built from two hand-made
 // clip traces, each figure against its value counted by hand.
 #include <gtest/gtest.h>
@@ -10,10 +11,13 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "lsre/eval/clip_evaluation.hpp"
 #include "lsre/eval/metrics.hpp"
 #include "lsre/eval/report.hpp"
+#include "lsre/dataset/labels_csv.hpp"
 #include "lsre/models/model_file.hpp"
 #include "lsre/sim/clip_writer.hpp"
 
@@ -334,4 +338,67 @@ TEST(Report, TablesOfHandMadeTracesHoldTheHandCountedFigures) {
   EXPECT_NEAR(plan["mean_change_unsafe"].get<double>(), 0.5, 1e-6);
   EXPECT_NEAR(plan["mean_change_safe"].get<double>(), -0.1, 1e-6);
   EXPECT_DOUBLE_EQ(plan["raised_on_unsafe"].get<double>(), 1.0);
+}
+
+// ClipEvaluator's trace is Monitor's, run directly on the clip's images and
+// ego state, bit for bit; each rollout variant is a Monitor with its K and
+// gamma; the truth is labels.csv's gt_unsafe; the heuristic, blind to
+// compliance, flags every unsafe frame of a school-bus clip.
+TEST(ClipEvaluator, ItsTraceIsMonitorOnTheClipAndItsBaselinesFollowTheirRules) {
+  const lsre::models::Model model = lsre::models::load_model(LSRE_MODELS_DIR "/lsre-v1.safetensors");
+  const lsre::eval::RolloutVariant variant{"K = 10, gamma = 0.90", 10, 0.9F};
+  lsre::eval::ClipEvaluator evaluator(model, lsre::models::default_counterfactual_plans(), {variant},
+                                      LSRE_CONFIG_DIR "/ego.dbc");
+  const auto root = std::filesystem::temp_directory_path() / ("lsre-eval-trace-" + std::to_string(::getpid()));
+  lsre::sim::ClipOptions options;
+  options.dbc_path = LSRE_CONFIG_DIR "/ego.dbc";
+  const std::string clip = (root / "bus").string();
+  lsre::sim::write_clip({lsre::sim::Scenario::school_bus, lsre::sim::Variant::indist, 5, 8.0}, options, clip);
+  const lsre::eval::ClipResult result = evaluator.evaluate(clip);
+  ASSERT_EQ(result.meta.frames, 80);
+  ASSERT_EQ(result.shipped.margin.size(), 80U);
+
+  lsre::models::Monitor shipped(model);
+  lsre::models::Model variant_model = model;
+  variant_model.metadata.horizon = 10;
+  variant_model.metadata.gamma = 0.9F;
+  lsre::models::MonitorConfig no_plans;
+  no_plans.counterfactual_plans.clear();  // a variant rolls out the held action alone
+  lsre::models::Monitor variant_monitor(variant_model, no_plans);
+  const std::vector<lsre::dataset::EgoSample> ego = lsre::dataset::read_clip_ego(result.meta, LSRE_CONFIG_DIR "/ego.dbc");
+  const std::vector<lsre::dataset::FrameLabel> labels = lsre::dataset::read_labels_csv(clip + "/labels.csv");
+  int unsafe_frames = 0;
+  for (int frame = 0; frame < 80; ++frame) {
+    SCOPED_TRACE(frame);
+    std::vector<cv::Mat> images;
+    std::vector<const std::uint8_t*> views;
+    for (const std::string& view : result.meta.views) {
+      cv::Mat rgb;
+      cv::cvtColor(cv::imread(lsre::dataset::view_image_path(clip, view, frame)), rgb, cv::COLOR_BGR2RGB);
+      images.push_back(rgb);
+    }
+    for (const cv::Mat& image : images) views.push_back(image.ptr<std::uint8_t>());
+    const auto& sample = ego[static_cast<std::size_t>(frame)];
+    const lsre::models::Observation observation{views, sample.ego, sample.action, {}, 0};
+    const lsre::models::RiskReport expected = shipped.step(observation);
+    const auto t = static_cast<std::size_t>(frame);
+    EXPECT_EQ(std::memcmp(&result.shipped.margin[t], &expected.margin, sizeof(float)), 0);
+    EXPECT_EQ(std::memcmp(&result.shipped.value[t], &expected.value, sizeof(float)), 0);
+    EXPECT_EQ(result.shipped.state_signal[t], expected.state_signal);
+    EXPECT_EQ(result.shipped.flagged[t], expected.unsafe);
+    EXPECT_EQ(result.shipped.warning[t], expected.warning);
+    EXPECT_EQ(result.shipped.faults[t], 0U);
+    EXPECT_EQ(result.shipped.counterfactual_values[t][0], expected.counterfactual_values[0]);
+    const float variant_value = variant_monitor.step(observation).value;
+    EXPECT_EQ(std::memcmp(&result.variant_values[0][t], &variant_value, sizeof(float)), 0);
+    ASSERT_TRUE(labels[t].gt_unsafe.has_value());
+    EXPECT_EQ(result.truth[t], *labels[t].gt_unsafe);
+    if (result.truth[t]) {
+      ++unsafe_frames;
+      EXPECT_TRUE(result.heuristic[t]) << "moving toward a stopped bus within 40 m: the heuristic flags it";
+    }
+  }
+  EXPECT_GT(unsafe_frames, 5) << "the clip needs its event";
+  ASSERT_EQ(result.teacher_every_frame.size(), 80U);
+  std::filesystem::remove_all(root);
 }
