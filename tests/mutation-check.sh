@@ -21,6 +21,7 @@ mutations='models/src/monitor.cpp%s/state_hysteresis_.update(report.state_signal
 models/src/monitor.cpp%s/(2.0F \* metadata.margin)/(2.0F)/%models_tests%Monitor.*%the risk forgets delta
 models/src/rollout.cpp%s/+= discount \* margins_\[column\]/+= margins_[column]/%models_tests%Monitor.*:Rollout.*%V_t undiscounted
 daemon/src/monitor_tick.cpp%s/    warm_up_left_ = kWarmUpTicks;/    ;/%daemon_wiring_tests%DaemonLockstep.*%no warm-up after a fault
+daemon/src/monitor_tick.cpp%s/^    monitor_.reset();$/    ;/%daemon_wiring_tests%DaemonLockstep.*%no model reset after a fault
 daemon/src/daemon.cpp%s/  apply("state", metadata.state_band/  if (false) apply("state", metadata.state_band/%daemon_wiring_tests%DaemonLockstep.*%state band overrides ignored
 daemon/src/daemon.cpp%s/  apply("warning", metadata.warning_band/  if (false) apply("warning", metadata.warning_band/%daemon_wiring_tests%DaemonLockstep.*%warning band overrides ignored
 daemon/src/daemon.cpp%s/any_frame = camera->next(time) || any_frame;/{ if (!camera->next(time)) return false; any_frame = true; }/%daemon_wiring_tests%DaemonLockstep.*%a camera that ends stops the replay

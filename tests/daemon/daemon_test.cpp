@@ -48,6 +48,45 @@ std::int64_t fastest_step_ns(const models::Model& model) {
   return fastest;
 }
 
+/// Monitor fed by hand from a clip, as lsred's lockstep replay feeds it (no
+/// daemon): frame f's images as RGB and the ego state decoded from the CAN log
+/// up to frame f's time. Frames must come in increasing order.
+class HandFedMonitor {
+ public:
+  HandFedMonitor(const std::string& clip, const std::string& model)
+      : clip_(clip),
+        monitor_(models::load_model(model)),
+        database_(hal::load_dbc(LSRE_CONFIG_DIR "/ego.dbc")),
+        ego_(database_, hal::default_ego_mapping()),
+        can_(clip + "/can.log", [this](const hal::CanFrame& frame) { ego_.on_frame(frame); }) {}
+
+  models::RiskReport step(int frame) {
+    can_.advance_to(can_.first_log_time_ns() + frame * 100'000'000LL);
+    std::vector<cv::Mat> images;
+    std::vector<const std::uint8_t*> pointers;
+    for (const char* view : {"front", "left", "right", "rear"}) {
+      char name[16];
+      std::snprintf(name, sizeof(name), "%06d.png", frame);
+      cv::Mat rgb;
+      cv::cvtColor(cv::imread(clip_ + "/cam/" + view + "/" + name), rgb, cv::COLOR_BGR2RGB);
+      images.push_back(rgb);
+    }
+    for (const cv::Mat& image : images) pointers.push_back(image.data);
+    const hal::EgoState state = ego_.state().load();
+    const float ego_values[4] = {static_cast<float>(state.values[0]), static_cast<float>(state.values[1]),
+                                 static_cast<float>(state.values[2]), static_cast<float>(state.values[3])};
+    const float action[2] = {static_cast<float>(state.values[4]), static_cast<float>(state.values[5])};
+    return monitor_.step({pointers, ego_values, action, {}, 0});
+  }
+
+ private:
+  std::string clip_;
+  models::Monitor monitor_;
+  hal::DbcDatabase database_;
+  hal::EgoStateDecoder ego_;
+  hal::CandumpReplay can_;
+};
+
 class DaemonLockstep : public ::testing::Test {
  protected:
   void prepare(const test::TestClipOptions& clip_options, const std::string& extra = "", bool dds = false) {
@@ -100,33 +139,10 @@ TEST_F(DaemonLockstep, ReportsEqualMonitorRunDirectlyOnTheClipBitForBit) {
   ASSERT_EQ(reports.size(), 30U);
 
   // Monitor by hand: the same images and ego frames, no daemon.
-  models::Monitor monitor(models::load_model(model_));
-  const hal::DbcDatabase database = hal::load_dbc(LSRE_CONFIG_DIR "/ego.dbc");
-  hal::EgoStateDecoder ego(database, hal::default_ego_mapping());
-  hal::CandumpReplay can(clip_ + "/can.log", [&](const hal::CanFrame& frame) { ego.on_frame(frame); });
-  const char* views[] = {"front", "left", "right", "rear"};
+  HandFedMonitor monitor(clip_, model_);
   for (int frame = 0; frame < 30; ++frame) {
     SCOPED_TRACE(frame);
-    can.advance_to(can.first_log_time_ns() + frame * 100'000'000LL);
-    std::vector<cv::Mat> images;
-    std::vector<const std::uint8_t*> pointers;
-    for (const char* view : views) {
-      char name[16];
-      std::snprintf(name, sizeof(name), "%06d.png", frame);
-      cv::Mat rgb;
-      cv::cvtColor(cv::imread(clip_ + "/cam/" + view + "/" + name), rgb, cv::COLOR_BGR2RGB);
-      images.push_back(rgb);
-      pointers.push_back(images.back().data);
-    }
-    const hal::EgoState state = ego.state().load();
-    const float ego_values[4] = {static_cast<float>(state.values[0]), static_cast<float>(state.values[1]),
-                                 static_cast<float>(state.values[2]), static_cast<float>(state.values[3])};
-    const float action[2] = {static_cast<float>(state.values[4]), static_cast<float>(state.values[5])};
-    models::Observation observation;
-    observation.views = pointers;
-    observation.ego = ego_values;
-    observation.action = action;
-    const models::RiskReport expected = monitor.step(observation);
+    const models::RiskReport expected = monitor.step(frame);
     const TickReport& got = reports[static_cast<std::size_t>(frame)];
     EXPECT_EQ(got.tick, static_cast<std::uint64_t>(frame + 1)) << "tick 0 is the start-up report";
     EXPECT_EQ(got.faults, 0U);
@@ -162,7 +178,11 @@ TEST_F(DaemonLockstep, TheTickAllocatesNothingOver1000TicksOfTheRealWiring) {
     allocations += counter.allocations_on_this_thread();
     ++ticks;
     // Leave the publisher time to drain the ring, as 100 ms periods would.
-    while (daemon.reports_published() + 8 < ticks + 1) std::this_thread::sleep_for(std::chrono::microseconds(200));
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (daemon.reports_published() + 8 < ticks + 1) {
+      ASSERT_LT(std::chrono::steady_clock::now(), give_up) << "the publisher stopped draining at tick " << frame;
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
   }
   daemon.stop();
   EXPECT_EQ(ticks, 1000U);
@@ -278,6 +298,36 @@ TEST_F(DaemonLockstep, AfterAFaultTheModelRestartsWithFiveWarmUpTicks) {
   for (std::size_t frame = last_fault + 6; frame < reports.size(); ++frame) {
     EXPECT_EQ(state_at(frame), models::RiskState::safe) << frame;
   }
+}
+
+// After a fault the model starts again from a reset latent state: from the
+// first sound tick on, the daemon's margins are those of a fresh Monitor fed
+// from that frame, bit for bit (one that had carried its state over the gap
+// would differ).
+TEST_F(DaemonLockstep, AfterAFaultTheModelStartsFromAResetState) {
+  prepare({.frames = 30, .can_gap_from = 1.0, .can_gap_to = 2.0});
+  const std::vector<TickReport> reports = run_clip();
+  ASSERT_EQ(reports.size(), 30U);
+  std::size_t first_sound = 0;
+  for (std::size_t frame = 0; frame < reports.size(); ++frame) {
+    if (reports[frame].faults != 0) first_sound = frame + 1;
+  }
+  ASSERT_GT(first_sound, 10U) << "the gap made faults";
+  ASSERT_LT(first_sound, 25U);
+  HandFedMonitor fresh(clip_, model_);
+  HandFedMonitor carried_over(clip_, model_);
+  for (int frame = 0; frame < static_cast<int>(first_sound); ++frame) {
+    if (reports[static_cast<std::size_t>(frame)].faults == 0) (void)carried_over.step(frame);
+  }
+  bool differs_from_carried_over = false;
+  for (int frame = static_cast<int>(first_sound); frame < 30; ++frame) {
+    const TickReport& got = reports[static_cast<std::size_t>(frame)];
+    const models::RiskReport expected = fresh.step(frame);
+    EXPECT_EQ(std::memcmp(&got.margin, &expected.margin, sizeof(float)), 0) << frame;
+    EXPECT_EQ(std::memcmp(&got.value, &expected.value, sizeof(float)), 0) << frame;
+    differs_from_carried_over = differs_from_carried_over || carried_over.step(frame).margin != got.margin;
+  }
+  EXPECT_TRUE(differs_from_carried_over) << "the test needs a state that carries over";
 }
 
 // A camera whose recording ends before the others' is a camera that stopped
