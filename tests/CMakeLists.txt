@@ -131,8 +131,9 @@ add_test(NAME lsre.bench_model.prints_the_stage_table
           $<TARGET_FILE:lsre> bench model --ticks 20 --plans 1 --no-torch)
 set_tests_properties(lsre.bench_model.prints_the_stage_table PROPERTIES LABELS tools)
 
-add_executable(daemon_tests daemon/daemon_config_test.cpp daemon/risk_frame_test.cpp daemon/sha256_test.cpp)
-target_link_libraries(daemon_tests PRIVATE lsre::daemon_core lsre_allocation_counter GTest::gtest_main
+add_executable(daemon_tests daemon/daemon_config_test.cpp daemon/monitor_tick_test.cpp daemon/risk_frame_test.cpp
+  daemon/sha256_test.cpp)
+target_link_libraries(daemon_tests PRIVATE lsre::daemon_core lsre_allocation_counter lsre_known_value_model GTest::gtest_main
   lsre::project_flags)
 target_compile_definitions(daemon_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 gtest_discover_tests(daemon_tests PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
@@ -222,7 +223,8 @@ endif()
 add_executable(eval_tests eval/eval_test.cpp)
 target_link_libraries(eval_tests PRIVATE lsre::eval lsre::sim GTest::gtest_main lsre::project_flags)
 target_compile_definitions(eval_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config"
-  LSRE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+  LSRE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models" LSRE_LSRE="$<TARGET_FILE:lsre>")
+add_dependencies(eval_tests lsre)
 gtest_discover_tests(eval_tests PROPERTIES LABELS eval DISCOVERY_TIMEOUT 60)
 # `lsre eval --preset tiny` as a user runs it: the dataset made, every table, the plots, an empty split named.
 add_test(NAME lsre.eval.tiny_preset_report_and_plots

@@ -14,7 +14,7 @@ trap 'git -C "$root" worktree remove --force "$scratch" >/dev/null 2>&1 || rm -r
 git -C "$root" worktree add --detach --quiet "$scratch" HEAD
 cd "$scratch"
 cmake -S . -B build -G Ninja -DLSRE_WITH_TORCH=OFF -DLSRE_WITH_CUDA=OFF > build.log 2>&1
-cmake --build build --target models_tests daemon_wiring_tests eval_tests >> build.log 2>&1
+cmake --build build --target models_tests daemon_tests daemon_wiring_tests eval_tests >> build.log 2>&1
 
 # file % sed expression % test binary % gtest filter % what the mutation breaks
 mutations='models/src/monitor.cpp%s/state_hysteresis_.update(report.state_signal)/state_hysteresis_.update(report.value)/%models_tests%Monitor.*%the state reads V_t
@@ -26,6 +26,11 @@ daemon/src/daemon.cpp%s/  apply("state", metadata.state_band/  if (false) apply(
 daemon/src/daemon.cpp%s/  apply("warning", metadata.warning_band/  if (false) apply("warning", metadata.warning_band/%daemon_wiring_tests%DaemonLockstep.*%warning band overrides ignored
 daemon/src/daemon.cpp%s/any_frame = camera->next(time) || any_frame;/{ if (!camera->next(time)) return false; any_frame = true; }/%daemon_wiring_tests%DaemonLockstep.*%a camera that ends stops the replay
 daemon/src/sensor_inputs.cpp%s/if (check.out_of_range != 0)/if (check.out_of_range != 0 \&\& false)/%daemon_wiring_tests%DaemonLockstep.*%out-of-range ego values accepted
+daemon/src/sensor_inputs.cpp%s/snapshot.faults |= kFaultCanBusOff;/snapshot.faults |= 0U;/%daemon_tests%MonitorTickInputs.*%CAN bus-off ignored
+daemon/src/sensor_inputs.cpp%s/snapshot.faults |= kFaultCanDisconnected;/snapshot.faults |= 0U;/%daemon_tests%MonitorTickInputs.*%a disconnected interface ignored
+daemon/src/sensor_inputs.cpp%s/snapshot.faults |= kFaultSensorSnapshot;/;/%daemon_tests%MonitorTickInputs.*%a torn ego read taken as sound
+daemon/src/sensor_inputs.cpp%s/if ((camera_faults \& hal::kCameraNoFrame) != 0) faults |= kFaultCameraNoFrame;/;/%daemon_tests%MonitorTickInputs.*%no-frame reason lost
+daemon/src/sensor_inputs.cpp%s/(kFaultCameraFront << view)/kFaultCameraFront/%daemon_tests%MonitorTickInputs.*%every camera fault blamed on the front view
 tools/eval/src/report.cpp%s/flags.push_back(!(signal\[t\] >= centre) || faults\[t\] != 0);/flags.push_back(!(signal[t] >= centre) || (faults[t] != 0 \&\& false));/%eval_tests%Report.*%unfiltered rows skip FAULT frames
 tools/eval/src/report.cpp%s/flags.push_back(hysteresis.update(signal\[t\]) || faults\[t\] != 0);/flags.push_back(hysteresis.update(signal[t]) || (faults[t] != 0 \&\& false));/%eval_tests%Report.*%ablations skip FAULT frames
 tools/eval/src/report.cpp%s/return state_or_warning(clip.shipped);/return clip.shipped.flagged;/%eval_tests%Report.*%events without the warning

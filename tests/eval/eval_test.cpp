@@ -18,6 +18,7 @@
 #include "lsre/eval/metrics.hpp"
 #include "lsre/eval/report.hpp"
 #include "lsre/dataset/labels_csv.hpp"
+#include "lsre/label/dataset_teacher.hpp"
 #include "lsre/models/model_file.hpp"
 #include "lsre/sim/clip_writer.hpp"
 
@@ -190,7 +191,7 @@ TEST(EventMetrics, FlagsOnlyBeforeTheOnsetOrAfterTheEndDoNotDetect) {
 TEST(ClipEvaluator, RefusesClipsTheModelCannotJudge) {
   const lsre::models::Model model = lsre::models::load_model(LSRE_MODELS_DIR "/lsre-v1.safetensors");
   lsre::eval::ClipEvaluator evaluator(model, lsre::models::default_counterfactual_plans(), {},
-                                      LSRE_CONFIG_DIR "/ego.dbc");
+                                      LSRE_CONFIG_DIR "/ego.dbc", {});
   const auto root = std::filesystem::temp_directory_path() / ("lsre-eval-test-" + std::to_string(::getpid()));
   lsre::sim::ClipOptions options;
   options.width = 32;
@@ -348,7 +349,7 @@ TEST(ClipEvaluator, ItsTraceIsMonitorOnTheClipAndItsBaselinesFollowTheirRules) {
   const lsre::models::Model model = lsre::models::load_model(LSRE_MODELS_DIR "/lsre-v1.safetensors");
   const lsre::eval::RolloutVariant variant{"K = 10, gamma = 0.90", 10, 0.9F};
   lsre::eval::ClipEvaluator evaluator(model, lsre::models::default_counterfactual_plans(), {variant},
-                                      LSRE_CONFIG_DIR "/ego.dbc");
+                                      LSRE_CONFIG_DIR "/ego.dbc", {});
   const auto root = std::filesystem::temp_directory_path() / ("lsre-eval-trace-" + std::to_string(::getpid()));
   lsre::sim::ClipOptions options;
   options.dbc_path = LSRE_CONFIG_DIR "/ego.dbc";
@@ -400,5 +401,61 @@ TEST(ClipEvaluator, ItsTraceIsMonitorOnTheClipAndItsBaselinesFollowTheirRules) {
   }
   EXPECT_GT(unsafe_frames, 5) << "the clip needs its event";
   ASSERT_EQ(result.teacher_every_frame.size(), 80U);
+  std::filesystem::remove_all(root);
+}
+
+// VLM-Only is the teacher that labelled the dataset, asked on every frame: a
+// clip labelled by `lsre label` on every frame with another teacher seed gets
+// the labeller's answer on each frame; the default teacher, or a key frame
+// edited by hand, is refused naming labels.csv and the frame.
+TEST(ClipEvaluator, VlmOnlyIsTheTeacherThatLabelledTheDataset) {
+  const lsre::models::Model model = lsre::models::load_model(LSRE_MODELS_DIR "/lsre-v1.safetensors");
+  const auto root = std::filesystem::temp_directory_path() / ("lsre-eval-teacher-" + std::to_string(::getpid()));
+  lsre::sim::ClipOptions options;
+  options.dbc_path = LSRE_CONFIG_DIR "/ego.dbc";
+  const std::string clip = (root / "bus").string();
+  lsre::sim::write_clip({lsre::sim::Scenario::school_bus, lsre::sim::Variant::indist, 5, 8.0}, options, clip);
+  const std::string label_command = std::string(LSRE_LSRE) + " label --dataset " + root.string() +
+                                    " --every 1 --teacher-seed 11 > /dev/null";
+  ASSERT_EQ(std::system(label_command.c_str()), 0) << label_command;
+
+  const lsre::label::DatasetTeacher teacher = lsre::label::read_dataset_teacher(root.string());
+  ASSERT_EQ(teacher.teacher, "sim");
+  EXPECT_EQ(teacher.every, 1);
+  ASSERT_TRUE(teacher.errors.has_value());
+  EXPECT_EQ(teacher.errors->seed, 11U);
+  const lsre::eval::TeacherBaseline labeller{*teacher.errors, true};
+  const std::vector<lsre::dataset::FrameLabel> labels = lsre::dataset::read_labels_csv(clip + "/labels.csv");
+  const lsre::eval::ClipResult result =
+      lsre::eval::ClipEvaluator(model, {}, {}, LSRE_CONFIG_DIR "/ego.dbc", labeller).evaluate(clip);
+  ASSERT_EQ(result.teacher_every_frame.size(), labels.size());
+  int teacher_errors = 0;
+  for (std::size_t t = 0; t < labels.size(); ++t) {
+    ASSERT_TRUE(labels[t].key_frame && labels[t].teacher_unsafe.has_value()) << t;
+    EXPECT_EQ(result.teacher_every_frame[t], *labels[t].teacher_unsafe) << "frame " << t;
+    teacher_errors += result.teacher_every_frame[t] != result.truth[t] ? 1 : 0;
+  }
+  EXPECT_GT(teacher_errors, 0) << "the teacher errs somewhere on this clip, so agreeing with it means something";
+
+  const lsre::eval::ClipResult by_default =
+      lsre::eval::ClipEvaluator(model, {}, {}, LSRE_CONFIG_DIR "/ego.dbc", {}).evaluate(clip);
+  ASSERT_NE(by_default.teacher_every_frame, result.teacher_every_frame)
+      << "the default teacher (seed 7) answers otherwise on this clip";
+  const auto refusal = [&](const lsre::eval::TeacherBaseline& baseline) {
+    try {
+      (void)lsre::eval::ClipEvaluator(model, {}, {}, LSRE_CONFIG_DIR "/ego.dbc", baseline).evaluate(clip);
+    } catch (const std::runtime_error& error) {
+      return std::string(error.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(refusal({lsre::label::EmulatedTeacherErrors{}, true}).find(clip + "/labels.csv: key frame "),
+            std::string::npos);
+
+  std::vector<lsre::dataset::FrameLabel> edited = labels;
+  edited[3].teacher_unsafe = !*edited[3].teacher_unsafe;
+  lsre::dataset::write_labels_csv(clip + "/labels.csv", edited);
+  const std::string message = refusal(labeller);
+  EXPECT_NE(message.find(clip + "/labels.csv: key frame 3 has teacher_unsafe"), std::string::npos) << message;
   std::filesystem::remove_all(root);
 }

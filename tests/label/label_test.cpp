@@ -1,8 +1,14 @@
 // Key-frame labelling and the emulated teacher: propagation over the stride,
 // failures left unlabelled, a seeded and reproducible error model whose
-// accuracy is near a VLM's, and refusals of clips it cannot judge.
+// accuracy is near a VLM's, refusals of clips it cannot judge, and the
+// dataset's teacher.json read back as written, refusing bad fields by name.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <filesystem>
+#include <fstream>
+
+#include "lsre/label/dataset_teacher.hpp"
 #include "lsre/label/emulated_teacher.hpp"
 #include "lsre/label/key_frames.hpp"
 #include "lsre/sim/clip_writer.hpp"
@@ -131,4 +137,48 @@ TEST(EmulatedTeacher, RefusesClipsItCannotJudge) {
   } catch (const std::runtime_error& error) {
     EXPECT_NE(std::string(error.what()).find("does not give the clip's gt_unsafe"), std::string::npos);
   }
+}
+
+TEST(DatasetTeacher, ReadsBackWhatLabelWroteAndRefusesBadFieldsByName) {
+  const auto folder = std::filesystem::temp_directory_path() / ("lsre-teacher-json-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(folder);
+  EXPECT_EQ(lsre::label::read_dataset_teacher(folder.string()).teacher, "") << "no teacher.json: no teacher";
+  EmulatedTeacherErrors errors;
+  errors.seed = 12345678901234ULL;
+  errors.miss_far_rate = 0.25;
+  errors.confusion_range_m = 33.5;
+  lsre::label::write_emulated_teacher_json(folder.string(), 5, errors);
+  const lsre::label::DatasetTeacher read = lsre::label::read_dataset_teacher(folder.string());
+  EXPECT_EQ(read.teacher, "sim");
+  EXPECT_EQ(read.every, 5);
+  ASSERT_TRUE(read.errors.has_value());
+  EXPECT_EQ(read.errors->to_json(), errors.to_json());
+
+  const std::string path = (folder / "teacher.json").string();
+  const auto refusal = [&](const std::string& text) {
+    std::ofstream(path) << text;
+    try {
+      (void)lsre::label::read_dataset_teacher(folder.string());
+    } catch (const std::runtime_error& error) {
+      return std::string(error.what());
+    }
+    return std::string("no error");
+  };
+  const std::string sound = errors.to_json().dump();
+  const auto with_errors = [&](const std::string& field, const std::string& value) {
+    nlohmann::json json = errors.to_json();
+    json[field] = nlohmann::json::parse(value);
+    return R"({"teacher": "sim", "every": 10, "errors": )" + json.dump() + "}";
+  };
+  EXPECT_EQ(refusal(R"({"teacher": "sim")").rfind(path + ": not JSON (", 0), 0U);
+  EXPECT_EQ(refusal(R"({"teacher": "gpt", "every": 10})"), path + ": \"teacher\" must be \"sim\" or \"vlm\"");
+  EXPECT_EQ(refusal(R"({"teacher": "sim", "every": 0, "errors": )" + sound + "}"),
+            path + ": \"every\" must be a whole number of frames from 1 to 1000");
+  EXPECT_EQ(refusal(R"({"teacher": "sim", "every": 10})"), path + ": the emulated teacher's \"errors\" are missing");
+  EXPECT_EQ(refusal(with_errors("miss_far_rate", "1.5")), path + ": errors.miss_far_rate: 1.5 is outside 0.000000 to 1.000000");
+  EXPECT_EQ(refusal(with_errors("confusion_rate", "\"high\"")), path + ": errors.confusion_rate: missing or not a number");
+  EXPECT_EQ(refusal(with_errors("miss_near_m", "90")), path + ": errors.miss_near_m: 90.000000 is not below miss_far_m 80.000000");
+  EXPECT_EQ(refusal(with_errors("seed", "-3")), path + ": errors.seed: missing or not a whole number from 0 up");
+  EXPECT_EQ(refusal(R"({"teacher": "vlm", "every": 10})"), "no error") << "a VLM's teacher.json has no error model";
+  std::filesystem::remove_all(folder);
 }

@@ -13,5 +13,5 @@ add_library(lsre_eval
 add_library(lsre::eval ALIAS lsre_eval)
 target_include_directories(lsre_eval PUBLIC include)
 target_include_directories(lsre_eval SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(lsre_eval PUBLIC lsre::dataset lsre::models nlohmann_json::nlohmann_json
-  PRIVATE lsre::label lsre::sim opencv_core opencv_imgproc opencv_imgcodecs lsre::project_flags)
+target_link_libraries(lsre_eval PUBLIC lsre::dataset lsre::label lsre::models nlohmann_json::nlohmann_json
+  PRIVATE lsre::sim opencv_core opencv_imgproc opencv_imgcodecs lsre::project_flags)

@@ -8,6 +8,7 @@ add_library(lsre_label
   src/answer_cache.cpp
   src/base64.cpp
   src/chat_completions_client.cpp
+  src/dataset_teacher.cpp
   src/emulated_teacher.cpp
   src/key_frames.cpp
   src/prompt_template.cpp

@@ -23,6 +23,7 @@
 #include "lsre/eval/clip_evaluation.hpp"
 #include "lsre/eval/report.hpp"
 #include "lsre/eval/risk_trace.hpp"
+#include "lsre/label/dataset_teacher.hpp"
 #include "lsre/models/model_file.hpp"
 #include "progress_line.hpp"
 #include "sim_command.hpp"
@@ -63,9 +64,27 @@ std::vector<std::string> split_clips(const dataset::DatasetSplits& splits, const
   return clips;
 }
 
+/// VLM-Only's teacher: the one of the dataset's teacher.json when it is the
+/// emulated teacher; `description` says which it is for the report.
+eval::TeacherBaseline teacher_baseline(const std::string& dataset, std::string& description) {
+  const label::DatasetTeacher teacher = label::read_dataset_teacher(dataset);
+  eval::TeacherBaseline baseline;
+  if (teacher.teacher == "sim") {
+    baseline.errors = *teacher.errors;
+    baseline.labelled_the_clips = true;
+    description = "the emulated teacher that labelled the dataset (teacher.json: seed " +
+                  std::to_string(baseline.errors.seed) + ", a key frame every " + std::to_string(teacher.every) +
+                  "; its answer on every key frame checked against labels.csv)";
+  } else {
+    description = std::string("the emulated teacher, default error model (seed 7); not the dataset's teacher: ") +
+                  (teacher.teacher == "vlm" ? "a VLM labelled it (teacher.json)" : "it has no teacher.json");
+  }
+  return baseline;
+}
+
 /// Every clip through a ClipEvaluator per thread, in clip order.
 std::vector<eval::ClipResult> evaluate_clips(const std::vector<std::string>& clips, const models::Model& model,
-                                             const EvalOptions& options) {
+                                             const eval::TeacherBaseline& teacher, const EvalOptions& options) {
   std::vector<eval::ClipResult> results(clips.size());
   std::atomic<std::size_t> next{0};
   std::atomic<long> done{0};
@@ -74,7 +93,7 @@ std::vector<eval::ClipResult> evaluate_clips(const std::vector<std::string>& cli
   std::atomic<bool> failed{false};
   const auto work = [&] {
     try {
-      eval::ClipEvaluator evaluator(model, models::default_counterfactual_plans(), kVariants, options.dbc);
+      eval::ClipEvaluator evaluator(model, models::default_counterfactual_plans(), kVariants, options.dbc, teacher);
       for (std::size_t i = next++; i < clips.size() && !failed; i = next++) {
         results[i] = evaluator.evaluate(clips[i]);
         ++done;
@@ -177,9 +196,10 @@ int run_eval(EvalOptions options) {
   const models::Model model = models::load_model(options.model);
   const std::vector<std::string> clips =
       split_clips(dataset::load_splits(options.dataset), options.split, options.dataset);
-  const std::vector<eval::ClipResult> results = evaluate_clips(clips, model, options);
-
   eval::ReportContext context;
+  const eval::TeacherBaseline teacher = teacher_baseline(options.dataset, context.teacher);
+  const std::vector<eval::ClipResult> results = evaluate_clips(clips, model, teacher, options);
+
   context.dataset = options.dataset;
   context.split = options.split;
   context.model_path = options.model;

@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <memory>
 #include <stdexcept>
@@ -14,6 +13,7 @@
 #include "lsre/dataset/clip.hpp"
 #include "lsre/dataset/labels_csv.hpp"
 #include "lsre/dataset/splits.hpp"
+#include "lsre/label/dataset_teacher.hpp"
 #include "lsre/label/emulated_teacher.hpp"
 #include "lsre/label/key_frames.hpp"
 #include "progress_line.hpp"
@@ -137,11 +137,7 @@ int run_emulated_teacher(const std::vector<std::string>& clips, const LabelOptio
   }
   progress.finish(std::to_string(clips.size()) + " clips, " + std::to_string(key_frame_total) + " key frames");
   if (!fs::exists(fs::path(options.dataset) / "meta.json")) {
-    nlohmann::json teacher_json = {{"teacher", "sim"}, {"every", options.every}, {"errors", options.errors.to_json()}};
-    std::ofstream file(fs::path(options.dataset) / "teacher.json");
-    file << teacher_json.dump(2) << "\n";
-    file.close();
-    if (!file) throw std::runtime_error(options.dataset + "/teacher.json: write failed");
+    label::write_emulated_teacher_json(options.dataset, options.every, options.errors);
   }
   return 0;
 }

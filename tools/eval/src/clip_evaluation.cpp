@@ -36,22 +36,43 @@ std::unique_ptr<models::Monitor> variant_monitor(const models::Model& model, con
   return std::make_unique<models::Monitor>(changed, without_plans());
 }
 
-std::vector<bool> ground_truth(const dataset::ClipMeta& meta) {
-  const std::string path = (fs::path(meta.folder) / "labels.csv").string();
-  const std::vector<dataset::FrameLabel> labels = dataset::read_labels_csv(path);
+std::string labels_path(const dataset::ClipMeta& meta) { return (fs::path(meta.folder) / "labels.csv").string(); }
+
+std::vector<dataset::FrameLabel> read_clip_labels(const dataset::ClipMeta& meta) {
+  const std::string path = labels_path(meta);
+  std::vector<dataset::FrameLabel> labels = dataset::read_labels_csv(path);
   if (static_cast<int>(labels.size()) != meta.frames) {
     throw std::runtime_error(path + ": " + std::to_string(labels.size()) + " frames, meta.json says " +
                              std::to_string(meta.frames));
   }
+  return labels;
+}
+
+std::vector<bool> ground_truth(const dataset::ClipMeta& meta, const std::vector<dataset::FrameLabel>& labels) {
   std::vector<bool> truth;
   for (const dataset::FrameLabel& label : labels) {
     if (!label.gt_unsafe) {
-      throw std::runtime_error(path + ": frame " + std::to_string(label.frame) +
+      throw std::runtime_error(labels_path(meta) + ": frame " + std::to_string(label.frame) +
                                " has no gt_unsafe; the evaluation needs labelled clips");
     }
     truth.push_back(*label.gt_unsafe);
   }
   return truth;
+}
+
+/// The teacher's answer on each key frame must be the label it wrote there.
+void check_key_frames(const dataset::ClipMeta& meta, const std::vector<dataset::FrameLabel>& labels,
+                      const std::vector<bool>& teacher) {
+  for (const dataset::FrameLabel& label : labels) {
+    if (!label.key_frame || !label.teacher_unsafe) continue;
+    const bool answer = teacher.at(static_cast<std::size_t>(label.frame));
+    if (*label.teacher_unsafe == answer) continue;
+    throw std::runtime_error(labels_path(meta) + ": key frame " + std::to_string(label.frame) + " has teacher_unsafe " +
+                             (*label.teacher_unsafe ? "1" : "0") + ", but the emulated teacher of the dataset's " +
+                             "teacher.json answers " + (answer ? "1" : "0") +
+                             ": these labels are not that teacher's (edited, or labelled with other errors); "
+                             "label the dataset again with lsre label");
+  }
 }
 
 void check_views(const dataset::ClipMeta& meta, const models::ModelArchitecture& architecture) {
@@ -101,12 +122,13 @@ std::vector<bool> heuristic_flags(const dataset::ClipMeta& meta, const std::vect
   return flags;
 }
 
-std::vector<bool> teacher_flags(const dataset::ClipMeta& meta, const std::vector<bool>& truth) {
+std::vector<bool> teacher_flags(const dataset::ClipMeta& meta, const std::vector<bool>& truth,
+                                const label::EmulatedTeacherErrors& errors) {
   std::vector<int> every_frame(truth.size());
   for (std::size_t i = 0; i < every_frame.size(); ++i) every_frame[i] = static_cast<int>(i);
   std::vector<bool> flags;
   for (const label::TeacherJudgement& judgement :
-       label::EmulatedTeacher(label::EmulatedTeacherErrors{}).judge_clip(meta, truth, every_frame)) {
+       label::EmulatedTeacher(errors).judge_clip(meta, truth, every_frame)) {
     flags.push_back(judgement.unsafe);
   }
   return flags;
@@ -129,8 +151,9 @@ double heuristic_range_m(const std::string& category) {
 }
 
 ClipEvaluator::ClipEvaluator(const models::Model& model, const std::vector<models::ActionPlan>& plans,
-                             const std::vector<RolloutVariant>& variants, std::string dbc_path)
-    : model_(model), dbc_path_(std::move(dbc_path)), shipped_(model, with_plans(plans)) {
+                             const std::vector<RolloutVariant>& variants, std::string dbc_path,
+                             TeacherBaseline teacher)
+    : model_(model), dbc_path_(std::move(dbc_path)), teacher_(teacher), shipped_(model, with_plans(plans)) {
   for (const RolloutVariant& variant : variants) variant_monitors_.push_back(variant_monitor(model, variant));
 }
 
@@ -141,8 +164,10 @@ ClipResult ClipEvaluator::evaluate(const std::string& clip_folder) {
   const models::ModelArchitecture& architecture = model_.metadata.architecture;
   check_views(meta, architecture);
   check_rig(meta, model_.metadata);
-  result.truth = ground_truth(meta);
-  result.teacher_every_frame = teacher_flags(meta, result.truth);
+  const std::vector<dataset::FrameLabel> labels = read_clip_labels(meta);
+  result.truth = ground_truth(meta, labels);
+  result.teacher_every_frame = teacher_flags(meta, result.truth, teacher_.errors);
+  if (teacher_.labelled_the_clips) check_key_frames(meta, labels, result.teacher_every_frame);
   const std::vector<dataset::EgoSample> ego = dataset::read_clip_ego(meta, dbc_path_);
   result.heuristic = heuristic_flags(meta, ego);
 

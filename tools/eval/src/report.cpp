@@ -281,7 +281,7 @@ json header(const std::vector<ClipResult>& clips, const models::ModelMetadata& m
           {"rig_horizontal_fov_deg", model.horizontal_fov_deg},
           {"horizon", model.horizon},
           {"gamma", model.gamma},
-          {"teacher", "emulated teacher, default error model, seed 7 (lsre label --teacher sim)"},
+          {"teacher", context.teacher},
           {"heuristic",
            "unsafe while the ego moves and an active hazard is within its rule's range (30 m emergency vehicle, "
            "60 m closure, 40 m school bus); blind to compliance"},

@@ -58,6 +58,41 @@ nlohmann::json EmulatedTeacherErrors::to_json() const {
           {"seed", seed}};
 }
 
+EmulatedTeacherErrors EmulatedTeacherErrors::from_json(const nlohmann::json& json, const std::string& where) {
+  if (!json.is_object()) throw std::runtime_error(where + ": not an object");
+  const auto number = [&](const char* field, double low, double high) {
+    const auto value = json.find(field);
+    if (value == json.end() || !value->is_number()) {
+      throw std::runtime_error(where + "." + field + ": missing or not a number");
+    }
+    const double x = value->get<double>();
+    if (!(x >= low && x <= high)) {
+      throw std::runtime_error(where + "." + field + ": " + value->dump() + " is outside " + std::to_string(low) +
+                               " to " + std::to_string(high));
+    }
+    return x;
+  };
+  constexpr double kFarthest = 1e6;  // metres
+  EmulatedTeacherErrors errors;
+  errors.miss_near_rate = number("miss_near_rate", 0.0, 1.0);
+  errors.miss_far_rate = number("miss_far_rate", 0.0, 1.0);
+  errors.miss_near_m = number("miss_near_m", 0.0, kFarthest);
+  errors.miss_far_m = number("miss_far_m", 0.0, kFarthest);
+  errors.confusion_rate = number("confusion_rate", 0.0, 1.0);
+  errors.confusion_range_m = number("confusion_range_m", 1e-3, kFarthest);
+  errors.random_error_rate = number("random_error_rate", 0.0, 1.0);
+  if (!(errors.miss_near_m < errors.miss_far_m)) {
+    throw std::runtime_error(where + ".miss_near_m: " + std::to_string(errors.miss_near_m) +
+                             " is not below miss_far_m " + std::to_string(errors.miss_far_m));
+  }
+  const auto seed = json.find("seed");
+  if (seed == json.end() || !seed->is_number_unsigned()) {
+    throw std::runtime_error(where + ".seed: missing or not a whole number from 0 up");
+  }
+  errors.seed = seed->get<std::uint64_t>();
+  return errors;
+}
+
 std::vector<TeacherJudgement> EmulatedTeacher::judge_clip(const dataset::ClipMeta& clip,
                                                           const std::vector<bool>& gt_unsafe,
                                                           const std::vector<int>& key_frames) const {

@@ -75,6 +75,11 @@ class Seqlock {
     return value;
   }
 
+  // Tests hold a write open, as a writer preempted between its two sequence
+  // stores would, which no timing of real threads reproduces on demand.
+  template <typename>
+  friend struct SeqlockTestPeer;
+
   alignas(kCacheLineSize) std::atomic<std::uint64_t> sequence_{0};
   RelaxedAtomicCopy<T> payload_;
 };

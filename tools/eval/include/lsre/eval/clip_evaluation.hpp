@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "lsre/dataset/clip.hpp"
+#include "lsre/label/emulated_teacher.hpp"
 #include "lsre/models/model_file.hpp"
 #include "lsre/models/monitor.hpp"
 
@@ -60,21 +61,33 @@ inline constexpr double kHeuristicMovingSpeed = 0.5;  ///< m/s
 /// The rule's range the heuristic uses for a clip's category (rules.hpp's RuleLimits).
 [[nodiscard]] double heuristic_range_m(const std::string& category);
 
+/// VLM-Only's teacher: the emulated teacher with the error model that
+/// labelled the dataset (its teacher.json, label::read_dataset_teacher).
+/// When that teacher labelled the clips, its answer on every key frame must
+/// be the one labels.csv holds: the baseline is then the very teacher the
+/// model learnt from, asked on every frame instead of one in ten.
+struct TeacherBaseline {
+  label::EmulatedTeacherErrors errors;
+  bool labelled_the_clips = false;  ///< false: a VLM or an unknown teacher labelled them; nothing to check
+};
+
 class ClipEvaluator {
  public:
   /// `plans` are the shipped Monitor's counterfactual plans. Throws
   /// std::invalid_argument when the model cannot run (see Monitor).
   ClipEvaluator(const models::Model& model, const std::vector<models::ActionPlan>& plans,
-                const std::vector<RolloutVariant>& variants, std::string dbc_path);
+                const std::vector<RolloutVariant>& variants, std::string dbc_path, TeacherBaseline teacher);
 
   /// Runs everything over `clip`. Throws std::runtime_error naming the clip
   /// and file when its views, sizes or rig do not match the model, an image cannot
-  /// be read, its labels lack gt_unsafe, or it is not a simulated clip.
+  /// be read, its labels lack gt_unsafe, it is not a simulated clip, or a key
+  /// frame's teacher label is not the baseline teacher's answer.
   [[nodiscard]] ClipResult evaluate(const std::string& clip_folder);
 
  private:
   const models::Model& model_;
   std::string dbc_path_;
+  TeacherBaseline teacher_;
   models::Monitor shipped_;
   std::vector<std::unique_ptr<models::Monitor>> variant_monitors_;  // Monitor is not movable
 };

@@ -22,6 +22,7 @@ struct ReportContext {
   std::string dataset_seeds;  ///< how the clips were made ("lsre sim dataset --preset paper, first seed 1")
   std::string engine = "cpu (Eigen), one thread per clip";
   int threads = 1;
+  std::string teacher = "the emulated teacher, default error model (seed 7)";  ///< who VLM-Only asks
   double lead_window_s = 3.0;  ///< flags up to this long before an onset count as early warnings
   double seconds = 0.0;        ///< the run's wall time
 };

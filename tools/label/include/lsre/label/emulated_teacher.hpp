@@ -34,6 +34,11 @@ struct EmulatedTeacherErrors {
   std::uint64_t seed = 7;
 
   [[nodiscard]] nlohmann::json to_json() const;
+  /// The inverse of to_json. Throws std::runtime_error "<where>.<field>: ..."
+  /// for a missing or non-numeric field, a rate outside 0..1, a distance not
+  /// positive, miss_near_m not below miss_far_m, or a seed that is not a whole
+  /// number from 0 up.
+  [[nodiscard]] static EmulatedTeacherErrors from_json(const nlohmann::json& json, const std::string& where);
 };
 
 /// The simulator's spec of a simulated clip, from its meta.json. Throws
