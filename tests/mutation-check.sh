@@ -36,7 +36,9 @@ tools/eval/src/report.cpp%s/flags.push_back(hysteresis.update(signal\[t\]) || fa
 tools/eval/src/report.cpp%s/return state_or_warning(clip.shipped);/return clip.shipped.flagged;/%eval_tests%Report.*%events without the warning
 tools/eval/src/report.cpp%s/if (clip.shipped.faults\[t\] != 0) continue;/;/%eval_tests%Report.*%counterfactuals count FAULT frames
 tools/eval/src/clip_evaluation.cpp%s/  changed.metadata.horizon = variant.horizon;/  ;/%eval_tests%ClipEvaluator.*%rollout variants keep the model's K
-tools/eval/src/clip_evaluation.cpp%s/return limits.school_bus_range;/return 0.5 * limits.school_bus_range;/%eval_tests%ClipEvaluator.*%the heuristic's school-bus range halved'
+tools/eval/src/clip_evaluation.cpp%s/return limits.school_bus_range;/return 0.5 * limits.school_bus_range;/%eval_tests%ClipEvaluator.*%the heuristic's school-bus range halved
+tools/eval/src/clip_evaluation.cpp%s/teacher_flags(meta, result.truth, teacher_.errors)/teacher_flags(meta, result.truth, label::EmulatedTeacherErrors{})/%eval_tests%ClipEvaluator.*%VLM-Only asks the default teacher, not the labeller
+tools/eval/src/clip_evaluation.cpp%s/if (teacher_.labelled_the_clips) check_key_frames/if (false) check_key_frames/%eval_tests%ClipEvaluator.*%key-frame labels not checked against the teacher'
 
 echo "$mutations" | while IFS='%' read -r file expression binary filter what; do
   cp "$file" "$file.original"
