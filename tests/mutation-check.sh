@@ -17,7 +17,22 @@ cmake -S . -B build -G Ninja -DLSRE_WITH_TORCH=OFF -DLSRE_WITH_CUDA=OFF > build.
 cmake --build build --target models_tests daemon_tests daemon_wiring_tests eval_tests >> build.log 2>&1
 
 # file % sed expression % test binary % gtest filter % what the mutation breaks
-mutations='models/src/monitor.cpp%s/state_hysteresis_.update(report.state_signal)/state_hysteresis_.update(report.value)/%models_tests%Monitor.*%the state reads V_t
+while IFS='%' read -r file expression binary filter what; do
+  cp "$file" "$file.original"
+  sed -i "$expression" "$file"
+  if cmp -s "$file" "$file.original"; then
+    result="NOT APPLIED"
+  elif ! cmake --build build --target "$binary" < /dev/null >> build.log 2>&1; then
+    result="NOT BUILT"
+  elif "build/tests/$binary" --gtest_filter="$filter" < /dev/null > test.log 2>&1; then
+    result=SURVIVED
+  else
+    result=KILLED
+  fi
+  mv "$file.original" "$file"
+  printf '%-11s %-30s %s\n' "$result" "$file" "$what"
+done <<'MUTATIONS' | tee results.txt
+models/src/monitor.cpp%s/state_hysteresis_.update(report.state_signal)/state_hysteresis_.update(report.value)/%models_tests%Monitor.*%the state reads V_t
 models/src/monitor.cpp%s/(2.0F \* metadata.margin)/(2.0F)/%models_tests%Monitor.*%the risk forgets delta
 models/src/rollout.cpp%s/+= discount \* margins_\[column\]/+= margins_[column]/%models_tests%Monitor.*:Rollout.*%V_t undiscounted
 daemon/src/monitor_tick.cpp%s/    warm_up_left_ = kWarmUpTicks;/    ;/%daemon_wiring_tests%DaemonLockstep.*%no warm-up after a fault
@@ -38,21 +53,6 @@ tools/eval/src/report.cpp%s/if (clip.shipped.faults\[t\] != 0) continue;/;/%eval
 tools/eval/src/clip_evaluation.cpp%s/  changed.metadata.horizon = variant.horizon;/  ;/%eval_tests%ClipEvaluator.*%rollout variants keep the model's K
 tools/eval/src/clip_evaluation.cpp%s/return limits.school_bus_range;/return 0.5 * limits.school_bus_range;/%eval_tests%ClipEvaluator.*%the heuristic's school-bus range halved
 tools/eval/src/clip_evaluation.cpp%s/teacher_flags(meta, result.truth, teacher_.errors)/teacher_flags(meta, result.truth, label::EmulatedTeacherErrors{})/%eval_tests%ClipEvaluator.*%VLM-Only asks the default teacher, not the labeller
-tools/eval/src/clip_evaluation.cpp%s/if (teacher_.labelled_the_clips) check_key_frames/if (false) check_key_frames/%eval_tests%ClipEvaluator.*%key-frame labels not checked against the teacher'
-
-echo "$mutations" | while IFS='%' read -r file expression binary filter what; do
-  cp "$file" "$file.original"
-  sed -i "$expression" "$file"
-  if cmp -s "$file" "$file.original"; then
-    result="NOT APPLIED"
-  elif ! cmake --build build --target "$binary" >> build.log 2>&1; then
-    result="NOT BUILT"
-  elif "build/tests/$binary" --gtest_filter="$filter" > test.log 2>&1; then
-    result=SURVIVED
-  else
-    result=KILLED
-  fi
-  mv "$file.original" "$file"
-  printf '%-11s %-30s %s\n' "$result" "$file" "$what"
-done | tee results.txt
+tools/eval/src/clip_evaluation.cpp%s/if (teacher_.labelled_the_clips) check_key_frames/if (false) check_key_frames/%eval_tests%ClipEvaluator.*%key-frame labels not checked against the teacher
+MUTATIONS
 echo "$(grep -c '^KILLED' results.txt) of $(wc -l < results.txt) mutations killed"
