@@ -137,6 +137,17 @@ TEST_F(DaemonLockstep, ReportsEqualMonitorRunDirectlyOnTheClipBitForBit) {
   prepare({.frames = 30});
   const std::vector<TickReport> reports = run_clip();
   ASSERT_EQ(reports.size(), 30U);
+  {  // Before the first tick and after the last, lsred says it is not running: FAULT, no assessment.
+    const std::lock_guard<std::mutex> lock(mutex_);
+    ASSERT_EQ(reports_.size(), 32U);
+    for (const TickReport* edge : {&reports_.front(), &reports_.back()}) {
+      EXPECT_EQ(edge->faults, kFaultNotRunning);
+      EXPECT_EQ(edge->state, models::RiskState::fault);
+      EXPECT_TRUE(std::isnan(edge->margin) && std::isnan(edge->value));
+    }
+    EXPECT_EQ(reports_.front().tick, 0U);
+    EXPECT_EQ(reports_.back().tick, 31U) << "the stopping report follows the last tick";
+  }
 
   // Monitor by hand: the same images and ego frames, no daemon.
   HandFedMonitor monitor(clip_, model_);
