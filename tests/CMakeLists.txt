@@ -230,6 +230,10 @@ gtest_discover_tests(eval_tests PROPERTIES LABELS eval DISCOVERY_TIMEOUT 60)
 add_test(NAME lsre.eval.tiny_preset_report_and_plots
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/eval/check-eval-tiny.sh $<TARGET_FILE:lsre> eval_tiny)
 set_tests_properties(lsre.eval.tiny_preset_report_and_plots PROPERTIES LABELS "eval;tools" TIMEOUT 600)
+# Shards as a cluster job runs them: sim dataset, label and eval in three concurrent processes, equal to one run.
+add_test(NAME lsre.shards.equal_one_run
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/eval/check-shards.sh $<TARGET_FILE:lsre> shards_check)
+set_tests_properties(lsre.shards.equal_one_run PROPERTIES LABELS "eval;label;sim;tools" TIMEOUT 600)
 
 # `lsre label --config` against a scripted endpoint on 127.0.0.1: concurrency, cache, stop and resume.
 add_executable(scripted_vlm_server label/scripted_vlm_server_main.cpp)

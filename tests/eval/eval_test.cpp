@@ -15,6 +15,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "lsre/eval/clip_evaluation.hpp"
+#include "lsre/eval/evaluation_shard.hpp"
+#include "lsre/eval/evaluation_tally.hpp"
 #include "lsre/eval/metrics.hpp"
 #include "lsre/eval/report.hpp"
 #include "lsre/dataset/labels_csv.hpp"
@@ -458,4 +460,60 @@ TEST(ClipEvaluator, VlmOnlyIsTheTeacherThatLabelledTheDataset) {
   const std::string message = refusal(labeller);
   EXPECT_NE(message.find(clip + "/labels.csv: key frame 3 has teacher_unsafe"), std::string::npos) << message;
   std::filesystem::remove_all(root);
+}
+
+// The report is built from counts that add up: the hand-made clips tallied
+// apart and added give the report of the two tallied together, and a
+// tally.json read back gives it too. Merging shards checks they are the
+// shards of one evaluation, each once.
+TEST(EvaluationTally, ShardsAddUpToTheReportOfAllTheirClipsAndAMergeChecksThem) {
+  lsre::models::ModelMetadata model;
+  model.state_band = {-0.1F, 0.1F};
+  model.warning_band = {-0.1F, 0.1F};
+  const lsre::eval::TallySettings settings{model, {{"brake", {-5.0F, std::nanf("")}}}, {{"K = 10", 10, 0.97F}}, 3.0};
+  const std::vector<lsre::eval::ClipResult> clips = hand_made_clips();
+  const lsre::eval::ReportContext context;
+  const nlohmann::json whole = lsre::eval::build_report(clips, model, settings.plans, settings.variants, context);
+
+  std::vector<lsre::eval::EvaluationShard> shards(2);
+  for (std::size_t i = 0; i < 2; ++i) {
+    shards[i].shard = {static_cast<int>(1 - i), 2};  // given in the other order
+    shards[i].model_sha256 = "abc";
+    shards[i].tally = lsre::eval::empty_tally(settings);
+    lsre::eval::add_clip(shards[i].tally, clips[i], settings);
+    shards[i].plots.push_back({clips[i].meta.category + "/indist", static_cast<long>(10 - i), "traces/a.csv", {}});
+    // The shard's tally.json, read back.
+    shards[i] = lsre::eval::shard_from_json(lsre::eval::shard_to_json(shards[i]), "tally.json");
+  }
+  const lsre::eval::EvaluationShard merged = lsre::eval::merge_shards(shards);
+  EXPECT_EQ(lsre::eval::build_report(merged.tally, model, context), whole);
+  EXPECT_EQ(merged.shard.count, 1);
+  ASSERT_EQ(merged.plots.size(), 2U);
+
+  const auto refusal = [](const std::vector<lsre::eval::EvaluationShard>& given) {
+    try {
+      (void)lsre::eval::merge_shards(given);
+    } catch (const std::invalid_argument& error) {
+      return std::string(error.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(refusal({shards[0]}), "shard 0/2 is missing");
+  EXPECT_EQ(refusal({shards[0], shards[0], shards[1]}), "shard 1/2 is given twice");
+  lsre::eval::EvaluationShard other_model = shards[1];
+  other_model.model_sha256 = "def";
+  EXPECT_EQ(refusal({shards[0], other_model}), "shard 0/2 ran with model_sha256 def, shard 1/2 with abc");
+  lsre::eval::EvaluationShard other_count = shards[1];
+  other_count.shard = {0, 3};
+  EXPECT_EQ(refusal({shards[0], other_count}), "shard 0/3 is one of 3, shard 1/2 one of 2");
+
+  nlohmann::json broken = lsre::eval::shard_to_json(shards[0]);
+  broken["tally"]["frame_detection"]["school_bus/indist/LSRE"] = {1, -2, 3, 4};
+  try {
+    (void)lsre::eval::shard_from_json(broken, "s/tally.json");
+    FAIL() << "a negative count was read";
+  } catch (const std::runtime_error& error) {
+    EXPECT_EQ(std::string(error.what()),
+              "s/tally.json: tally: frame_detection.school_bus/indist/LSRE: expected four counts [tp, fp, tn, fn]");
+  }
 }

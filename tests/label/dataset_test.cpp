@@ -1,13 +1,17 @@
 // Clips on disk: labels.csv read strictly and written back unchanged,
-// meta.json errors that name the key, ego samples decoded from can.log.
+// meta.json errors that name the key, ego samples decoded from can.log; and
+// shards of a job over clips: each clip in exactly one, balanced, stable
+// whatever else is listed, the index taken from Kubernetes or Slurm.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 #include "lsre/dataset/clip.hpp"
 #include "lsre/dataset/labels_csv.hpp"
+#include "lsre/dataset/shard.hpp"
 #include "lsre/dataset/splits.hpp"
 #include "lsre/sim/clip_writer.hpp"
 
@@ -148,4 +152,72 @@ TEST(ClipEgo, DecodesOneSamplePerFrameFromCanLog) {
   EXPECT_NE(
       error_of([&] { (void)lsre::dataset::read_clip_ego(meta, options.dbc_path); }).find("frame 0: no valid speed"),
       std::string::npos);
+}
+
+TEST(Shard, EveryClipIsInExactlyOneShardAndTheShardsAreBalanced) {
+  std::vector<std::string> clips;
+  for (const char* category : {"emergency_vehicle", "construction_zone", "school_bus", "normal"}) {
+    for (int i = 0; i < 250; ++i) {
+      char name[64];
+      std::snprintf(name, sizeof(name), "%s_indist_%04d", category, i);
+      clips.emplace_back(name);
+    }
+  }
+  for (int count = 1; count <= 7; ++count) {
+    std::vector<int> sizes(static_cast<std::size_t>(count));
+    for (const std::string& clip : clips) {
+      int owners = 0;
+      for (int index = 0; index < count; ++index) {
+        if (lsre::dataset::Shard{index, count}.owns(clip)) {
+          ++owners;
+          ++sizes[static_cast<std::size_t>(index)];
+        }
+      }
+      ASSERT_EQ(owners, 1) << clip << " in " << count << " shards";
+    }
+    const double fair = static_cast<double>(clips.size()) / count;
+    for (int index = 0; index < count; ++index) {
+      EXPECT_NEAR(sizes[static_cast<std::size_t>(index)], fair, 0.15 * fair) << index << "/" << count;
+    }
+  }
+  // A clip's shard is a function of its name alone: no listing order, no other clip, changes it.
+  const lsre::dataset::Shard shard{2, 4};
+  EXPECT_EQ(shard.owns("school_bus_indist_0042"), shard.owns(std::string("school_bus_indist_0042")));
+  int names_in_a_row = 0;  // consecutive names do not all land together
+  for (int i = 0; i < 8; ++i) names_in_a_row += shard.owns(clips[static_cast<std::size_t>(i)]) ? 1 : 0;
+  EXPECT_LT(names_in_a_row, 8);
+}
+
+TEST(Shard, IsParsedOrTakenFromTheSchedulerAndRefusedByName) {
+  const lsre::dataset::Shard parsed = lsre::dataset::parse_shard("2/5");
+  EXPECT_EQ(parsed.index, 2);
+  EXPECT_EQ(parsed.count, 5);
+  EXPECT_EQ(parsed.name(), "2/5");
+  for (const char* bad : {"5/5", "-1/4", "1/0", "1", "a/4", "1/4x", "", "1/100001"}) {
+    EXPECT_NE(error_of([&] { (void)lsre::dataset::parse_shard(bad); }).find("expected INDEX/COUNT"),
+              std::string::npos)
+        << bad;
+  }
+  const auto environment = [](std::map<std::string, std::string> values) {
+    return [values](const char* name) {
+      const auto value = values.find(name);
+      return value == values.end() ? std::string() : value->second;
+    };
+  };
+  EXPECT_EQ(lsre::dataset::shard_from_environment(4, environment({{"JOB_COMPLETION_INDEX", "3"}})).index, 3);
+  const auto slurm = lsre::dataset::shard_from_environment(
+      4, environment({{"SLURM_ARRAY_TASK_ID", "2"}, {"SLURM_ARRAY_TASK_MIN", "1"}}));
+  EXPECT_EQ(slurm.index, 1) << "an array 1-4 is shards 0-3";
+  EXPECT_EQ(lsre::dataset::shard_from_environment(4, environment({{"SLURM_ARRAY_TASK_ID", "0"}})).index, 0);
+  EXPECT_NE(error_of([&] { (void)lsre::dataset::shard_from_environment(4, environment({})); })
+                .find("neither JOB_COMPLETION_INDEX"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] {
+              (void)lsre::dataset::shard_from_environment(4, environment({{"JOB_COMPLETION_INDEX", "4"}}));
+            }).find("JOB_COMPLETION_INDEX=4 is not a shard index below --shards 4"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] {
+              (void)lsre::dataset::shard_from_environment(4, environment({{"SLURM_ARRAY_TASK_ID", "x"}}));
+            }).find("SLURM_ARRAY_TASK_ID=x"),
+            std::string::npos);
 }

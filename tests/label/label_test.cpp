@@ -1,13 +1,16 @@
 // Key-frame labelling and the emulated teacher: propagation over the stride,
 // failures left unlabelled, a seeded and reproducible error model whose
 // accuracy is near a VLM's, refusals of clips it cannot judge, and the
-// dataset's teacher.json read back as written, refusing bad fields by name.
+// dataset's teacher.json read back as written, refusing bad fields by name;
+// the VLM answer cache shared by concurrent writer processes (shards).
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 
+#include "lsre/label/answer_cache.hpp"
 #include "lsre/label/dataset_teacher.hpp"
 #include "lsre/label/emulated_teacher.hpp"
 #include "lsre/label/key_frames.hpp"
@@ -180,5 +183,49 @@ TEST(DatasetTeacher, ReadsBackWhatLabelWroteAndRefusesBadFieldsByName) {
   EXPECT_EQ(refusal(with_errors("miss_near_m", "90")), path + ": errors.miss_near_m: 90.000000 is not below miss_far_m 80.000000");
   EXPECT_EQ(refusal(with_errors("seed", "-3")), path + ": errors.seed: missing or not a whole number from 0 up");
   EXPECT_EQ(refusal(R"({"teacher": "vlm", "every": 10})"), "no error") << "a VLM's teacher.json has no error model";
+  std::filesystem::remove_all(folder);
+}
+
+// Shards on one file system share the cache: four processes storing answers
+// to the same keys at once leave every key with one writer's whole answer,
+// and no temporary file behind.
+TEST(AnswerCache, ConcurrentWriterProcessesLoseAndTearNothing) {
+  const auto folder = std::filesystem::temp_directory_path() / ("lsre-cache-shared-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(folder);
+  constexpr int kWriters = 4, kKeys = 25, kRounds = 8;
+  const auto body = [](int key, int writer) {
+    return "{\"key\": " + std::to_string(key) + ", \"writer\": " + std::to_string(writer) + ", \"padding\": \"" +
+           std::string(20000, static_cast<char>('a' + key % 26)) + "\"}";
+  };
+  const auto key_name = [](int key) { return lsre::label::AnswerCache::key_of("request " + std::to_string(key)); };
+  std::vector<pid_t> writers;
+  for (int writer = 0; writer < kWriters; ++writer) {
+    const pid_t pid = ::fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      const lsre::label::AnswerCache cache(folder.string());
+      for (int round = 0; round < kRounds; ++round) {
+        for (int key = 0; key < kKeys; ++key) cache.store(key_name(key), body(key, writer));
+      }
+      ::_exit(0);
+    }
+    writers.push_back(pid);
+  }
+  for (const pid_t pid : writers) {
+    int status = 0;
+    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  }
+  const lsre::label::AnswerCache cache(folder.string());
+  for (int key = 0; key < kKeys; ++key) {
+    const std::optional<std::string> stored = cache.find(key_name(key));
+    ASSERT_TRUE(stored.has_value()) << key;
+    bool whole = false;
+    for (int writer = 0; writer < kWriters; ++writer) whole = whole || *stored == body(key, writer);
+    EXPECT_TRUE(whole) << "key " << key << ": " << stored->size() << " bytes, not one writer's answer";
+  }
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(folder)) {
+    EXPECT_EQ(entry.path().string().find("partial"), std::string::npos) << entry.path();
+  }
   std::filesystem::remove_all(folder);
 }

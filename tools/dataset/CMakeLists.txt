@@ -1,7 +1,7 @@
 # tools/dataset: clips and datasets on disk (DESIGN.md section 6), shared by
 # lsre label, train and eval.
 find_package(nlohmann_json 3 REQUIRED)
-add_library(lsre_dataset src/clip.cpp src/labels_csv.cpp src/splits.cpp)
+add_library(lsre_dataset src/clip.cpp src/labels_csv.cpp src/shard.cpp src/splits.cpp)
 add_library(lsre::dataset ALIAS lsre_dataset)
 target_include_directories(lsre_dataset PUBLIC include)
 target_link_libraries(lsre_dataset PUBLIC lsre::hal_can PRIVATE nlohmann_json::nlohmann_json lsre::project_flags)

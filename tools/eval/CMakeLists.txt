@@ -5,6 +5,8 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 add_library(lsre_eval
   src/clip_evaluation.cpp
+  src/evaluation_shard.cpp
+  src/evaluation_tally.cpp
   src/metrics.cpp
   src/paper_figures.cpp
   src/report.cpp

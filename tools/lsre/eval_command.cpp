@@ -13,14 +13,18 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <thread>
 
 #include "lsre/daemon/sha256.hpp"
+#include "lsre/dataset/shard.hpp"
 #include "lsre/dataset/splits.hpp"
 #include "lsre/eval/clip_evaluation.hpp"
+#include "lsre/eval/evaluation_shard.hpp"
+#include "lsre/eval/evaluation_tally.hpp"
 #include "lsre/eval/report.hpp"
 #include "lsre/eval/risk_trace.hpp"
 #include "lsre/label/dataset_teacher.hpp"
@@ -43,6 +47,9 @@ struct EvalOptions {
   int threads = 2;
   double lead_window_s = 3.0;
   bool plots = true;
+  std::string shard;               ///< INDEX/COUNT: evaluate only this shard's clips
+  int shards = 0;                  ///< COUNT, the index from the scheduler's environment
+  std::vector<std::string> merge;  ///< `lsre eval merge`: the shards' output folders
 };
 
 // Rollouts beside the model's own (its K and gamma are chosen at calibration),
@@ -53,14 +60,23 @@ const std::vector<eval::RolloutVariant> kVariants = {{"K = 10, gamma = 0.97", 10
                                                      {"K = 50, gamma = 0.90", 50, 0.90F},
                                                      {"K = 50, gamma = 0.99", 50, 0.99F}};
 
-std::vector<std::string> split_clips(const dataset::DatasetSplits& splits, const std::string& split,
-                                     const std::string& folder) {
+/// A clip of the split: its folder and its place in the split's list.
+struct SplitClip {
+  std::string folder;
+  long position = 0;
+};
+
+/// The split's clips that belong to `shard`, in the split's order.
+std::vector<SplitClip> split_clips(const dataset::DatasetSplits& splits, const std::string& split,
+                                   const std::string& folder, const dataset::Shard& shard) {
   const std::vector<std::string>* names = split == "train" ? &splits.all.train
                                           : split == "val" ? &splits.all.val
                                                            : &splits.all.test;
   if (names->empty()) throw std::runtime_error(folder + "/splits.json: the " + split + " split is empty");
-  std::vector<std::string> clips;
-  for (const std::string& name : *names) clips.push_back(splits.clip_path(name));
+  std::vector<SplitClip> clips;
+  for (std::size_t i = 0; i < names->size(); ++i) {
+    if (shard.owns((*names)[i])) clips.push_back({splits.clip_path((*names)[i]), static_cast<long>(i)});
+  }
   return clips;
 }
 
@@ -83,7 +99,7 @@ eval::TeacherBaseline teacher_baseline(const std::string& dataset, std::string& 
 }
 
 /// Every clip through a ClipEvaluator per thread, in clip order.
-std::vector<eval::ClipResult> evaluate_clips(const std::vector<std::string>& clips, const models::Model& model,
+std::vector<eval::ClipResult> evaluate_clips(const std::vector<SplitClip>& clips, const models::Model& model,
                                              const eval::TeacherBaseline& teacher, const EvalOptions& options) {
   std::vector<eval::ClipResult> results(clips.size());
   std::atomic<std::size_t> next{0};
@@ -95,7 +111,7 @@ std::vector<eval::ClipResult> evaluate_clips(const std::vector<std::string>& cli
     try {
       eval::ClipEvaluator evaluator(model, models::default_counterfactual_plans(), kVariants, options.dbc, teacher);
       for (std::size_t i = next++; i < clips.size() && !failed; i = next++) {
-        results[i] = evaluator.evaluate(clips[i]);
+        results[i] = evaluator.evaluate(clips[i].folder);
         ++done;
       }
     } catch (...) {
@@ -117,14 +133,10 @@ std::vector<eval::ClipResult> evaluate_clips(const std::vector<std::string>& cli
   return results;
 }
 
-std::string seeds_of(const std::vector<eval::ClipResult>& clips, const EvalOptions& options) {
-  std::uint64_t low = UINT64_MAX, high = 0;
-  for (const eval::ClipResult& clip : clips) {
-    low = std::min(low, clip.meta.seed);
-    high = std::max(high, clip.meta.seed);
-  }
-  std::string text = "clip seeds " + std::to_string(low) + "–" + std::to_string(high);
-  if (!options.preset.empty()) text = "lsre sim dataset --preset " + options.preset + ", " + text;
+std::string seeds_of(const eval::EvaluationShard& run) {
+  std::string text =
+      "clip seeds " + std::to_string(run.tally.lowest_seed) + "–" + std::to_string(run.tally.highest_seed);
+  if (!run.preset.empty()) text = "lsre sim dataset --preset " + run.preset + ", " + text;
   return text;
 }
 
@@ -133,15 +145,6 @@ void write_text(const fs::path& path, const std::string& text) {
   file << text;
   file.close();
   if (!file) throw std::runtime_error(path.string() + ": write failed");
-}
-
-/// The first test clip of each scenario and variant, and the first normal drive.
-std::vector<const eval::ClipResult*> clips_to_plot(const std::vector<eval::ClipResult>& clips) {
-  std::map<std::string, const eval::ClipResult*> first;
-  for (const eval::ClipResult& clip : clips) first.emplace(clip.meta.category + "/" + clip.meta.variant, &clip);
-  std::vector<const eval::ClipResult*> chosen;
-  for (const auto& [key, clip] : first) chosen.push_back(clip);
-  return chosen;
 }
 
 /// plot_risk.py with Debian's interpreter (which python3-matplotlib belongs
@@ -163,61 +166,150 @@ int run_plot_script(const std::string& plots_json, const std::string& folder) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-void write_plots(const std::vector<eval::ClipResult>& clips, const models::Model& model, const EvalOptions& options) {
+/// The traces of the first clip of each scenario and variant, and of the
+/// first normal drive, among `clips` (in split order), for the plots.
+std::vector<eval::PlotCandidate> plot_candidates(const std::vector<eval::ClipResult>& results,
+                                                 const std::vector<SplitClip>& clips, const models::Model& model,
+                                                 const EvalOptions& options) {
   const fs::path traces = fs::path(options.out) / "traces";
   fs::create_directories(traces);
-  nlohmann::json entries = nlohmann::json::array();
-  for (const eval::ClipResult* clip : clips_to_plot(clips)) {
-    const std::string csv = (traces / (fs::path(clip->meta.folder).filename().string() + ".csv")).string();
-    eval::write_risk_trace_csv(csv, *clip);
-    entries.push_back(eval::plot_entry(*clip, model.metadata, csv, options.lead_window_s));
+  std::map<std::string, std::size_t> first;
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    first.emplace(results[i].meta.category + "/" + results[i].meta.variant, i);
   }
-  write_text(fs::path(options.out) / "plots.json", entries.dump(2) + "\n");
-  if (!options.plots) return;
-  if (run_plot_script((fs::path(options.out) / "plots.json").string(), (fs::path(options.out) / "plots").string()) !=
-      0) {
+  std::vector<eval::PlotCandidate> candidates;
+  for (const auto& [key, i] : first) {
+    const std::string name = "traces/" + fs::path(results[i].meta.folder).filename().string() + ".csv";
+    eval::write_risk_trace_csv((fs::path(options.out) / name).string(), results[i]);
+    candidates.push_back(
+        {key, clips[i].position, name, eval::plot_entry(results[i], model.metadata, "", options.lead_window_s)});
+  }
+  return candidates;
+}
+
+/// report.json, report.md, plots.json and the plots in `out`, from the merged run.
+void write_report(const eval::EvaluationShard& run, const fs::path& out, bool plots) {
+  const models::Model model = models::load_model(run.model_path);
+  const std::string sha256 = daemon::sha256_of_file(run.model_path);
+  if (sha256 != run.model_sha256) {
+    throw std::runtime_error(run.model_path + ": SHA-256 is " + sha256 + ", but the shards were evaluated with " +
+                             run.model_sha256);
+  }
+  eval::ReportContext context;
+  context.dataset = run.dataset;
+  context.split = run.split;
+  context.model_path = run.model_path;
+  context.model_sha256 = run.model_sha256;
+  context.dataset_seeds = seeds_of(run);
+  context.teacher = run.teacher;
+  context.threads = run.threads;
+  context.lead_window_s = run.lead_window_s;
+  context.seconds = run.seconds;
+  const nlohmann::json report = eval::build_report(run.tally, model.metadata, context);
+  fs::create_directories(out / "traces");
+  write_text(out / "report.json", report.dump(2) + "\n");
+  const std::string markdown = eval::report_markdown(report);
+  write_text(out / "report.md", markdown);
+  nlohmann::json entries = nlohmann::json::array();
+  for (const eval::PlotCandidate& plot : run.plots) {
+    const fs::path csv = out / "traces" / fs::path(plot.trace_csv).filename();
+    if (!fs::exists(csv) || !fs::equivalent(plot.trace_csv, csv)) {
+      fs::copy_file(plot.trace_csv, csv, fs::copy_options::overwrite_existing);
+    }
+    nlohmann::json entry = plot.entry;
+    entry["csv"] = csv.string();
+    entries.push_back(entry);
+  }
+  write_text(out / "plots.json", entries.dump(2) + "\n");
+  if (plots && run_plot_script((out / "plots.json").string(), (out / "plots").string()) != 0) {
     throw std::runtime_error(
         "plot_risk.py failed (it needs python3-matplotlib: tools/install-dependencies.sh); the tables are written, "
         "--no-plots skips the plots");
   }
+  std::fputs(markdown.c_str(), stdout);
+  std::printf("lsre eval: report.md, report.json, plots.json%s in %s\n", plots ? " and plots/" : "",
+              out.string().c_str());
+}
+
+/// This process's shard: --shard, or --shards with the index from the scheduler; the whole job otherwise.
+dataset::Shard shard_of(const EvalOptions& options) {
+  if (!options.shard.empty()) return dataset::parse_shard(options.shard);
+  if (options.shards > 0) return dataset::shard_from_environment(options.shards);
+  return {};
+}
+
+/// A shard's tally.json, its trace paths made relative to the working directory.
+eval::EvaluationShard read_shard(const fs::path& folder) {
+  const fs::path path = folder / "tally.json";
+  std::ifstream file(path);
+  if (!file) throw std::runtime_error(path.string() + ": cannot be read (is it an lsre eval --shard output?)");
+  nlohmann::json json;
+  try {
+    json = nlohmann::json::parse(file);
+  } catch (const nlohmann::json::exception& error) {
+    throw std::runtime_error(path.string() + ": not JSON (" + error.what() + ")");
+  }
+  eval::EvaluationShard shard = eval::shard_from_json(json, path.string());
+  for (eval::PlotCandidate& plot : shard.plots) plot.trace_csv = (folder / plot.trace_csv).string();
+  return shard;
 }
 
 int run_eval(EvalOptions options) {
   const auto started = std::chrono::steady_clock::now();
+  const dataset::Shard shard = shard_of(options);
+  std::string preset_used;
   if (!options.preset.empty()) {
     if (options.dataset.empty()) options.dataset = "data/" + options.preset;
     if (!fs::exists(fs::path(options.dataset) / "splits.json")) {
+      if (!shard.is_whole()) {
+        throw std::invalid_argument(options.dataset +
+                                    ": no dataset; make it before the shards start (lsre sim "
+                                    "dataset --preset " +
+                                    options.preset + " --out " + options.dataset + ")");
+      }
       std::printf("lsre eval: no dataset in %s: making the %s preset there\n", options.dataset.c_str(),
                   options.preset.c_str());
       write_dataset_preset(options.preset, options.dataset);
     }
+    preset_used = options.preset;
   }
   if (options.dataset.empty()) throw std::invalid_argument("--dataset (or --preset) is required");
   const models::Model model = models::load_model(options.model);
-  const std::vector<std::string> clips =
-      split_clips(dataset::load_splits(options.dataset), options.split, options.dataset);
-  eval::ReportContext context;
-  const eval::TeacherBaseline teacher = teacher_baseline(options.dataset, context.teacher);
+  const std::vector<SplitClip> clips =
+      split_clips(dataset::load_splits(options.dataset), options.split, options.dataset, shard);
+  eval::EvaluationShard run;
+  run.shard = shard;
+  run.dataset = options.dataset;
+  run.preset = preset_used;
+  run.split = options.split;
+  run.model_path = options.model;
+  run.model_sha256 = daemon::sha256_of_file(options.model);
+  run.lead_window_s = options.lead_window_s;
+  run.threads = options.threads;
+  const eval::TeacherBaseline teacher = teacher_baseline(options.dataset, run.teacher);
   const std::vector<eval::ClipResult> results = evaluate_clips(clips, model, teacher, options);
-
-  context.dataset = options.dataset;
-  context.split = options.split;
-  context.model_path = options.model;
-  context.model_sha256 = daemon::sha256_of_file(options.model);
-  context.dataset_seeds = seeds_of(results, options);
-  context.threads = options.threads;
-  context.lead_window_s = options.lead_window_s;
-  context.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  const nlohmann::json report =
-      eval::build_report(results, model.metadata, models::default_counterfactual_plans(), kVariants, context);
+  const eval::TallySettings settings{model.metadata, models::default_counterfactual_plans(), kVariants,
+                                     options.lead_window_s};
+  run.tally = eval::empty_tally(settings);
+  for (const eval::ClipResult& result : results) eval::add_clip(run.tally, result, settings);
   fs::create_directories(options.out);
-  write_text(fs::path(options.out) / "report.json", report.dump(2) + "\n");
-  const std::string markdown = eval::report_markdown(report);
-  write_text(fs::path(options.out) / "report.md", markdown);
-  write_plots(results, model, options);
-  std::fputs(markdown.c_str(), stdout);
-  std::printf("lsre eval: report.md, report.json, plots.json%s in %s\n", options.plots ? " and plots/" : "",
-              options.out.c_str());
+  run.plots = plot_candidates(results, clips, model, options);
+  run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  write_text(fs::path(options.out) / "tally.json", eval::shard_to_json(run).dump(1) + "\n");
+  if (!shard.is_whole()) {
+    std::printf("lsre eval: shard %s: %zu of the split's clips, tally.json in %s (lsre eval merge builds the report)\n",
+                shard.name().c_str(), clips.size(), options.out.c_str());
+    return 0;
+  }
+  write_report(eval::merge_shards({read_shard(options.out)}), options.out, options.plots);
+  return 0;
+}
+
+int run_merge(const EvalOptions& options) {
+  std::vector<eval::EvaluationShard> shards;
+  for (const std::string& folder : options.merge) shards.push_back(read_shard(folder));
+  const eval::EvaluationShard merged = eval::merge_shards(shards);
+  write_report(merged, options.out, options.plots);
   return 0;
 }
 
@@ -242,14 +334,33 @@ void add_eval_command(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(0.0, 60.0))
       ->capture_default_str();
   command->add_flag("!--no-plots", options->plots, "Write the plot data but do not draw the PNGs");
-  command->callback([options, &exit_code] {
+  command->add_option("--shard", options->shard,
+                      "INDEX/COUNT: evaluate this shard's clips only and write tally.json for lsre eval merge");
+  command
+      ->add_option("--shards", options->shards,
+                   "COUNT shards, the index from JOB_COMPLETION_INDEX (Kubernetes) or SLURM_ARRAY_TASK_ID (Slurm)")
+      ->check(CLI::Range(1, 100000));
+  CLI::App* merge = command->add_subcommand("merge", "The report of all the shards of an evaluation");
+  merge->add_option("shards", options->merge, "The shards' --out folders (each with its tally.json)")->required();
+  merge->add_option("--out", options->out, "Where report.md, report.json and the plots go")->capture_default_str();
+  merge->add_flag("!--no-plots", options->plots, "Write the plot data but do not draw the PNGs");
+  const auto guarded = [&exit_code](const char* name, const std::function<int()>& body) {
     try {
-      exit_code = run_eval(*options);
+      exit_code = body();
     } catch (const std::exception& error) {
-      std::fprintf(stderr, "lsre eval: %s\n", error.what());
+      std::fprintf(stderr, "%s: %s\n", name, error.what());
       exit_code = 2;
     }
+  };
+  command->callback([options, merge, guarded] {
+    if (merge->parsed()) return;
+    if (!options->shard.empty() && options->shards > 0) {
+      guarded("lsre eval", []() -> int { throw std::invalid_argument("--shard and --shards: give one"); });
+      return;
+    }
+    guarded("lsre eval", [options] { return run_eval(*options); });
   });
+  merge->callback([options, guarded] { guarded("lsre eval merge", [options] { return run_merge(*options); }); });
 }
 
 }  // namespace lsre::tools

@@ -12,6 +12,7 @@
 
 #include "lsre/dataset/clip.hpp"
 #include "lsre/dataset/labels_csv.hpp"
+#include "lsre/dataset/shard.hpp"
 #include "lsre/dataset/splits.hpp"
 #include "lsre/label/dataset_teacher.hpp"
 #include "lsre/label/emulated_teacher.hpp"
@@ -31,25 +32,35 @@ struct LabelOptions {
   std::string dbc = LSRE_CONFIG_DIR "/ego.dbc";
   int every = 10;
   label::EmulatedTeacherErrors errors;
+  std::string shard;  ///< INDEX/COUNT: label only this shard's clips
+  int shards = 0;     ///< COUNT, the index from the scheduler's environment
 };
 
-/// A dataset's clips (splits.json), a folder of clips, or one clip.
-std::vector<std::string> clip_folders(const std::string& folder) {
+/// A dataset's clips (splits.json), a folder of clips, or one clip; of a
+/// dataset or a folder, those of `shard` (by their names in it).
+std::vector<std::string> clip_folders(const std::string& folder, const dataset::Shard& shard) {
   if (fs::exists(fs::path(folder) / "meta.json")) return {folder};
   std::vector<std::string> clips;
   if (fs::exists(fs::path(folder) / "splits.json")) {
     const dataset::DatasetSplits splits = dataset::load_splits(folder);
     for (const auto* list : {&splits.all.train, &splits.all.val, &splits.all.test}) {
-      for (const std::string& clip : *list) clips.push_back(splits.clip_path(clip));
+      for (const std::string& clip : *list) {
+        if (shard.owns(clip)) clips.push_back(splits.clip_path(clip));
+      }
     }
   } else {
     if (!fs::is_directory(folder)) throw std::runtime_error(folder + ": not a folder");
     for (const auto& entry : fs::directory_iterator(folder)) {
-      if (fs::exists(entry.path() / "meta.json")) clips.push_back(entry.path().string());
+      if (fs::exists(entry.path() / "meta.json") && shard.owns(entry.path().filename().string())) {
+        clips.push_back(entry.path().string());
+      }
     }
     std::sort(clips.begin(), clips.end());
   }
-  if (clips.empty()) throw std::runtime_error(folder + ": no clips (no meta.json, no splits.json)");
+  if (clips.empty()) {
+    throw std::runtime_error(folder + (shard.is_whole() ? std::string(": no clips (no meta.json, no splits.json)")
+                                                        : ": no clips in shard " + shard.name()));
+  }
   return clips;
 }
 
@@ -117,7 +128,7 @@ std::vector<bool> ground_truth(const dataset::ClipMeta& meta, const std::vector<
 }
 
 int run_emulated_teacher(const std::vector<std::string>& clips, const LabelOptions& options,
-                         std::map<std::string, Agreement>& by_category) {
+                         const dataset::Shard& shard, std::map<std::string, Agreement>& by_category) {
   const label::EmulatedTeacher teacher(options.errors);
   ProgressLine progress("lsre label", static_cast<double>(clips.size()), "clips");
   long key_frame_total = 0;
@@ -136,24 +147,28 @@ int run_emulated_teacher(const std::vector<std::string>& clips, const LabelOptio
     progress.update(static_cast<double>(i + 1), fs::path(clips[i]).filename().string());
   }
   progress.finish(std::to_string(clips.size()) + " clips, " + std::to_string(key_frame_total) + " key frames");
-  if (!fs::exists(fs::path(options.dataset) / "meta.json")) {
+  if (!fs::exists(fs::path(options.dataset) / "meta.json") && shard.index == 0) {  // the same file from every shard
     label::write_emulated_teacher_json(options.dataset, options.every, options.errors);
   }
   return 0;
 }
 
 int run_label(const LabelOptions& options) {
-  const std::vector<std::string> clips = clip_folders(options.dataset);
+  const dataset::Shard shard = !options.shard.empty() ? dataset::parse_shard(options.shard)
+                               : options.shards > 0   ? dataset::shard_from_environment(options.shards)
+                                                      : dataset::Shard{};
+  const std::vector<std::string> clips = clip_folders(options.dataset, shard);
+  if (!shard.is_whole()) std::printf("lsre label: shard %s: %zu clips\n", shard.name().c_str(), clips.size());
   std::map<std::string, Agreement> by_category;
   int status = 0;
   if (options.teacher == "sim") {
-    status = run_emulated_teacher(clips, options, by_category);
+    status = run_emulated_teacher(clips, options, shard, by_category);
   } else {
     const auto labelled = [&](const dataset::ClipMeta& meta, const std::vector<dataset::FrameLabel>& labels) {
       count(by_category[meta.category + "/" + meta.variant], labels);
     };
-    status = run_vlm_labelling(clips, {options.dataset, options.config, options.dbc, options.every}, read_clip_labels,
-                               labelled);
+    status = run_vlm_labelling(clips, {options.dataset, options.config, options.dbc, options.every, shard.index == 0},
+                               read_clip_labels, labelled);
   }
   // Recorded drives have no ground truth: the agreement table is for simulated ones.
   long frames_with_truth = 0;
@@ -181,6 +196,10 @@ void add_label_command(CLI::App& app, int& exit_code) {
   command->add_option("--every", options->every, "Key-frame stride")->check(CLI::Range(1, 1000))->capture_default_str();
   command->add_option("--teacher-seed", options->errors.seed, "Seed of the emulated teacher's errors")
       ->capture_default_str();
+  command->add_option("--shard", options->shard, "INDEX/COUNT: label only this shard's clips");
+  command->add_option("--shards", options->shards,
+                      "COUNT shards, the index from JOB_COMPLETION_INDEX (Kubernetes) or SLURM_ARRAY_TASK_ID (Slurm)")
+      ->check(CLI::Range(1, 100000));
   command->callback([options, &exit_code, command] {
     if (!options->config.empty() && command->count("--teacher") == 0) options->teacher = "vlm";
     if (options->teacher == "vlm" && options->config.empty()) {

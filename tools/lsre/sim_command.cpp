@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -18,6 +19,7 @@
 #include <thread>
 #include <vector>
 
+#include "lsre/dataset/shard.hpp"
 #include "lsre/sim/clip_writer.hpp"
 #include "lsre/sim/preview.hpp"
 #include "lsre/sim/renderer.hpp"
@@ -44,6 +46,8 @@ struct SimOptions {
   std::string preset = "paper";
   int threads = 2;
   std::string dbc = LSRE_CONFIG_DIR "/ego.dbc";
+  std::string shard;  ///< dataset: INDEX/COUNT, make only this shard's clips
+  int shards = 0;     ///< dataset: COUNT, the index from the scheduler's environment
 };
 
 /// "64" (square) or "384x216"; each side 16..2048. Throws std::invalid_argument saying what is accepted.
@@ -82,9 +86,11 @@ struct Job {
   std::string split;  // dataset only
 };
 
-void prepare_output(const SimOptions& options) {
+/// The output folder, made; one that is not empty is refused without --force,
+/// except for a shard: the other shards write into it at the same time.
+void prepare_output(const SimOptions& options, bool shared = false) {
   if (options.out.empty()) throw std::invalid_argument("--out: an output folder is required");
-  if (fs::exists(options.out) && !fs::is_empty(options.out) && !options.force) {
+  if (fs::exists(options.out) && !fs::is_empty(options.out) && !options.force && !shared) {
     throw std::invalid_argument(options.out + ": exists and is not empty (use --force to write into it)");
   }
   fs::create_directories(options.out);
@@ -231,17 +237,34 @@ std::vector<Job> dataset_jobs(const SimOptions& options) {
   return jobs;
 }
 
+void write_splits(const std::vector<Job>& jobs, const SimOptions& options);
+
 int run_dataset(const SimOptions& options) {
   if (options.preset != "paper" && options.preset != "tiny") {
     throw std::invalid_argument("--preset " + options.preset + ": expected paper or tiny");
   }
   (void)parse_size(options.size);
   (void)parse_fields_of_view(options.fov);
-  prepare_output(options);
+  const dataset::Shard shard = !options.shard.empty() ? dataset::parse_shard(options.shard)
+                               : options.shards > 0   ? dataset::shard_from_environment(options.shards)
+                                                      : dataset::Shard{};
+  prepare_output(options, !shard.is_whole());
   const std::vector<Job> jobs = dataset_jobs(options);
+  std::vector<Job> own_jobs;
+  std::copy_if(jobs.begin(), jobs.end(), std::back_inserter(own_jobs),
+               [&](const Job& job) { return shard.owns(job.name); });
   const auto started = std::chrono::steady_clock::now();
-  const std::vector<sim::ClipSummary> summaries = run_jobs(jobs, options);
-  // train / val / test over all clips, and the same per scenario and variant (DESIGN.md section 6).
+  const std::vector<sim::ClipSummary> summaries = run_jobs(own_jobs, options);
+  if (shard.index == 0) write_splits(jobs, options);  // every shard would write the same bytes: one does
+  print_statistics(own_jobs, summaries);
+  std::printf("dataset %s%s: %zu clips in %.0f s\n", options.preset.c_str(),
+              shard.is_whole() ? "" : (", shard " + shard.name()).c_str(), own_jobs.size(),
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
+  return 0;
+}
+
+/// splits.json: train / val / test over all clips, and the same per scenario and variant (DESIGN.md section 6).
+void write_splits(const std::vector<Job>& jobs, const SimOptions& options) {
   nlohmann::json splits = {{"train", nlohmann::json::array()},
                            {"val", nlohmann::json::array()},
                            {"test", nlohmann::json::array()},
@@ -261,10 +284,6 @@ int run_dataset(const SimOptions& options) {
   splits_file << splits.dump(2) << "\n";
   splits_file.close();
   if (!splits_file) throw std::runtime_error(options.out + "/splits.json: write failed");
-  print_statistics(jobs, summaries);
-  std::printf("dataset %s: %zu clips in %.0f s\n", options.preset.c_str(), jobs.size(),
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
-  return 0;
 }
 
 void add_common_options(CLI::App* command, SimOptions& options) {
@@ -309,6 +328,10 @@ void add_sim_command(CLI::App& app, int& exit_code) {
   add_common_options(command, *options);
   CLI::App* dataset = command->add_subcommand("dataset", "The evaluation dataset with splits.json");
   dataset->add_option("--preset", options->preset, "paper (DESIGN.md section 9) or tiny (CI)")->capture_default_str();
+  dataset->add_option("--shard", options->shard, "INDEX/COUNT: make only this shard's clips (shard 0 writes splits.json)");
+  dataset->add_option("--shards", options->shards,
+                      "COUNT shards, the index from JOB_COMPLETION_INDEX (Kubernetes) or SLURM_ARRAY_TASK_ID (Slurm)")
+      ->check(CLI::Range(1, 100000));
   add_common_options(dataset, *options);
   command->callback([options, command, dataset, &exit_code] {
     if (dataset->parsed()) return;

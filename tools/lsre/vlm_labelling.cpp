@@ -233,7 +233,7 @@ int run_vlm_labelling(const std::vector<std::string>& clips, const VlmLabellingO
                  shared.clips_done.load(), clips.size());
     return g_stop_signal == SIGTERM ? 143 : 130;
   }
-  write_teacher_json(run, config);
+  if (run.write_teacher_json) write_teacher_json(run, config);
   return shared.failures.empty() ? 0 : 1;
 }
 

@@ -19,6 +19,7 @@ struct VlmLabellingOptions {
   std::string config_path;  ///< --config
   std::string dbc_path;     ///< decodes each clip's can.log for s_t and Δs
   int every = 10;
+  bool write_teacher_json = true;  ///< false for all but shard 0 of a sharded run (the same file from each)
 };
 
 /// Reads a clip's labels.csv, checked against its meta.json.

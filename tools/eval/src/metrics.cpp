@@ -83,7 +83,7 @@ std::vector<EventOutcome> score_events(const std::vector<dataset::ClipEvent>& ev
 
 double EventSummary::recall() const noexcept { return share(detected, events); }
 double EventSummary::mean_lead_s() const noexcept {
-  return detected > 0 ? lead_sum_s / static_cast<double>(detected) : 0.0;
+  return detected > 0 ? static_cast<double>(lead_sum_us) / 1e6 / static_cast<double>(detected) : 0.0;
 }
 
 void EventSummary::add(const std::vector<EventOutcome>& outcomes) noexcept {
@@ -91,35 +91,57 @@ void EventSummary::add(const std::vector<EventOutcome>& outcomes) noexcept {
     ++events;
     if (!outcome.detected) continue;
     ++detected;
-    lead_sum_s += *outcome.lead_s;
+    lead_sum_us += std::llround(*outcome.lead_s * 1e6);
   }
 }
 
 EventSummary& EventSummary::operator+=(const EventSummary& other) noexcept {
   events += other.events;
   detected += other.detected;
-  lead_sum_s += other.lead_sum_s;
+  lead_sum_us += other.lead_sum_us;
   return *this;
 }
 
-FalseAlarmSpread false_alarm_spread(const std::vector<std::vector<bool>>& drives) noexcept {
+void DriveSpreadCounts::add_drive(const std::vector<bool>& flags) noexcept {
   constexpr int kParts = FalseAlarmSpread::kParts;
-  FalseAlarmSpread spread;
-  std::array<long, kParts> flagged{}, frames{};
-  for (const std::vector<bool>& drive : drives) {
-    const auto length = static_cast<long>(drive.size());
-    long count = 0;
-    for (long i = 0; i < length; ++i) {
-      const auto part = static_cast<std::size_t>(i * kParts / length);
-      ++frames[part];
-      if (drive[static_cast<std::size_t>(i)]) ++flagged[part], ++count;
-    }
-    ++spread.drives;
-    spread.drives_alarmed += count > 0 ? 1 : 0;
-    spread.worst_drive_rate = std::max(spread.worst_drive_rate, share(count, length));
+  const auto length = static_cast<long>(flags.size());
+  long count = 0;
+  for (long i = 0; i < length; ++i) {
+    const auto part = static_cast<std::size_t>(i * kParts / length);
+    ++frames_by_tenth[part];
+    if (flags[static_cast<std::size_t>(i)]) ++flagged_by_tenth[part], ++count;
   }
-  for (std::size_t part = 0; part < kParts; ++part) spread.by_tenth[part] = share(flagged[part], frames[part]);
+  ++drives;
+  drives_alarmed += count > 0 ? 1 : 0;
+  worst_drive_rate = std::max(worst_drive_rate, share(count, length));
+}
+
+DriveSpreadCounts& DriveSpreadCounts::operator+=(const DriveSpreadCounts& other) noexcept {
+  drives += other.drives;
+  drives_alarmed += other.drives_alarmed;
+  worst_drive_rate = std::max(worst_drive_rate, other.worst_drive_rate);
+  for (std::size_t part = 0; part < flagged_by_tenth.size(); ++part) {
+    flagged_by_tenth[part] += other.flagged_by_tenth[part];
+    frames_by_tenth[part] += other.frames_by_tenth[part];
+  }
+  return *this;
+}
+
+FalseAlarmSpread DriveSpreadCounts::spread() const noexcept {
+  FalseAlarmSpread spread;
+  spread.drives = drives;
+  spread.drives_alarmed = drives_alarmed;
+  spread.worst_drive_rate = worst_drive_rate;
+  for (std::size_t part = 0; part < spread.by_tenth.size(); ++part) {
+    spread.by_tenth[part] = share(flagged_by_tenth[part], frames_by_tenth[part]);
+  }
   return spread;
+}
+
+FalseAlarmSpread false_alarm_spread(const std::vector<std::vector<bool>>& drives) noexcept {
+  DriveSpreadCounts counts;
+  for (const std::vector<bool>& drive : drives) counts.add_drive(drive);
+  return counts.spread();
 }
 
 }  // namespace lsre::eval

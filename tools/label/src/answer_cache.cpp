@@ -45,7 +45,14 @@ void AnswerCache::store(const std::string& key, const std::string& response_body
   static std::atomic<unsigned> counter{0};
   const std::string path = path_of(key);
   fs::create_directories(fs::path(path).parent_path());
-  const std::string temporary = path + ".partial." + std::to_string(::getpid()) + "." + std::to_string(counter++);
+  // Shards on several machines may share the cache over a network file system:
+  // the host, the process and a counter make every writer's temporary its own,
+  // and the rename makes a whole answer appear at once (the last writer of a
+  // key wins; every writer of a key stores an answer to the same request).
+  char host[256] = "host";
+  (void)::gethostname(host, sizeof(host) - 1);
+  const std::string temporary = path + ".partial." + host + "." + std::to_string(::getpid()) + "." +
+                                std::to_string(counter++);
   {
     std::ofstream file(temporary, std::ios::binary | std::ios::trunc);
     file << response_body;

@@ -20,8 +20,7 @@ DatasetTeacher read_dataset_teacher(const std::string& dataset_folder) {
     throw std::runtime_error(path.string() + ": not JSON (" + error.what() + ")");
   }
   const auto teacher = json.find("teacher");
-  if (!json.is_object() || teacher == json.end() || !teacher->is_string() ||
-      (*teacher != "sim" && *teacher != "vlm")) {
+  if (!json.is_object() || teacher == json.end() || !teacher->is_string() || (*teacher != "sim" && *teacher != "vlm")) {
     throw std::runtime_error(path.string() + ": \"teacher\" must be \"sim\" or \"vlm\"");
   }
   result.teacher = teacher->get<std::string>();
@@ -33,7 +32,8 @@ DatasetTeacher read_dataset_teacher(const std::string& dataset_folder) {
   result.every = every->get<int>();
   if (result.teacher == "sim") {
     const auto errors = json.find("errors");
-    if (errors == json.end()) throw std::runtime_error(path.string() + ": the emulated teacher's \"errors\" are missing");
+    if (errors == json.end())
+      throw std::runtime_error(path.string() + ": the emulated teacher's \"errors\" are missing");
     result.errors = EmulatedTeacherErrors::from_json(*errors, path.string() + ": errors");
   }
   return result;

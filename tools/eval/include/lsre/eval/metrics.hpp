@@ -11,6 +11,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <optional>
 #include <vector>
 
@@ -52,7 +53,7 @@ struct EventOutcome {
 struct EventSummary {
   long events = 0;
   long detected = 0;
-  double lead_sum_s = 0.0;
+  std::int64_t lead_sum_us = 0;  ///< whole microseconds: sums that add up exactly in any order
 
   [[nodiscard]] double recall() const noexcept;
   [[nodiscard]] double mean_lead_s() const noexcept;  ///< over detected events; 0 when none
@@ -69,6 +70,19 @@ struct FalseAlarmSpread {
   /// Flagged share of the frames in each tenth of a drive's length: a model that drifts over a long drive
   /// alarms more in the late tenths.
   std::array<double, kParts> by_tenth{};
+};
+
+/// The counts behind a FalseAlarmSpread, drive by drive; they add up.
+struct DriveSpreadCounts {
+  long drives = 0;
+  long drives_alarmed = 0;
+  double worst_drive_rate = 0.0;
+  std::array<long, FalseAlarmSpread::kParts> flagged_by_tenth{};
+  std::array<long, FalseAlarmSpread::kParts> frames_by_tenth{};
+
+  void add_drive(const std::vector<bool>& flags) noexcept;
+  DriveSpreadCounts& operator+=(const DriveSpreadCounts& other) noexcept;
+  [[nodiscard]] FalseAlarmSpread spread() const noexcept;
 };
 
 /// The spread of `drives`' flags (one vector of flags per normal drive).

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "lsre/eval/clip_evaluation.hpp"
+#include "lsre/eval/evaluation_tally.hpp"
 #include "lsre/models/model_metadata.hpp"
 
 namespace lsre::eval {
@@ -27,7 +28,11 @@ struct ReportContext {
   double seconds = 0.0;        ///< the run's wall time
 };
 
-/// `plans` are the counterfactual plans the clips were evaluated with.
+/// The report of a tally (one run's clips, or the merged shards of one).
+[[nodiscard]] nlohmann::json build_report(const EvaluationTally& tally, const models::ModelMetadata& model,
+                                          const ReportContext& context);
+
+/// The report of `clips`, tallied first. `plans` are the counterfactual plans the clips were evaluated with.
 [[nodiscard]] nlohmann::json build_report(const std::vector<ClipResult>& clips, const models::ModelMetadata& model,
                                           const std::vector<models::ActionPlan>& plans,
                                           const std::vector<RolloutVariant>& variants, const ReportContext& context);
