@@ -209,6 +209,11 @@ TEST(Shard, IsParsedOrTakenFromTheSchedulerAndRefusedByName) {
       4, environment({{"SLURM_ARRAY_TASK_ID", "2"}, {"SLURM_ARRAY_TASK_MIN", "1"}}));
   EXPECT_EQ(slurm.index, 1) << "an array 1-4 is shards 0-3";
   EXPECT_EQ(lsre::dataset::shard_from_environment(4, environment({{"SLURM_ARRAY_TASK_ID", "0"}})).index, 0);
+  EXPECT_EQ(lsre::dataset::shard_from_environment(
+                4, environment({{"SLURM_ARRAY_TASK_ID", "6"}, {"SLURM_ARRAY_TASK_MIN", "0"}, {"SLURM_ARRAY_TASK_STEP", "2"}}))
+                .index,
+            3)
+      << "an array 0-6:2 is shards 0-3";
   EXPECT_NE(error_of([&] { (void)lsre::dataset::shard_from_environment(4, environment({})); })
                 .find("neither JOB_COMPLETION_INDEX"),
             std::string::npos);
@@ -218,6 +223,6 @@ TEST(Shard, IsParsedOrTakenFromTheSchedulerAndRefusedByName) {
             std::string::npos);
   EXPECT_NE(error_of([&] {
               (void)lsre::dataset::shard_from_environment(4, environment({{"SLURM_ARRAY_TASK_ID", "x"}}));
-            }).find("SLURM_ARRAY_TASK_ID=x"),
+            }).find("SLURM_ARRAY_TASK_ID=x (SLURM_ARRAY_TASK_MIN=0, SLURM_ARRAY_TASK_STEP=1) is not a task"),
             std::string::npos);
 }

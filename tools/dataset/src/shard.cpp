@@ -70,16 +70,18 @@ Shard shard_from_environment(int count, const EnvironmentLookup& lookup) {
   if (!kubernetes.empty()) return checked("JOB_COMPLETION_INDEX=" + kubernetes, whole_number(kubernetes));
   const std::string slurm = lookup("SLURM_ARRAY_TASK_ID");
   if (!slurm.empty()) {
-    const std::string minimum = lookup("SLURM_ARRAY_TASK_MIN");
+    // An array "1-4" or "0-6:2" numbers its tasks from MIN in steps of STEP.
+    const std::string minimum = lookup("SLURM_ARRAY_TASK_MIN"), step_text = lookup("SLURM_ARRAY_TASK_STEP");
     const long long first = minimum.empty() ? 0 : whole_number(minimum);
+    const long long step = step_text.empty() ? 1 : whole_number(step_text);
     const long long id = whole_number(slurm);
-    if (first < 0 || id < 0) {
-      throw std::invalid_argument("SLURM_ARRAY_TASK_ID=" + slurm + " or SLURM_ARRAY_TASK_MIN=" + minimum +
-                                  " is not a whole number");
+    const std::string named = "SLURM_ARRAY_TASK_ID=" + slurm +
+                              " (SLURM_ARRAY_TASK_MIN=" + (minimum.empty() ? "0" : minimum) +
+                              ", SLURM_ARRAY_TASK_STEP=" + (step_text.empty() ? "1" : step_text) + ")";
+    if (first < 0 || step < 1 || id < first || (id - first) % step != 0) {
+      throw std::invalid_argument(named + " is not a task of an array of whole numbers");
     }
-    return checked(
-        "SLURM_ARRAY_TASK_ID=" + slurm + " (minus SLURM_ARRAY_TASK_MIN=" + (minimum.empty() ? "0" : minimum) + ")",
-        id - first);
+    return checked(named, (id - first) / step);
   }
   throw std::invalid_argument("--shards " + std::to_string(count) +
                               ": neither JOB_COMPLETION_INDEX (a Kubernetes Indexed Job) nor SLURM_ARRAY_TASK_ID (a "

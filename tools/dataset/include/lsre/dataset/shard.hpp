@@ -34,7 +34,8 @@ using EnvironmentLookup = std::function<std::string(const char* name)>;
 
 /// Shard INDEX of `count`, INDEX taken from the scheduler: JOB_COMPLETION_INDEX
 /// (a Kubernetes Indexed Job, 0-based) or SLURM_ARRAY_TASK_ID minus
-/// SLURM_ARRAY_TASK_MIN (a Slurm job array, which may start at 1). Throws
+/// SLURM_ARRAY_TASK_MIN, over SLURM_ARRAY_TASK_STEP (a Slurm job array, which
+/// may start at 1 or step by more than one). Throws
 /// std::invalid_argument naming the variable when neither is set or a value
 /// is not an index below `count`.
 [[nodiscard]] Shard shard_from_environment(int count, const EnvironmentLookup& lookup = process_environment);
