@@ -498,8 +498,8 @@ TEST(EvaluationTally, ShardsAddUpToTheReportOfAllTheirClipsAndAMergeChecksThem) 
     }
     return std::string("no error");
   };
-  EXPECT_EQ(refusal({shards[0]}), "shard 0/2 is missing");
-  EXPECT_EQ(refusal({shards[0], shards[0], shards[1]}), "shard 1/2 is given twice");
+  EXPECT_EQ(refusal({shards[0]}), "shard 0/2 is missing: give its folder too, or run it first (lsre eval --shard 0/2)");
+  EXPECT_EQ(refusal({shards[0], shards[0], shards[1]}), "shard 1/2 is given twice: give each shard's folder once");
   lsre::eval::EvaluationShard other_model = shards[1];
   other_model.model_sha256 = "def";
   EXPECT_EQ(refusal({shards[0], other_model}), "shard 0/2 ran with model_sha256 def, shard 1/2 with abc");

@@ -214,6 +214,10 @@ TEST(Shard, IsParsedOrTakenFromTheSchedulerAndRefusedByName) {
                 .index,
             3)
       << "an array 0-6:2 is shards 0-3";
+  EXPECT_EQ(lsre::dataset::chosen_shard("", 0).count, 1) << "no option: the whole job";
+  EXPECT_EQ(lsre::dataset::chosen_shard("1/3", 0).index, 1);
+  EXPECT_EQ(lsre::dataset::chosen_shard("", 4, environment({{"JOB_COMPLETION_INDEX", "2"}})).index, 2);
+  EXPECT_NE(error_of([&] { (void)lsre::dataset::chosen_shard("1/3", 3); }).find("give one"), std::string::npos);
   EXPECT_NE(error_of([&] { (void)lsre::dataset::shard_from_environment(4, environment({})); })
                 .find("neither JOB_COMPLETION_INDEX"),
             std::string::npos);

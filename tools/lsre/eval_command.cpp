@@ -20,6 +20,7 @@
 #include <thread>
 
 #include "lsre/daemon/sha256.hpp"
+#include "lsre/dataset/json_file.hpp"
 #include "lsre/dataset/shard.hpp"
 #include "lsre/dataset/splits.hpp"
 #include "lsre/eval/clip_evaluation.hpp"
@@ -30,6 +31,7 @@
 #include "lsre/label/dataset_teacher.hpp"
 #include "lsre/models/model_file.hpp"
 #include "progress_line.hpp"
+#include "shard_options.hpp"
 #include "sim_command.hpp"
 
 namespace lsre::tools {
@@ -231,32 +233,18 @@ void write_report(const eval::EvaluationShard& run, const fs::path& out, bool pl
               out.string().c_str());
 }
 
-/// This process's shard: --shard, or --shards with the index from the scheduler; the whole job otherwise.
-dataset::Shard shard_of(const EvalOptions& options) {
-  if (!options.shard.empty()) return dataset::parse_shard(options.shard);
-  if (options.shards > 0) return dataset::shard_from_environment(options.shards);
-  return {};
-}
-
 /// A shard's tally.json, its trace paths made relative to the working directory.
 eval::EvaluationShard read_shard(const fs::path& folder) {
-  const fs::path path = folder / "tally.json";
-  std::ifstream file(path);
-  if (!file) throw std::runtime_error(path.string() + ": cannot be read (is it an lsre eval --shard output?)");
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(file);
-  } catch (const nlohmann::json::exception& error) {
-    throw std::runtime_error(path.string() + ": not JSON (" + error.what() + ")");
-  }
-  eval::EvaluationShard shard = eval::shard_from_json(json, path.string());
+  const std::string path = (folder / "tally.json").string();
+  const nlohmann::json json = dataset::read_json_file(path, "(merge the --out folders of lsre eval --shard runs)");
+  eval::EvaluationShard shard = eval::shard_from_json(json, path);
   for (eval::PlotCandidate& plot : shard.plots) plot.trace_csv = (folder / plot.trace_csv).string();
   return shard;
 }
 
 int run_eval(EvalOptions options) {
   const auto started = std::chrono::steady_clock::now();
-  const dataset::Shard shard = shard_of(options);
+  const dataset::Shard shard = dataset::chosen_shard(options.shard, options.shards);
   std::string preset_used;
   if (!options.preset.empty()) {
     if (options.dataset.empty()) options.dataset = "data/" + options.preset;
@@ -334,12 +322,8 @@ void add_eval_command(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(0.0, 60.0))
       ->capture_default_str();
   command->add_flag("!--no-plots", options->plots, "Write the plot data but do not draw the PNGs");
-  command->add_option("--shard", options->shard,
-                      "INDEX/COUNT: evaluate this shard's clips only and write tally.json for lsre eval merge");
-  command
-      ->add_option("--shards", options->shards,
-                   "COUNT shards, the index from JOB_COMPLETION_INDEX (Kubernetes) or SLURM_ARRAY_TASK_ID (Slurm)")
-      ->check(CLI::Range(1, 100000));
+  add_shard_options(command, options->shard, options->shards,
+                    "evaluate this shard's clips only and write tally.json for lsre eval merge");
   CLI::App* merge = command->add_subcommand("merge", "The report of all the shards of an evaluation");
   merge->add_option("shards", options->merge, "The shards' --out folders (each with its tally.json)")->required();
   merge->add_option("--out", options->out, "Where report.md, report.json and the plots go")->capture_default_str();
@@ -354,10 +338,6 @@ void add_eval_command(CLI::App& app, int& exit_code) {
   };
   command->callback([options, merge, guarded] {
     if (merge->parsed()) return;
-    if (!options->shard.empty() && options->shards > 0) {
-      guarded("lsre eval", []() -> int { throw std::invalid_argument("--shard and --shards: give one"); });
-      return;
-    }
     guarded("lsre eval", [options] { return run_eval(*options); });
   });
   merge->callback([options, guarded] { guarded("lsre eval merge", [options] { return run_merge(*options); }); });

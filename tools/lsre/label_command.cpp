@@ -18,6 +18,7 @@
 #include "lsre/label/emulated_teacher.hpp"
 #include "lsre/label/key_frames.hpp"
 #include "progress_line.hpp"
+#include "shard_options.hpp"
 #include "vlm_labelling.hpp"
 
 namespace lsre::tools {
@@ -154,9 +155,7 @@ int run_emulated_teacher(const std::vector<std::string>& clips, const LabelOptio
 }
 
 int run_label(const LabelOptions& options) {
-  const dataset::Shard shard = !options.shard.empty() ? dataset::parse_shard(options.shard)
-                               : options.shards > 0   ? dataset::shard_from_environment(options.shards)
-                                                      : dataset::Shard{};
+  const dataset::Shard shard = dataset::chosen_shard(options.shard, options.shards);
   const std::vector<std::string> clips = clip_folders(options.dataset, shard);
   if (!shard.is_whole()) std::printf("lsre label: shard %s: %zu clips\n", shard.name().c_str(), clips.size());
   std::map<std::string, Agreement> by_category;
@@ -196,10 +195,7 @@ void add_label_command(CLI::App& app, int& exit_code) {
   command->add_option("--every", options->every, "Key-frame stride")->check(CLI::Range(1, 1000))->capture_default_str();
   command->add_option("--teacher-seed", options->errors.seed, "Seed of the emulated teacher's errors")
       ->capture_default_str();
-  command->add_option("--shard", options->shard, "INDEX/COUNT: label only this shard's clips");
-  command->add_option("--shards", options->shards,
-                      "COUNT shards, the index from JOB_COMPLETION_INDEX (Kubernetes) or SLURM_ARRAY_TASK_ID (Slurm)")
-      ->check(CLI::Range(1, 100000));
+  add_shard_options(command, options->shard, options->shards, "label only this shard's clips");
   command->callback([options, &exit_code, command] {
     if (!options->config.empty() && command->count("--teacher") == 0) options->teacher = "vlm";
     if (options->teacher == "vlm" && options->config.empty()) {

@@ -25,6 +25,7 @@
 #include "lsre/sim/renderer.hpp"
 #include "lsre/sim/scenario.hpp"
 #include "progress_line.hpp"
+#include "shard_options.hpp"
 
 namespace lsre::tools {
 namespace {
@@ -237,32 +238,6 @@ std::vector<Job> dataset_jobs(const SimOptions& options) {
   return jobs;
 }
 
-void write_splits(const std::vector<Job>& jobs, const SimOptions& options);
-
-int run_dataset(const SimOptions& options) {
-  if (options.preset != "paper" && options.preset != "tiny") {
-    throw std::invalid_argument("--preset " + options.preset + ": expected paper or tiny");
-  }
-  (void)parse_size(options.size);
-  (void)parse_fields_of_view(options.fov);
-  const dataset::Shard shard = !options.shard.empty() ? dataset::parse_shard(options.shard)
-                               : options.shards > 0   ? dataset::shard_from_environment(options.shards)
-                                                      : dataset::Shard{};
-  prepare_output(options, !shard.is_whole());
-  const std::vector<Job> jobs = dataset_jobs(options);
-  std::vector<Job> own_jobs;
-  std::copy_if(jobs.begin(), jobs.end(), std::back_inserter(own_jobs),
-               [&](const Job& job) { return shard.owns(job.name); });
-  const auto started = std::chrono::steady_clock::now();
-  const std::vector<sim::ClipSummary> summaries = run_jobs(own_jobs, options);
-  if (shard.index == 0) write_splits(jobs, options);  // every shard would write the same bytes: one does
-  print_statistics(own_jobs, summaries);
-  std::printf("dataset %s%s: %zu clips in %.0f s\n", options.preset.c_str(),
-              shard.is_whole() ? "" : (", shard " + shard.name()).c_str(), own_jobs.size(),
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
-  return 0;
-}
-
 /// splits.json: train / val / test over all clips, and the same per scenario and variant (DESIGN.md section 6).
 void write_splits(const std::vector<Job>& jobs, const SimOptions& options) {
   nlohmann::json splits = {{"train", nlohmann::json::array()},
@@ -285,6 +260,29 @@ void write_splits(const std::vector<Job>& jobs, const SimOptions& options) {
   splits_file.close();
   if (!splits_file) throw std::runtime_error(options.out + "/splits.json: write failed");
 }
+
+int run_dataset(const SimOptions& options) {
+  if (options.preset != "paper" && options.preset != "tiny") {
+    throw std::invalid_argument("--preset " + options.preset + ": expected paper or tiny");
+  }
+  (void)parse_size(options.size);
+  (void)parse_fields_of_view(options.fov);
+  const dataset::Shard shard = dataset::chosen_shard(options.shard, options.shards);
+  prepare_output(options, !shard.is_whole());
+  const std::vector<Job> jobs = dataset_jobs(options);
+  std::vector<Job> own_jobs;
+  std::copy_if(jobs.begin(), jobs.end(), std::back_inserter(own_jobs),
+               [&](const Job& job) { return shard.owns(job.name); });
+  const auto started = std::chrono::steady_clock::now();
+  const std::vector<sim::ClipSummary> summaries = run_jobs(own_jobs, options);
+  if (shard.index == 0) write_splits(jobs, options);  // every shard would write the same bytes: one does
+  print_statistics(own_jobs, summaries);
+  std::printf("dataset %s%s: %zu clips in %.0f s\n", options.preset.c_str(),
+              shard.is_whole() ? "" : (", shard " + shard.name()).c_str(), own_jobs.size(),
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
+  return 0;
+}
+
 
 void add_common_options(CLI::App* command, SimOptions& options) {
   command->add_option("--out", options.out, "Output folder (required)");
@@ -328,10 +326,8 @@ void add_sim_command(CLI::App& app, int& exit_code) {
   add_common_options(command, *options);
   CLI::App* dataset = command->add_subcommand("dataset", "The evaluation dataset with splits.json");
   dataset->add_option("--preset", options->preset, "paper (DESIGN.md section 9) or tiny (CI)")->capture_default_str();
-  dataset->add_option("--shard", options->shard, "INDEX/COUNT: make only this shard's clips (shard 0 writes splits.json)");
-  dataset->add_option("--shards", options->shards,
-                      "COUNT shards, the index from JOB_COMPLETION_INDEX (Kubernetes) or SLURM_ARRAY_TASK_ID (Slurm)")
-      ->check(CLI::Range(1, 100000));
+  add_shard_options(dataset, options->shard, options->shards,
+                    "make only this shard's clips (shard 0 writes splits.json)");
   add_common_options(dataset, *options);
   command->callback([options, command, dataset, &exit_code] {
     if (dataset->parsed()) return;

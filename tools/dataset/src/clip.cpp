@@ -7,7 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
-#include "json_file.hpp"
+#include "lsre/dataset/json_file.hpp"
 #include "lsre/hal/candump_log.hpp"
 #include "lsre/hal/dbc.hpp"
 #include "lsre/hal/ego_state.hpp"

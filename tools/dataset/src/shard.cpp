@@ -88,4 +88,14 @@ Shard shard_from_environment(int count, const EnvironmentLookup& lookup) {
                               "Slurm job array) is set; give --shard INDEX/COUNT");
 }
 
+Shard chosen_shard(const std::string& shard, int shards, const EnvironmentLookup& lookup) {
+  if (!shard.empty() && shards > 0) {
+    throw std::invalid_argument("--shard " + shard + " and --shards " + std::to_string(shards) +
+                                ": give one (--shards takes the index from the scheduler)");
+  }
+  if (!shard.empty()) return parse_shard(shard);
+  if (shards > 0) return shard_from_environment(shards, lookup);
+  return {};
+}
+
 }  // namespace lsre::dataset

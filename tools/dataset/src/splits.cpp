@@ -5,7 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
-#include "json_file.hpp"
+#include "lsre/dataset/json_file.hpp"
 
 namespace lsre::dataset {
 namespace {

@@ -115,7 +115,9 @@ EvaluationShard merge_shards(const std::vector<EvaluationShard>& shards) {
       throw std::invalid_argument(name + " is one of " + std::to_string(shard.shard.count) + ", shard " +
                                   first.shard.name() + " one of " + std::to_string(count));
     }
-    if (seen[static_cast<std::size_t>(shard.shard.index)]) throw std::invalid_argument(name + " is given twice");
+    if (seen[static_cast<std::size_t>(shard.shard.index)]) {
+      throw std::invalid_argument(name + " is given twice: give each shard's folder once");
+    }
     seen[static_cast<std::size_t>(shard.shard.index)] = true;
     const auto mine = identity(shard), theirs = identity(first);
     for (std::size_t i = 0; i < mine.size(); ++i) {
@@ -133,8 +135,9 @@ EvaluationShard merge_shards(const std::vector<EvaluationShard>& shards) {
   }
   const auto missing = std::find(seen.begin(), seen.end(), false);
   if (missing != seen.end()) {
-    throw std::invalid_argument("shard " + std::to_string(missing - seen.begin()) + "/" + std::to_string(count) +
-                                " is missing");
+    const std::string name = std::to_string(missing - seen.begin()) + "/" + std::to_string(count);
+    throw std::invalid_argument("shard " + name +
+                                " is missing: give its folder too, or run it first (lsre eval --shard " + name + ")");
   }
   for (auto& [key, plot] : plots) merged.plots.push_back(plot);
   return merged;

@@ -6,19 +6,15 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "lsre/dataset/json_file.hpp"
+
 namespace lsre::label {
 
 DatasetTeacher read_dataset_teacher(const std::string& dataset_folder) {
   const std::filesystem::path path = std::filesystem::path(dataset_folder) / "teacher.json";
   DatasetTeacher result;
   if (!std::filesystem::exists(path)) return result;
-  std::ifstream file(path);
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(file);
-  } catch (const nlohmann::json::exception& error) {
-    throw std::runtime_error(path.string() + ": not JSON (" + error.what() + ")");
-  }
+  const nlohmann::json json = dataset::read_json_file(path.string());
   const auto teacher = json.find("teacher");
   if (!json.is_object() || teacher == json.end() || !teacher->is_string() || (*teacher != "sim" && *teacher != "vlm")) {
     throw std::runtime_error(path.string() + ": \"teacher\" must be \"sim\" or \"vlm\"");

@@ -40,4 +40,10 @@ using EnvironmentLookup = std::function<std::string(const char* name)>;
 /// is not an index below `count`.
 [[nodiscard]] Shard shard_from_environment(int count, const EnvironmentLookup& lookup = process_environment);
 
+/// A command's shard from its options: `shard` ("INDEX/COUNT") when given,
+/// else `shards` COUNT with the index from the environment, else the whole
+/// job (both empty / 0). Throws std::invalid_argument when both are given.
+[[nodiscard]] Shard chosen_shard(const std::string& shard, int shards,
+                                 const EnvironmentLookup& lookup = process_environment);
+
 }  // namespace lsre::dataset

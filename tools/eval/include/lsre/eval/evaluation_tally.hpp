@@ -6,7 +6,6 @@
 // the report one run over all clips gives, figure for figure.
 #pragma once
 
-#include <array>
 #include <cstdint>
 #include <map>
 #include <nlohmann/json.hpp>

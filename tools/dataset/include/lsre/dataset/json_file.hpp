@@ -1,5 +1,6 @@
-// Reading a JSON file of a dataset (meta.json, splits.json): a missing file
-// or a syntax error is an error naming the file.
+// Reading a JSON file of a dataset (meta.json, splits.json, teacher.json, an
+// eval shard's tally.json): a missing file or a syntax error is an error
+// naming the file.
 #pragma once
 
 #include <fstream>
