@@ -2,24 +2,32 @@
 # core (config, the tick, the CAN frame) is a library free of DDS, so tests
 # and lsre replay drive it directly; DDS lives in the publisher only.
 find_package(tomlplusplus 3 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 
 add_library(lsre_daemon_core
   src/daemon_config.cpp
   src/log.cpp
   src/monitor_tick.cpp
+  src/recorder.cpp
+  src/recording_spool.cpp
+  src/recording_triggers.cpp
+  src/recording_writer.cpp
   src/risk_frame.cpp
   src/sensor_inputs.cpp
   src/sha256.cpp
   src/toml_table_reader.cpp)
 add_library(lsre::daemon_core ALIAS lsre_daemon_core)
 target_include_directories(lsre_daemon_core PUBLIC include)
-target_link_libraries(lsre_daemon_core PUBLIC lsre::rt lsre::hal lsre::models tomlplusplus::tomlplusplus PRIVATE lsre::project_flags)
+target_link_libraries(lsre_daemon_core PUBLIC lsre::rt lsre::hal lsre::models tomlplusplus::tomlplusplus
+  PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs lsre::project_flags)
+target_include_directories(lsre_daemon_core SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 # DDS: the generated C types (compiled without the project's C++ warnings) and
 # the publisher/subscriber on Cyclone DDS's C API.
 find_package(CycloneDDS 0.10 REQUIRED)
 idlc_generate(TARGET lsre_dds_idl
-  FILES idl/Time.idl idl/SemanticRisk.idl idl/Health.idl
+  FILES idl/Time.idl idl/SemanticRisk.idl idl/Health.idl idl/RecordRequest.idl
   INCLUDES ${CMAKE_CURRENT_SOURCE_DIR}/idl
   DEFAULT_EXTENSIBILITY final)
 # Private: the generated sources are compiled here once, not in every user.
@@ -45,5 +53,5 @@ if(LSRE_WITH_CUDA)
 endif()
 
 add_executable(lsred src/main.cpp)
-target_link_libraries(lsred PRIVATE lsre::daemon CLI11::CLI11 lsre::project_flags)
+target_link_libraries(lsred PRIVATE lsre::daemon CLI11::CLI11 nlohmann_json::nlohmann_json lsre::project_flags)
 install(TARGETS lsred RUNTIME DESTINATION sbin)

@@ -22,6 +22,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 add_library(lsre_hal_camera
   src/camera_health.cpp
   src/camera_thread.cpp
+  src/frame_history.cpp
   src/image_directory_source.cpp
   src/publish_image.cpp
   src/video_capture_source.cpp)

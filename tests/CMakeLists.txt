@@ -131,8 +131,8 @@ add_test(NAME lsre.bench_model.prints_the_stage_table
           $<TARGET_FILE:lsre> bench model --ticks 20 --plans 1 --no-torch)
 set_tests_properties(lsre.bench_model.prints_the_stage_table PROPERTIES LABELS tools)
 
-add_executable(daemon_tests daemon/daemon_config_test.cpp daemon/monitor_tick_test.cpp daemon/risk_frame_test.cpp
-  daemon/sha256_test.cpp)
+add_executable(daemon_tests daemon/daemon_config_test.cpp daemon/monitor_tick_test.cpp
+  daemon/recording_spool_test.cpp daemon/recording_triggers_test.cpp daemon/risk_frame_test.cpp daemon/sha256_test.cpp)
 target_link_libraries(daemon_tests PRIVATE lsre::daemon_core lsre_allocation_counter lsre_known_value_model GTest::gtest_main
   lsre::project_flags)
 target_compile_definitions(daemon_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
@@ -151,9 +151,9 @@ target_link_libraries(lsre_daemon_test_clip PUBLIC lsre::hal lsre::models GTest:
   opencv_imgproc PRIVATE lsre::project_flags)
 target_compile_definitions(lsre_daemon_test_clip PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 
-add_executable(daemon_wiring_tests daemon/daemon_test.cpp)
+add_executable(daemon_wiring_tests daemon/daemon_test.cpp daemon/recorder_test.cpp)
 target_link_libraries(daemon_wiring_tests PRIVATE lsre::daemon lsre_daemon_test_clip lsre_allocation_counter lsre_known_value_model
-  GTest::gtest_main lsre::project_flags)
+  nlohmann_json::nlohmann_json GTest::gtest_main lsre::project_flags)
 target_compile_definitions(daemon_wiring_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 gtest_discover_tests(daemon_wiring_tests PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
 
@@ -207,9 +207,10 @@ endif()
 # The demo of `make run`: config/demo.toml is valid with the committed model
 # (its SHA-256 included), and the reference model, replayed in lockstep on the
 # demo clip, flags the school bus (onset 4.5 s, end 6.4 s) with its risk state
-# or its early warning, and nothing in its first two seconds.
+# or its early warning, and nothing in its first two seconds; its recorder
+# (on in demo.toml) keeps the change to UNSAFE as a clip `lsre inspect` accepts.
 add_test(NAME lsred.demo.reference_model_flags_the_school_bus
-  COMMAND sh -c "rm -rf demo_check && $<TARGET_FILE:lsre> sim --scenario school_bus --seed 4 --out demo_check > /dev/null && $<TARGET_FILE:lsred> --check-config --config ${PROJECT_SOURCE_DIR}/config/demo.toml --replay demo_check/school_bus_indist_0000 && $<TARGET_FILE:lsred> --config ${PROJECT_SOURCE_DIR}/config/demo.toml --replay demo_check/school_bus_indist_0000 --lockstep --no-dds --output demo_check/reports.csv 2> /dev/null && awk -F, 'NR > 1 && $1 >= 45 && $1 <= 65 && ($2 == 2 || $3 == 1) { flagged++ } NR > 1 && $1 >= 1 && $1 <= 20 && ($2 == 2 || $3 == 1) { early++ } END { exit !(flagged >= 10 && early == 0) }' demo_check/reports.csv && rm -rf demo_check")
+  COMMAND sh -c "rm -rf demo_check && $<TARGET_FILE:lsre> sim --scenario school_bus --seed 4 --out demo_check > /dev/null && $<TARGET_FILE:lsred> --check-config --config ${PROJECT_SOURCE_DIR}/config/demo.toml --replay demo_check/school_bus_indist_0000 --recordings demo_check/recordings && $<TARGET_FILE:lsred> --config ${PROJECT_SOURCE_DIR}/config/demo.toml --replay demo_check/school_bus_indist_0000 --lockstep --no-dds --recordings demo_check/recordings --output demo_check/reports.csv 2> /dev/null && awk -F, 'NR > 1 && $1 >= 45 && $1 <= 65 && ($2 == 2 || $3 == 1) { flagged++ } NR > 1 && $1 >= 1 && $1 <= 20 && ($2 == 2 || $3 == 1) { early++ } END { exit !(flagged >= 10 && early == 0) }' demo_check/reports.csv && ls demo_check/recordings | grep -q -- '-unsafe' && $<TARGET_FILE:lsre> inspect demo_check/recordings/*-unsafe* > /dev/null && rm -rf demo_check")
 set_tests_properties(lsred.demo.reference_model_flags_the_school_bus PROPERTIES LABELS "daemon;tools")
 
 # The CUDA engine: compiled in every CUDA build; its GPU tests SKIP with the reason without a GPU.
@@ -220,7 +221,7 @@ if(LSRE_WITH_CUDA)
   gtest_discover_tests(cuda_tests PROPERTIES LABELS cuda DISCOVERY_TIMEOUT 60)
 endif()
 
-add_executable(eval_tests eval/eval_test.cpp)
+add_executable(eval_tests eval/eval_test.cpp eval/recording_score_test.cpp)
 target_link_libraries(eval_tests PRIVATE lsre::eval lsre::sim GTest::gtest_main lsre::project_flags)
 target_compile_definitions(eval_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config"
   LSRE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models" LSRE_LSRE="$<TARGET_FILE:lsre>")
@@ -244,6 +245,12 @@ add_test(NAME lsre.label.vlm_endpoint_labels_caches_and_resumes
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/label/check-vlm-labelling.sh $<TARGET_FILE:lsre>
     $<TARGET_FILE:scripted_vlm_server> ${PROJECT_SOURCE_DIR}/config label_vlm_cli)
 set_tests_properties(lsre.label.vlm_endpoint_labels_caches_and_resumes PROPERTIES LABELS "label;tools" TIMEOUT 120)
+
+# lsred's recorder end to end: DDS and SIGUSR1 requests, lsre inspect, lsre label --config on the spool.
+add_test(NAME lsred.recorder.requests_inspect_and_label
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/daemon/check-recording.sh $<TARGET_FILE:lsre> $<TARGET_FILE:lsred>
+    $<TARGET_FILE:scripted_vlm_server> ${PROJECT_SOURCE_DIR}/config recording_check 41)
+set_tests_properties(lsred.recorder.requests_inspect_and_label PROPERTIES LABELS "daemon;label;tools" TIMEOUT 180)
 
 # `lsre label` as a user runs it: labels written into each clip, stride honoured, a broken labels.csv named.
 add_test(NAME lsre.label.writes_teacher_labels_every_nth_frame

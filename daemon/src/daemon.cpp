@@ -16,6 +16,7 @@
 #include "lsre/daemon/fault_flags.hpp"
 #include "lsre/daemon/log.hpp"
 #include "lsre/daemon/monitor_tick.hpp"
+#include "lsre/daemon/recorder.hpp"
 #include "lsre/daemon/report_publisher.hpp"
 #include "lsre/daemon/sensor_inputs.hpp"
 #include "lsre/daemon/sha256.hpp"
@@ -137,6 +138,10 @@ struct Daemon::Parts {
   std::thread publisher_thread;
   std::atomic<bool> publisher_stop{false};
 
+  std::unique_ptr<Recorder> recorder;  // null: recording is off
+  std::thread recorder_thread;
+  std::atomic<bool> recorder_stop{false};
+
   std::unique_ptr<SensorInputs> inputs;
   std::unique_ptr<MonitorTick> monitor_tick;
   std::unique_ptr<rt::PeriodicTask> task;
@@ -155,7 +160,13 @@ struct Daemon::Parts {
 
   void open_cameras();
   void open_can();
+  /// The CAN thread: the ego state's decoder, and the recorder's history.
+  void on_can_frame(const hal::CanFrame& frame) noexcept {
+    ego->on_frame(frame);
+    if (recorder) recorder->on_can_frame(frame);
+  }
   void open_outputs();
+  void open_recorder();
   HealthReport health(const TickReport& last) const;
 };
 
@@ -203,13 +214,13 @@ void Daemon::Parts::open_can() {
   }
   if (is_replay(config.can.interface)) {
     can_replay = std::make_unique<hal::CandumpReplay>(replay_path(config.can.interface),
-                                                      [this](const hal::CanFrame& frame) { ego->on_frame(frame); });
+                                                      [this](const hal::CanFrame& frame) { on_can_frame(frame); });
   } else {
     if (options.lockstep) throw ConfigError(config.file + ": can.interface: lockstep replay needs \"replay:<log>\"");
     hal::CanReceiverOptions receiver;
     receiver.socket = {config.can.interface, ego->filters(), true, true};
     can_receiver =
-        std::make_unique<hal::CanReceiver>(receiver, [this](const hal::CanFrame& frame) { ego->on_frame(frame); });
+        std::make_unique<hal::CanReceiver>(receiver, [this](const hal::CanFrame& frame) { on_can_frame(frame); });
   }
 }
 
@@ -231,6 +242,7 @@ void Daemon::Parts::open_outputs() {
     settings.cyclonedds_config = config.dds.cyclonedds_config;
     settings.risk_deadline_ns = config.tick.period_ns * 3 / 2;
     settings.risk_lease_ns = config.tick.period_ns * 3;
+    if (config.recorder.enabled) settings.record_request_topic = config.recorder.request_topic;
     dds = std::make_unique<DdsPublisher>(settings);
   }
   PublisherOutputs outputs;
@@ -242,6 +254,43 @@ void Daemon::Parts::open_outputs() {
   outputs.on_report = options.on_report;
   publisher = std::make_unique<ReportPublisher>(outputs, config.tick.period_ns,
                                                 [this](const TickReport& last) { return health(last); });
+}
+
+void Daemon::Parts::open_recorder() {
+  const DaemonConfig::Recorder& wanted = config.recorder;
+  if (!wanted.enabled) return;
+  RecorderSettings settings;
+  settings.spool = wanted.spool;
+  settings.spool_limit_bytes = wanted.spool_limit_bytes;
+  settings.before_s = wanted.before_s;
+  settings.after_s = wanted.after_s;
+  settings.tick_period_ns = config.tick.period_ns;
+  const double ticks_per_second = 1e9 / static_cast<double>(config.tick.period_ns);
+  const auto ticks = [&](double seconds) { return static_cast<int>(std::lround(seconds * ticks_per_second)); };
+  settings.triggers.on_unsafe = wanted.on_unsafe;
+  settings.triggers.on_fault = wanted.on_fault;
+  settings.triggers.caution_ticks = ticks(wanted.caution_s);
+  settings.triggers.disagreement_ticks = ticks(wanted.disagreement_s);
+  settings.triggers.near_zero_margin = static_cast<float>(wanted.near_zero_margin);
+  settings.triggers.near_zero_ticks = ticks(wanted.near_zero_s);
+  for (const CameraConfig& camera : cameras_in_model_order(config, model)) {
+    settings.views.push_back(
+        {camera.view, camera.width, camera.height, camera.frames_per_second, camera.horizontal_fov_deg});
+  }
+  settings.model_id = model_id;
+  settings.can_interface = is_replay(config.can.interface) ? "can0" : config.can.interface;
+  if (dds) settings.take_request = [this](std::string& reason) { return dds->take_record_request(reason); };
+  settings.inject_write_stall_ns = options.inject_recorder_stall_ns;
+  try {
+    recorder = std::make_unique<Recorder>(std::move(settings));
+  } catch (const std::runtime_error& error) {
+    throw ConfigError(config.file + ": recorder.spool: " + error.what());
+  }
+  for (std::size_t view = 0; view < cameras.size(); ++view)
+    cameras[view]->keep_frames_in(&recorder->frame_history(view));
+  char line[96];
+  std::snprintf(line, sizeof line, ", %g s before and %g s after each trigger", wanted.before_s, wanted.after_s);
+  log(LogLevel::info, "recorder: on, " + wanted.spool + line);
 }
 
 HealthReport Daemon::Parts::health(const TickReport& last) const {
@@ -269,6 +318,10 @@ HealthReport Daemon::Parts::health(const TickReport& last) const {
   }
   report.rollouts_cut_short = rollouts_cut_short.load(std::memory_order_relaxed);
   report.watchdog_tripped = watchdog != nullptr && watchdog->any_stalled();
+  if (recorder) {
+    report.recordings_written = recorder->counters().written.load(std::memory_order_relaxed);
+    report.recordings_dropped = recorder->counters().dropped.load(std::memory_order_relaxed);
+  }
   report.model_id = model_id;
   report.engine = std::string(monitor->engine_name());
   return report;
@@ -289,6 +342,7 @@ Daemon::Daemon(const DaemonConfig& config, DaemonOptions options) : parts_(std::
   parts.open_cameras();
   parts.open_can();
   parts.open_outputs();
+  parts.open_recorder();
 
   SensorSources sources;
   for (auto& camera : parts.cameras) sources.cameras.push_back(&camera->frames());
@@ -298,6 +352,7 @@ Daemon::Daemon(const DaemonConfig& config, DaemonOptions options) : parts_(std::
   parts.monitor_tick = std::make_unique<MonitorTick>(*parts.monitor, *parts.inputs);
   parts.task = std::make_unique<rt::PeriodicTask>(rt::PeriodicTaskConfig{config.tick.period_ns, config.tick.budget_ns});
   if (parts.can_replay) parts.lockstep_start_ns = parts.can_replay->first_log_time_ns();
+  if (parts.options.lockstep_start_ns != 0) parts.lockstep_start_ns = parts.options.lockstep_start_ns;
   if (!parts.engine_note.empty()) log(LogLevel::info, parts.engine_note);
   if (parts.monitor->engine_name() == "cpu") log_engine_memory(parts.monitor->engine());
   log(LogLevel::info, "model " + parts.model_id + ", " + std::to_string(parts.cameras.size()) + " cameras, CAN " +
@@ -314,6 +369,10 @@ Daemon::~Daemon() {
 void Daemon::request_stop() noexcept {
   stop_requested_.store(true, std::memory_order_relaxed);
   if (parts_->task) parts_->task->request_stop();
+}
+
+void Daemon::request_recording() noexcept {
+  if (parts_->recorder) parts_->recorder->request();
 }
 
 void Daemon::start() {
@@ -361,6 +420,9 @@ void Daemon::start() {
       parts.can_thread = std::thread([&parts] { parts.can_replay->run(parts.can_replay_stop); });
     }
   }
+  if (parts.recorder && !parts.options.lockstep) {
+    parts.recorder_thread = std::thread([&parts] { parts.recorder->run(parts.recorder_stop); });
+  }
   parts.publisher_thread = std::thread([this] {
     parts_->publisher->run(parts_->publisher_stop, parts_->publisher_heartbeat, [this] {
       if (reopen_log_requested_.exchange(false, std::memory_order_relaxed)) reopen_log();
@@ -394,6 +456,13 @@ void Daemon::tick(const rt::Tick& tick, std::int64_t sensor_now_ns) noexcept {
   parts.last_deadline_misses = misses;
   parts.last_tick = tick.index + 1;
   if (report.rollout_cut_short) parts.rollouts_cut_short.fetch_add(1, std::memory_order_relaxed);
+  if (parts.recorder) {
+    RecorderTick kept;
+    kept.report = report;
+    kept.sensor_ns = sensor_now_ns;
+    kept.frame_sequence = parts.monitor_tick->last_inputs().camera_sequence;
+    parts.recorder->on_tick(kept);
+  }
   if (!parts.publisher->ring().try_push(report)) {
     parts.dropped_reports.fetch_add(1, std::memory_order_relaxed);
     parts.publisher->counters().ring_full.fetch_add(1, std::memory_order_relaxed);
@@ -428,11 +497,15 @@ std::uint64_t Daemon::run_lockstep() {
     while (parts_->publisher->ring().size_approx() >= ReportPublisher::Ring::capacity()) {
       rt::sleep_until_ns(rt::monotonic_now_ns() + 200'000);
     }
+    const std::vector<std::uint64_t>& requests = parts_->options.record_requests_at;
+    if (std::find(requests.begin(), requests.end(), frame + 1) != requests.end()) request_recording();
     rt::Tick lockstep_tick;
     lockstep_tick.index = frame;
     lockstep_tick.start_ns = rt::monotonic_now_ns();
     lockstep_tick.release_ns = lockstep_tick.start_ns;
     tick(lockstep_tick, lockstep_time_ns(frame));
+    // Lockstep records every window: the recorder works between the ticks.
+    if (parts_->recorder) parts_->recorder->poll();
   }
   stop();
   return frame;
@@ -516,6 +589,13 @@ void Daemon::stop() {
   if (parts.can_receiver) parts.can_receiver->request_stop();
   parts.can_replay_stop.store(true, std::memory_order_relaxed);
   if (parts.can_thread.joinable()) parts.can_thread.join();
+  // Last: the recording under way is written with what the histories hold.
+  if (parts.recorder_thread.joinable()) {
+    parts.recorder_stop.store(true, std::memory_order_relaxed);
+    parts.recorder_thread.join();
+  } else if (parts.recorder) {
+    parts.recorder->finish();
+  }
 }
 
 const rt::PeriodicTask& Daemon::task() const noexcept { return *parts_->task; }
@@ -524,6 +604,12 @@ std::uint64_t Daemon::reports_published() const noexcept {
 }
 std::uint64_t Daemon::reports_dropped() const noexcept {
   return parts_->dropped_reports.load(std::memory_order_relaxed);
+}
+std::uint64_t Daemon::recordings_written() const noexcept {
+  return parts_->recorder ? parts_->recorder->counters().written.load(std::memory_order_relaxed) : 0;
+}
+std::uint64_t Daemon::recordings_dropped() const noexcept {
+  return parts_->recorder ? parts_->recorder->counters().dropped.load(std::memory_order_relaxed) : 0;
 }
 
 }  // namespace lsre::daemon

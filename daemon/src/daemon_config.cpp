@@ -165,6 +165,28 @@ void read_watchdog(TomlTableReader table, DaemonConfig::Watchdog& watchdog, std:
   table.finish();
 }
 
+void read_recorder(TomlTableReader table, DaemonConfig::Recorder& recorder) {
+  recorder.enabled = table.boolean("enabled", recorder.enabled);
+  recorder.spool = table.string("spool", recorder.spool);
+  if (recorder.spool.empty()) throw ConfigError(table.where("spool") + ": must not be empty");
+  const double mebibytes = table.number("spool_limit_mb", 0.01, 16.0 * 1024 * 1024,
+                                        static_cast<double>(recorder.spool_limit_bytes) / (1 << 20));
+  recorder.spool_limit_bytes = static_cast<std::uint64_t>(mebibytes * (1 << 20));
+  recorder.before_s = table.number("before_s", 0.0, 120.0, recorder.before_s);
+  recorder.after_s = table.number("after_s", 0.0, 120.0, recorder.after_s);
+  recorder.on_unsafe = table.boolean("on_unsafe", recorder.on_unsafe);
+  recorder.on_fault = table.boolean("on_fault", recorder.on_fault);
+  recorder.caution_s = table.number("caution_s", 0.0, 3600.0, recorder.caution_s);
+  recorder.disagreement_s = table.number("disagreement_s", 0.0, 3600.0, recorder.disagreement_s);
+  recorder.near_zero_margin = table.number("near_zero_margin", 0.0, 100.0, recorder.near_zero_margin);
+  recorder.near_zero_s = table.number("near_zero_s", 0.0, 3600.0, recorder.near_zero_s);
+  recorder.request_topic = table.string("request_topic", recorder.request_topic);
+  if (recorder.request_topic.empty() || recorder.request_topic.find_first_of(" \t#") != std::string::npos) {
+    throw ConfigError(table.where("request_topic") + ": not a topic name");
+  }
+  table.finish();
+}
+
 /// Relative paths in the config are relative to the config file's folder.
 void resolve(std::string& path, const std::filesystem::path& base) {
   const bool replay = path.rfind(kReplayPrefix, 0) == 0;
@@ -201,6 +223,7 @@ DaemonConfig parse_daemon_config(std::string_view text, const std::string& file)
   read_hysteresis(reader.table("hysteresis"), config.hysteresis);
   read_dds(reader.table("dds"), config.dds);
   read_watchdog(reader.table("watchdog"), config.watchdog, config.tick.period_ns);
+  read_recorder(reader.table("recorder"), config.recorder);
   TomlTableReader logging = reader.table("logging");
   config.logging.level = logging.choice("level", {"debug", "info", "warning", "error"}, config.logging.level);
   logging.finish();
@@ -220,6 +243,7 @@ DaemonConfig load_daemon_config(const std::string& path) {
   resolve(config.can.dbc, base);
   if (config.can.interface.rfind(kReplayPrefix, 0) == 0) resolve(config.can.interface, base);
   for (CameraConfig& camera : config.cameras) resolve(camera.source, base);
+  resolve(config.recorder.spool, base);
   // A plain file name (not inline XML, not a URL) is a file next to the config.
   std::string& dds = config.dds.cyclonedds_config;
   if (!dds.empty() && dds.front() != '<' && dds.find("://") == std::string::npos) {

@@ -7,6 +7,7 @@
 #include <cstring>
 
 #include "Health.h"
+#include "RecordRequest.h"
 #include "SemanticRisk.h"
 
 namespace lsre::daemon {
@@ -40,6 +41,15 @@ dds_qos_t* topic_qos(std::int64_t deadline_ns, std::int64_t lease_ns) {
   dds_qset_durability(qos, DDS_DURABILITY_TRANSIENT_LOCAL);
   dds_qset_deadline(qos, deadline_ns);
   dds_qset_liveliness(qos, DDS_LIVELINESS_MANUAL_BY_TOPIC, lease_ns);
+  return qos;
+}
+
+/// Recording requests: reliable, a few kept, volatile (a late lsred does not act on old ones).
+dds_qos_t* request_qos() {
+  dds_qos_t* qos = dds_create_qos();
+  dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+  dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 16);
+  dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
   return qos;
 }
 
@@ -136,6 +146,8 @@ HealthReport from_message(const lsre_msg_dds__Health_& message) {
   report.can_dropped_frames = message.can_dropped_frames;
   report.can_reconnects = message.can_reconnects;
   report.watchdog_tripped = message.watchdog_tripped;
+  report.recordings_written = message.recordings_written;
+  report.recordings_dropped = message.recordings_dropped;
   report.model_id = message.model_id != nullptr ? message.model_id : "";
   report.engine = message.engine != nullptr ? message.engine : "";
   return report;
@@ -149,6 +161,7 @@ struct DdsPublisher::Entities {
   dds_entity_t participant = 0;
   dds_entity_t risk_writer = 0;
   dds_entity_t health_writer = 0;
+  dds_entity_t request_reader = 0;  // 0: no request topic
   ~Entities() {
     if (participant > 0) dds_delete(participant);  // deletes its topics and writers with it
   }
@@ -162,9 +175,77 @@ DdsPublisher::DdsPublisher(const DdsSettings& settings) : entities_(std::make_un
   entities_->health_writer =
       check(dds_create_writer(entities_->participant, topics.health, topics.health_qos.qos, nullptr),
             "dds_create_writer(" + settings.health_topic + ")");
+  if (!settings.record_request_topic.empty()) {
+    const QosHolder qos(request_qos());
+    const dds_entity_t topic = check(dds_create_topic(entities_->participant, &lsre_msg_dds__RecordRequest__desc,
+                                                      settings.record_request_topic.c_str(), qos.qos, nullptr),
+                                     "dds_create_topic(" + settings.record_request_topic + ")");
+    entities_->request_reader = check(dds_create_reader(entities_->participant, topic, qos.qos, nullptr),
+                                      "dds_create_reader(" + settings.record_request_topic + ")");
+  }
 }
 
 DdsPublisher::~DdsPublisher() = default;
+
+bool DdsPublisher::take_record_request(std::string& reason) noexcept {
+  if (entities_->request_reader == 0) return false;
+  for (;;) {
+    void* samples[1] = {nullptr};
+    dds_sample_info_t info[1];
+    const dds_return_t taken = dds_take(entities_->request_reader, samples, info, 1, 1);
+    if (taken <= 0) return false;
+    const bool valid = info[0].valid_data;
+    if (valid) {
+      const auto* message = static_cast<const lsre_msg_dds__RecordRequest_*>(samples[0]);
+      try {
+        reason = message->reason != nullptr ? message->reason : "";
+      } catch (...) {  // no memory for the words: the request still counts
+        reason.clear();
+      }
+    }
+    dds_return_loan(entities_->request_reader, samples, taken);
+    if (valid) return true;
+  }
+}
+
+// ---- recording requests ----
+
+struct DdsRecordRequester::Entities {
+  dds_entity_t participant = 0;
+  dds_entity_t writer = 0;
+  ~Entities() {
+    if (participant > 0) dds_delete(participant);
+  }
+};
+
+DdsRecordRequester::DdsRecordRequester(const DdsSettings& settings, const std::string& topic_name)
+    : entities_(std::make_unique<Entities>()) {
+  entities_->participant = create_participant(settings);
+  const QosHolder qos(request_qos());
+  const dds_entity_t topic = check(dds_create_topic(entities_->participant, &lsre_msg_dds__RecordRequest__desc,
+                                                    topic_name.c_str(), qos.qos, nullptr),
+                                   "dds_create_topic(" + topic_name + ")");
+  entities_->writer = check(dds_create_writer(entities_->participant, topic, qos.qos, nullptr),
+                            "dds_create_writer(" + topic_name + ")");
+}
+
+DdsRecordRequester::~DdsRecordRequester() = default;
+
+bool DdsRecordRequester::request(const std::string& reason, std::chrono::nanoseconds timeout) {
+  const dds_time_t deadline = dds_time() + timeout.count();
+  for (;;) {
+    dds_publication_matched_status_t matched{};
+    dds_get_publication_matched_status(entities_->writer, &matched);
+    if (matched.current_count > 0) break;
+    if (dds_time() >= deadline) return false;
+    dds_sleepfor(DDS_MSECS(10));
+  }
+  lsre_msg_dds__RecordRequest_ message{};
+  const std::int64_t now = dds_time();
+  message.stamp = to_stamp(now);
+  message.reason = const_cast<char*>(reason.c_str());  // only read during the write
+  return dds_write(entities_->writer, &message) == DDS_RETCODE_OK;
+}
 
 bool DdsPublisher::publish(const TickReport& report) noexcept {
   const lsre_msg_dds__SemanticRisk_ message = to_message(report);
@@ -191,6 +272,8 @@ bool DdsPublisher::publish(const HealthReport& report) noexcept {
   message.can_dropped_frames = report.can_dropped_frames;
   message.can_reconnects = report.can_reconnects;
   message.watchdog_tripped = report.watchdog_tripped;
+  message.recordings_written = report.recordings_written;
+  message.recordings_dropped = report.recordings_dropped;
   // The strings are only read during the write.
   message.model_id = const_cast<char*>(report.model_id.c_str());
   message.engine = const_cast<char*>(report.engine.c_str());

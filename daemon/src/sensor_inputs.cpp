@@ -57,6 +57,7 @@ void SensorInputs::take_cameras(std::int64_t now_ns, SensorSnapshot& snapshot) n
     const std::uint32_t faults = camera_health_[view].check(frame, now_ns);
     snapshot.views[view] = frame.pixels.data();
     snapshot.camera_faults[view] = faults;
+    snapshot.camera_sequence[view] = frame.wrong_size ? 0 : frame.sequence;
     snapshot.camera_age_ms[view] =
         frame.capture_ns == 0 ? -1.0F : static_cast<float>(now_ns - frame.capture_ns) / kNanosecondsPerMillisecond;
     if (faults != 0) snapshot.faults |= (kFaultCameraFront << view) | camera_kind_faults(faults);

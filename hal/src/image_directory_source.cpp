@@ -29,7 +29,7 @@ bool ImageDirectorySource::next(std::int64_t capture_ns) {
   if (position_ == images_.size()) return false;
   const cv::Mat image = cv::imread(images_[position_++].string(), cv::IMREAD_COLOR);
   if (image.empty()) unreadable_.fetch_add(1, std::memory_order_relaxed);
-  publish_image(image, capture_ns, ++sequence_, frames_);
+  publish_image(image, capture_ns, ++sequence_, frames_, history_);
   return true;
 }
 

@@ -35,7 +35,7 @@ int checked_frame_width(int width, int height, const char* what) {
 }
 
 bool publish_image(const cv::Mat& image, std::int64_t capture_ns, std::uint64_t sequence,
-                   rt::TripleBuffer<CameraFrame>& frames) {
+                   rt::TripleBuffer<CameraFrame>& frames, FrameHistory* history) {
   CameraFrame& frame = frames.write_buffer();
   const int conversion = image.empty() ? -1 : conversion_to_rgb(image);
   frame.wrong_size = conversion < 0 || image.cols != frame.width || image.rows != frame.height;
@@ -46,6 +46,7 @@ bool publish_image(const cv::Mat& image, std::int64_t capture_ns, std::uint64_t 
   frame.capture_ns = capture_ns;
   frame.sequence = sequence;
   frame.summarise();
+  if (history != nullptr) history->record(frame);
   frames.publish();
   return !frame.wrong_size;
 }

@@ -8,14 +8,17 @@
 #include <opencv2/core/mat.hpp>
 
 #include "lsre/hal/camera_frame.hpp"
+#include "lsre/hal/frame_history.hpp"
 #include "lsre/rt/triple_buffer.hpp"
 
 namespace lsre::hal {
 
 /// Publishes `image` (BGR, BGRA or grey, as OpenCV decodes) as the next frame.
 /// An empty image, another size or another pixel format is published with
-/// wrong_size set. Returns false in that case.
+/// wrong_size set. Returns false in that case. A sound frame is also kept in
+/// `history` when there is one (before it is published: the tick may name it
+/// at once).
 bool publish_image(const cv::Mat& image, std::int64_t capture_ns, std::uint64_t sequence,
-                   rt::TripleBuffer<CameraFrame>& frames);
+                   rt::TripleBuffer<CameraFrame>& frames, FrameHistory* history);
 
 }  // namespace lsre::hal

@@ -102,7 +102,7 @@ CaptureStatus VideoCaptureSource::capture(const std::atomic<bool>& stop) {
   }
   backoff_.reset();
   // Stamped when read: V4L2 and GStreamer stamps are in clocks of their own.
-  publish_image(device_->image, rt::monotonic_now_ns(), ++sequence_, frames_);
+  publish_image(device_->image, rt::monotonic_now_ns(), ++sequence_, frames_, history_);
   counters_.frames.fetch_add(1, std::memory_order_relaxed);
   return CaptureStatus::frame;
 }

@@ -40,7 +40,8 @@ std::int64_t fastest_step_ns(const models::Model& model) {
   const models::ModelArchitecture& a = model.metadata.architecture;
   const std::vector<std::uint8_t> image(static_cast<std::size_t>(a.image_size * a.image_size * 3), 128);
   const std::vector<const std::uint8_t*> views(static_cast<std::size_t>(a.view_count()), image.data());
-  const std::vector<float> ego(static_cast<std::size_t>(a.ego_dim), 0.0F), action(static_cast<std::size_t>(a.action_dim));
+  const std::vector<float> ego(static_cast<std::size_t>(a.ego_dim), 0.0F),
+      action(static_cast<std::size_t>(a.action_dim));
   std::int64_t fastest = std::numeric_limits<std::int64_t>::max();
   for (int i = 0; i < 5; ++i) {
     fastest = std::min(fastest, monitor.step({views, ego, action, {}, 0}).timings.total_ns);
@@ -173,8 +174,9 @@ TEST_F(DaemonLockstep, TheTickAllocatesNothingOver1000TicksOfTheRealWiring) {
   // CAN falls silent for 10 s (FAULT, then a model reset on recovery), and
   // the rollout is cut half-way through each tick: every path of the tick
   // runs. Half of this machine's own step time, so that a faster or a busier
-  // machine cuts it too.
-  prepare({.frames = 1000, .can_gap_from = 30.0, .can_gap_to = 40.0}, "", /*dds=*/true);
+  // machine cuts it too. The recorder is on: the tick hands it every tick.
+  prepare({.frames = 1000, .can_gap_from = 30.0, .can_gap_to = 40.0}, "[recorder]\nenabled = true\nspool = \"spool\"\n",
+          /*dds=*/true);
   options_.lockstep_rollout_budget_ns = fastest_step_ns(models::load_model(model_)) / 2;
   Daemon daemon(config_, options_);
   daemon.start();
@@ -369,8 +371,7 @@ TEST_F(DaemonLockstep, ACameraFolderWithNoImageStopsStartUpNamingIt) {
     Daemon daemon(config_, options_);
     FAIL() << "an empty camera folder was accepted";
   } catch (const std::exception& error) {
-    EXPECT_NE(std::string(error.what()).find("/cam/front: no .png or .jpg images"), std::string::npos)
-        << error.what();
+    EXPECT_NE(std::string(error.what()).find("/cam/front: no .png or .jpg images"), std::string::npos) << error.what();
   }
 }
 

@@ -9,6 +9,7 @@ add_library(lsre_eval
   src/evaluation_tally.cpp
   src/metrics.cpp
   src/paper_figures.cpp
+  src/recording_score.cpp
   src/report.cpp
   src/report_markdown.cpp
   src/risk_trace.cpp)

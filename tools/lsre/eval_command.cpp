@@ -26,6 +26,7 @@
 #include "lsre/eval/clip_evaluation.hpp"
 #include "lsre/eval/evaluation_shard.hpp"
 #include "lsre/eval/evaluation_tally.hpp"
+#include "lsre/eval/recording_score.hpp"
 #include "lsre/eval/report.hpp"
 #include "lsre/eval/risk_trace.hpp"
 #include "lsre/label/dataset_teacher.hpp"
@@ -301,6 +302,18 @@ int run_merge(const EvalOptions& options) {
   return 0;
 }
 
+/// lsre eval recordings: lsred's recordings against their teacher labels.
+int run_recordings(const std::string& spool, const std::string& out) {
+  std::vector<eval::RecordingScore> scores;
+  for (const std::string& folder : eval::recordings_in(spool)) scores.push_back(eval::score_recording(folder));
+  const std::string markdown = eval::recordings_markdown(scores);
+  fs::create_directories(out);
+  std::ofstream(fs::path(out) / "recordings.md") << markdown;
+  std::ofstream(fs::path(out) / "recordings.json") << eval::recordings_json(scores);
+  std::printf("%s\n(also %s/recordings.md and recordings.json)\n", markdown.c_str(), out.c_str());
+  return 0;
+}
+
 }  // namespace
 
 void add_eval_command(CLI::App& app, int& exit_code) {
@@ -328,6 +341,11 @@ void add_eval_command(CLI::App& app, int& exit_code) {
   merge->add_option("shards", options->merge, "The shards' --out folders (each with its tally.json)")->required();
   merge->add_option("--out", options->out, "Where report.md, report.json and the plots go")->capture_default_str();
   merge->add_flag("!--no-plots", options->plots, "Write the plot data but do not draw the PNGs");
+  auto spool = std::make_shared<std::string>();
+  CLI::App* recordings = command->add_subcommand(
+      "recordings", "lsred's recordings (no ground truth): what the monitor said against the teacher's labels");
+  recordings->add_option("spool", *spool, "The recorder's spool folder ([recorder] spool)")->required();
+  recordings->add_option("--out", options->out, "Where recordings.md and recordings.json go")->capture_default_str();
   const auto guarded = [&exit_code](const char* name, const std::function<int()>& body) {
     try {
       exit_code = body();
@@ -336,11 +354,14 @@ void add_eval_command(CLI::App& app, int& exit_code) {
       exit_code = 2;
     }
   };
-  command->callback([options, merge, guarded] {
-    if (merge->parsed()) return;
+  command->callback([options, merge, recordings, guarded] {
+    if (merge->parsed() || recordings->parsed()) return;
     guarded("lsre eval", [options] { return run_eval(*options); });
   });
   merge->callback([options, guarded] { guarded("lsre eval merge", [options] { return run_merge(*options); }); });
+  recordings->callback([options, spool, guarded] {
+    guarded("lsre eval recordings", [options, spool] { return run_recordings(*spool, options->out); });
+  });
 }
 
 }  // namespace lsre::tools

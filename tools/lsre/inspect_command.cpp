@@ -2,11 +2,13 @@
 #include "inspect_command.hpp"
 
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "lsre/daemon/sha256.hpp"
+#include "lsre/dataset/clip_check.hpp"
 #include "lsre/models/model_file.hpp"
 #include "lsre/models/model_metadata.hpp"
 #include "lsre/models/safetensors.hpp"
@@ -42,17 +44,44 @@ int inspect(const std::string& path, bool json_only) {
   return 0;
 }
 
+/// A clip folder (simulated, or one of lsred's recordings): whole and readable.
+int inspect_clip(const std::string& folder, const std::string& dbc) {
+  const dataset::ClipCheck check = dataset::check_clip(folder, dbc);
+  const dataset::ClipMeta& meta = check.meta;
+  std::printf("%s: a clip from %s, %s\n", folder.c_str(), meta.source.c_str(),
+              meta.events.empty() && meta.category == "unknown" ? "without ground truth" : meta.category.c_str());
+  std::printf("  frames     %d at %.3g fps (%.1f s)\n", meta.frames, meta.fps, meta.duration_s);
+  for (std::size_t view = 0; view < meta.views.size(); ++view) {
+    std::printf("  camera     %-6s %s, %d images\n", meta.views[view].c_str(), check.image_sizes[view].c_str(),
+                meta.frames);
+  }
+  if (check.frames_without_ego.empty()) {
+    std::printf("  can.log    every ego quantity at every frame (%s)\n", dbc.c_str());
+  } else {
+    std::printf("  can.log    no valid ego state at %zu frames, %d..%d, where lsred reported FAULT (%s)\n",
+                check.frames_without_ego.size(), check.frames_without_ego.front(), check.frames_without_ego.back(),
+                dbc.c_str());
+  }
+  std::printf("  events     %zu\n", meta.events.size());
+  if (check.has_labels) std::printf("  labels.csv %zu of %d frames labelled\n", check.labelled_frames, meta.frames);
+  if (check.has_reports) std::printf("  reports    %zu rows (lsred's own reports)\n", check.report_rows);
+  return 0;
+}
+
 }  // namespace
 
 void add_inspect_command(CLI::App& app, int& exit_code) {
   auto path = std::make_shared<std::string>();
   auto json_only = std::make_shared<bool>(false);
-  CLI::App* command = app.add_subcommand("inspect", "Check a model file and print its metadata and tensors");
-  command->add_option("model", *path, "The .safetensors model file")->required();
-  command->add_flag("--json", *json_only, "Print only the metadata, as JSON");
-  command->callback([path, json_only, &exit_code] {
+  auto dbc = std::make_shared<std::string>(LSRE_CONFIG_DIR "/ego.dbc");
+  CLI::App* command = app.add_subcommand(
+      "inspect", "Check a model file (metadata, tensors) or a clip folder (meta.json, images, can.log, labels)");
+  command->add_option("path", *path, "A .safetensors model file, or a clip folder")->required();
+  command->add_flag("--json", *json_only, "Model: print only the metadata, as JSON");
+  command->add_option("--dbc", *dbc, "Clip: the DBC of its can.log")->capture_default_str();
+  command->callback([path, json_only, dbc, &exit_code] {
     try {
-      exit_code = inspect(*path, *json_only);
+      exit_code = std::filesystem::is_directory(*path) ? inspect_clip(*path, *dbc) : inspect(*path, *json_only);
     } catch (const std::exception& error) {
       std::fprintf(stderr, "lsre inspect: %s\n", error.what());
       exit_code = 1;

@@ -106,9 +106,19 @@ void print_agreement(const std::map<std::string, Agreement>& by_category) {
   row("all", total);
 }
 
-/// A clip's labels.csv, checked against its meta.json.
+/// A clip's labels.csv, checked against its meta.json. A recorded drive (one
+/// of lsred's recordings) has none before its first labelling: its frames
+/// then start with no truth and no teacher label.
 std::vector<dataset::FrameLabel> read_clip_labels(const dataset::ClipMeta& meta) {
   const std::string labels_path = (fs::path(meta.folder) / "labels.csv").string();
+  if (!fs::exists(labels_path) && meta.source != "lsre sim") {
+    std::vector<dataset::FrameLabel> labels(static_cast<std::size_t>(meta.frames));
+    for (int frame = 0; frame < meta.frames; ++frame) {
+      labels[static_cast<std::size_t>(frame)].frame = frame;
+      labels[static_cast<std::size_t>(frame)].t_s = frame / meta.fps;
+    }
+    return labels;
+  }
   std::vector<dataset::FrameLabel> labels = dataset::read_labels_csv(labels_path);
   if (static_cast<int>(labels.size()) != meta.frames) {
     throw std::runtime_error(labels_path + ": " + std::to_string(labels.size()) + " frames, meta.json says " +

@@ -24,8 +24,10 @@ struct MonitorOptions {
   std::string health_topic = "rt/lsre/health";
   bool once = false;
   double timeout_s = 10.0;
-  double seconds = 0.0;  // 0: until Ctrl-C
-  int period_ms = 100;   // lsred.toml tick.period_ms: the QoS this reader asks for follows it
+  double seconds = 0.0;           // 0: until Ctrl-C
+  int period_ms = 100;            // lsred.toml tick.period_ms: the QoS this reader asks for follows it
+  std::string request_recording;  // non-empty: send this request to lsred's recorder and exit
+  std::string request_topic = "rt/lsre/record_request";
 };
 
 std::atomic<bool> interrupted{false};
@@ -44,9 +46,8 @@ std::string to_json(const daemon::TickReport& report) {
       "{\"tick\": " + std::to_string(report.tick) + ", \"stamp_ns\": " + std::to_string(report.stamp_ns) +
       ", \"state\": \"" + daemon::risk_state_name(report.state) +
       "\", \"early_warning\": " + (report.early_warning ? "true" : "false") +
-      ", \"margin\": " + json_number(report.margin) +
-      ", \"value\": " + json_number(report.value) + ", \"risk\": " + json_number(report.risk) +
-      ", \"fault_flags\": " + std::to_string(report.faults) +
+      ", \"margin\": " + json_number(report.margin) + ", \"value\": " + json_number(report.value) +
+      ", \"risk\": " + json_number(report.risk) + ", \"fault_flags\": " + std::to_string(report.faults) +
       ", \"rollout_steps\": " + std::to_string(report.rollout_steps) +
       ", \"rollout_cut_short\": " + (report.rollout_cut_short ? "true" : "false") + ", \"counterfactual_values\": [";
   for (std::uint8_t i = 0; i < report.counterfactual_count; ++i) {
@@ -103,6 +104,19 @@ int run_once(const MonitorOptions& options) {
   return 0;
 }
 
+/// --request-recording: one request to lsred's recorder; 1 when no lsred listens.
+int request_recording(const MonitorOptions& options) {
+  daemon::DdsRecordRequester requester(settings_for(options), options.request_topic);
+  const auto wait = std::chrono::milliseconds(static_cast<std::int64_t>(options.timeout_s * 1e3));
+  if (!requester.request(options.request_recording, wait)) {
+    std::fprintf(stderr, "lsre monitor: no lsred with recording on listens on %s (domain %u)\n",
+                 options.request_topic.c_str(), options.domain);
+    return 1;
+  }
+  std::printf("recording requested: %s\n", options.request_recording.c_str());
+  return 0;
+}
+
 int run_view(const MonitorOptions& options) {
   daemon::DdsSubscriber subscriber(settings_for(options));
   std::signal(SIGINT, on_interrupt);
@@ -114,12 +128,15 @@ int run_view(const MonitorOptions& options) {
   std::size_t reports = 0;
   while (!interrupted.load() && (options.seconds <= 0.0 || std::chrono::steady_clock::now() < end)) {
     if (const auto health = subscriber.next_health(std::chrono::milliseconds(0))) {
-      char text[200];
+      char text[320];
       std::snprintf(text, sizeof(text),
-                    "health: %llu ticks, compute median %.2f / p99 %.2f / max %.2f ms, model %s (%s)",
+                    "health: %llu ticks, compute median %.2f / p99 %.2f / max %.2f ms, model %s (%s), "
+                    "recordings %llu written, %llu dropped",
                     static_cast<unsigned long long>(health->ticks), static_cast<double>(health->latency_median_ms),
                     static_cast<double>(health->latency_p99_ms), static_cast<double>(health->latency_max_ms),
-                    health->model_id.c_str(), health->engine.c_str());
+                    health->model_id.c_str(), health->engine.c_str(),
+                    static_cast<unsigned long long>(health->recordings_written),
+                    static_cast<unsigned long long>(health->recordings_dropped));
       health_line = text;
     }
     const auto report = subscriber.next_report(std::chrono::milliseconds(200));
@@ -131,9 +148,8 @@ int run_view(const MonitorOptions& options) {
     std::snprintf(text, sizeof(text),
                   "tick %6llu  %-7s %-7s  V %+.3f %s  g %+.3f  r %.2f  %.2f ms  misses %llu  faults 0x%05X",
                   static_cast<unsigned long long>(report->tick), daemon::risk_state_name(report->state),
-                  report->early_warning ? "WARNING" : "",
-                  static_cast<double>(report->value), sparkline(values).c_str(), static_cast<double>(report->margin),
-                  static_cast<double>(report->risk), report->latency_us / 1000.0,
+                  report->early_warning ? "WARNING" : "", static_cast<double>(report->value), sparkline(values).c_str(),
+                  static_cast<double>(report->margin), static_cast<double>(report->risk), report->latency_us / 1000.0,
                   static_cast<unsigned long long>(report->deadline_misses), report->faults);
     if (terminal) {
       std::printf("\x1b[2K\r%s\n\x1b[2K%s\x1b[1A\r", text, health_line.c_str());  // two lines, redrawn in place
@@ -163,9 +179,18 @@ void add_monitor_command(CLI::App& app, int& exit_code) {
   command->add_option("--timeout", options->timeout_s, "With --once: seconds to wait for a report")
       ->capture_default_str();
   command->add_option("--seconds", options->seconds, "Watch this long (0: until Ctrl-C)")->capture_default_str();
+  command->add_option("--request-recording", options->request_recording,
+                      "Ask lsred's recorder to keep the seconds around now, with this reason, and exit "
+                      "(waits --timeout for lsred)");
+  command->add_option("--request-topic", options->request_topic, "lsred.toml [recorder] request_topic")
+      ->capture_default_str();
   command->callback([options, &exit_code] {
     try {
-      exit_code = options->once ? run_once(*options) : run_view(*options);
+      if (!options->request_recording.empty()) {
+        exit_code = request_recording(*options);
+      } else {
+        exit_code = options->once ? run_once(*options) : run_view(*options);
+      }
     } catch (const std::exception& error) {
       std::fprintf(stderr, "lsre monitor: %s\n", error.what());
       exit_code = 1;

@@ -73,14 +73,29 @@ label::ClipJudgements label_one_clip(const std::string& folder, const VlmLabelli
                                      label::VlmRunStats& stats) {
   const dataset::ClipMeta meta = dataset::load_clip_meta(folder);
   std::vector<dataset::FrameLabel> labels = read_labels(meta);
-  const std::vector<dataset::EgoSample> ego = dataset::read_clip_ego(meta, run.dbc_path);
-  const std::vector<int> keys = label::key_frames(meta.frames, run.every);
+  // A recording of a CAN fault has frames without an ego state: those key frames stay unlabelled.
+  const std::vector<dataset::EgoSample> ego = meta.source == "lsred"
+                                                  ? dataset::read_clip_ego_as_logged(meta, run.dbc_path)
+                                                  : dataset::read_clip_ego(meta, run.dbc_path);
+  const std::vector<int> all_keys = label::key_frames(meta.frames, run.every);
+  std::vector<int> keys;
+  for (const int key : all_keys) {
+    if (ego[static_cast<std::size_t>(key)].valid()) keys.push_back(key);
+  }
+  if (keys.size() < all_keys.size()) {
+    std::fprintf(stderr,
+                 "lsre label: %s: %zu key frames without a valid ego state (lsred reported FAULT) left unlabelled\n",
+                 folder.c_str(), all_keys.size() - keys.size());
+    shared.key_frames_done += static_cast<long>(all_keys.size() - keys.size());
+  }
   label::ClipJudgements judged = teacher.judge_clip(client, meta, ego, keys, stats, &shared.key_frames_done);
   if (judged.stopped) return judged;
-  std::vector<std::optional<label::KeyFrameVerdict>> verdicts;
-  for (const auto& judgement : judged.judgements) {
-    verdicts.push_back(judgement ? std::optional(label::KeyFrameVerdict{judgement->unsafe, judgement->confidence})
-                                 : std::nullopt);
+  std::vector<std::optional<label::KeyFrameVerdict>> verdicts(all_keys.size());
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    const auto& judgement = judged.judgements[i];
+    if (!judgement) continue;
+    verdicts[static_cast<std::size_t>(keys[i] / run.every)] =
+        label::KeyFrameVerdict{judgement->unsafe, judgement->confidence};
   }
   label::apply_key_frame_verdicts(labels, verdicts, run.every);
   dataset::write_labels_csv((fs::path(meta.folder) / "labels.csv").string(), labels);

@@ -79,9 +79,9 @@ ClipMeta load_clip_meta(const std::string& folder) {
   clip.seed = simulated || meta.contains("seed") ? required_integer<std::uint64_t>(meta, "seed", file) : 0;
   for (const nlohmann::json& camera : required<nlohmann::json::array_t>(meta, "cameras", file)) {
     clip.views.push_back(required<std::string>(camera, "name", file + ": cameras[]"));
-    clip.horizontal_fov_deg.push_back(
-        camera.contains("horizontal_fov_deg") ? required<double>(camera, "horizontal_fov_deg", file + ": cameras[]")
-                                              : 0.0);
+    clip.horizontal_fov_deg.push_back(camera.contains("horizontal_fov_deg")
+                                          ? required<double>(camera, "horizontal_fov_deg", file + ": cameras[]")
+                                          : 0.0);
   }
   clip.events = events_of(meta, file, clip.duration_s);
   return clip;
@@ -97,7 +97,7 @@ std::string view_image_path(const std::string& folder, const std::string& view, 
   return fs::exists(jpg) ? jpg.string() : png.string();
 }
 
-std::vector<EgoSample> read_clip_ego(const ClipMeta& meta, const std::string& dbc_path) {
+std::vector<EgoSample> read_clip_ego_as_logged(const ClipMeta& meta, const std::string& dbc_path) {
   const std::string log = (fs::path(meta.folder) / "can.log").string();
   hal::EgoStateDecoder decoder(hal::load_dbc(dbc_path), hal::default_ego_mapping());
   hal::CandumpLogReader reader(log);
@@ -111,16 +111,13 @@ std::vector<EgoSample> read_clip_ego(const ClipMeta& meta, const std::string& db
       decoder.on_frame(record.frame);
     }
     const hal::EgoState state = decoder.state().load();
+    EgoSample sample;
     // As the daemon judges it: a quantity not logged within the timeout is stale, not held.
     const hal::EgoCheck check = hal::check_ego_state(state, time, kEgoTimeoutNs);
-    for (std::size_t quantity = 0; quantity < hal::kEgoQuantityCount; ++quantity) {
-      if (((check.stale | check.out_of_range) >> quantity & 1U) != 0) {
-        throw std::runtime_error(log + ": frame " + std::to_string(frame) + ": no valid " +
-                                 std::string(hal::ego_quantity_name(static_cast<hal::EgoQuantity>(quantity))) +
-                                 " logged in the 200 ms before it");
-      }
+    for (std::size_t quantity = 0; quantity < hal::kEgoQuantityCount && sample.valid(); ++quantity) {
+      if (((check.stale | check.out_of_range) >> quantity & 1U) != 0)
+        sample.invalid_quantity = static_cast<int>(quantity);
     }
-    EgoSample sample;
     for (std::size_t i = 0; i < 4; ++i) sample.ego[i] = static_cast<float>(state.values[i]);
     sample.action[0] =
         static_cast<float>(state.values[static_cast<std::size_t>(hal::EgoQuantity::acceleration_command)]);
@@ -130,6 +127,18 @@ std::vector<EgoSample> read_clip_ego(const ClipMeta& meta, const std::string& db
   if (!reader.skipped().empty()) {
     const hal::SkippedLine& first = reader.skipped().front();
     throw std::runtime_error(log + ":" + std::to_string(first.line_number) + ": " + first.problem);
+  }
+  return samples;
+}
+
+std::vector<EgoSample> read_clip_ego(const ClipMeta& meta, const std::string& dbc_path) {
+  std::vector<EgoSample> samples = read_clip_ego_as_logged(meta, dbc_path);
+  for (std::size_t frame = 0; frame < samples.size(); ++frame) {
+    if (samples[frame].valid()) continue;
+    throw std::runtime_error(
+        (fs::path(meta.folder) / "can.log").string() + ": frame " + std::to_string(frame) + ": no valid " +
+        std::string(hal::ego_quantity_name(static_cast<hal::EgoQuantity>(samples[frame].invalid_quantity))) +
+        " logged in the 200 ms before it");
   }
   return samples;
 }

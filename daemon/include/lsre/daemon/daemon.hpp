@@ -29,10 +29,16 @@ namespace lsre::daemon {
 struct DaemonOptions {
   bool lockstep = false;  ///< replay sources stepped by the tick, as fast as possible
   std::int64_t lockstep_rollout_budget_ns =
-      0;                                   ///< lockstep: cut the rollout this long after the tick starts (0: never)
-  bool publish_dds = true;                 ///< false: no DDS participant (lockstep to a file, tests)
-  bool publish_can = true;                 ///< false: no CAN output
-  std::uint64_t inject_tick_stall_at = 0;  ///< fault injection: tick N sleeps past the watchdog (0: never)
+      0;                                      ///< lockstep: cut the rollout this long after the tick starts (0: never)
+  bool publish_dds = true;                    ///< false: no DDS participant (lockstep to a file, tests)
+  bool publish_can = true;                    ///< false: no CAN output
+  std::uint64_t inject_tick_stall_at = 0;     ///< fault injection: tick N sleeps past the watchdog (0: never)
+  std::int64_t inject_recorder_stall_ns = 0;  ///< fault injection: each recording waits this long before it is written
+  /// Lockstep: a recording request (as SIGUSR1 makes one) just before each of these ticks.
+  std::vector<std::uint64_t> record_requests_at;
+  /// Lockstep: the sources' time of the first frame (a clip's meta.json
+  /// can_log_start_ns); 0: the CAN log's first frame.
+  std::int64_t lockstep_start_ns = 0;
   std::function<void(const TickReport&)> on_report;  ///< every published report (publisher thread)
 };
 
@@ -56,6 +62,9 @@ class Daemon {
   /// From a signal handler or any thread: async-signal-safe (atomic stores).
   void request_stop() noexcept;
   [[nodiscard]] bool stop_requested() const noexcept { return stop_requested_.load(std::memory_order_relaxed); }
+  /// From a signal handler (SIGUSR1) or any thread: ask the recorder to keep
+  /// the seconds around now. Async-signal-safe; nothing without a recorder.
+  void request_recording() noexcept;
   /// From a signal handler: reopen the log at the publisher's next pass.
   void request_log_reopen() noexcept { reopen_log_requested_.store(true, std::memory_order_relaxed); }
 
@@ -77,6 +86,9 @@ class Daemon {
   [[nodiscard]] const rt::PeriodicTask& task() const noexcept;
   [[nodiscard]] std::uint64_t reports_published() const noexcept;
   [[nodiscard]] std::uint64_t reports_dropped() const noexcept;
+  /// Recordings written and dropped so far (0 and 0 without a recorder).
+  [[nodiscard]] std::uint64_t recordings_written() const noexcept;
+  [[nodiscard]] std::uint64_t recordings_dropped() const noexcept;
 
  private:
   void start_watchdog();

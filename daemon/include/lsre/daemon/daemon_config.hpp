@@ -69,8 +69,8 @@ struct DaemonConfig {
 
   /// Overrides of the model file's calibrated bands; unset: the model's.
   struct Hysteresis {
-    std::optional<float> state_theta_low, state_theta_high;  ///< the risk state's band (on g_t averaged)
-    std::optional<int> state_window;                         ///< ticks of g_t averaged for the state
+    std::optional<float> state_theta_low, state_theta_high;      ///< the risk state's band (on g_t averaged)
+    std::optional<int> state_window;                             ///< ticks of g_t averaged for the state
     std::optional<float> warning_theta_low, warning_theta_high;  ///< the early warning's band (on V_t)
   } hysteresis;
 
@@ -85,6 +85,22 @@ struct DaemonConfig {
     std::int64_t stall_after_ns = 300'000'000;
     bool systemd = true;  ///< send WATCHDOG=1 to systemd while the tick is healthy
   } watchdog;
+
+  /// lsred's recorder: the seconds around each trigger, written as clips (recorder.hpp).
+  struct Recorder {
+    bool enabled = false;
+    std::string spool = "/var/lib/lsre/recordings";
+    std::uint64_t spool_limit_bytes = 2ULL << 30;
+    double before_s = 10.0;
+    double after_s = 5.0;
+    bool on_unsafe = true;
+    bool on_fault = true;
+    double caution_s = 3.0;       ///< 0: off
+    double disagreement_s = 2.0;  ///< 0: off
+    double near_zero_margin = 0.05;
+    double near_zero_s = 3.0;  ///< 0: off
+    std::string request_topic = "rt/lsre/record_request";
+  } recorder;
 
   struct Logging {
     std::string level = "info";

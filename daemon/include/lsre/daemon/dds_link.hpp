@@ -31,6 +31,8 @@ struct DdsSettings {
   std::int64_t risk_lease_ns = 300'000'000;  ///< liveliness lease of the risk writer
   std::int64_t health_deadline_ns = 1'500'000'000;
   std::int64_t health_lease_ns = 3'000'000'000;
+  /// Requests to the recorder (RecordRequest.idl); empty: lsred reads none.
+  std::string record_request_topic;
 };
 
 /// What a subscriber has noticed about the writer (requested-side statuses).
@@ -52,6 +54,28 @@ class DdsPublisher {
   /// Writes one sample (publisher thread). False when DDS refused it.
   bool publish(const TickReport& report) noexcept;
   bool publish(const HealthReport& report) noexcept;
+
+  /// The oldest unread recording request and its reason, without waiting
+  /// (the recorder's thread); false when there is none or no request topic.
+  bool take_record_request(std::string& reason) noexcept;
+
+ private:
+  struct Entities;
+  std::unique_ptr<Entities> entities_;
+};
+
+/// Sends recording requests to lsred (`lsre monitor --request-recording`, tests).
+class DdsRecordRequester {
+ public:
+  /// Creates the participant, the topic `topic` and a writer. Throws DdsError.
+  DdsRecordRequester(const DdsSettings& settings, const std::string& topic);
+  ~DdsRecordRequester();
+  DdsRecordRequester(const DdsRecordRequester&) = delete;
+  DdsRecordRequester& operator=(const DdsRecordRequester&) = delete;
+
+  /// Waits up to `timeout` for a reader (lsred) to match, then sends one
+  /// request. False when no reader matched or DDS refused the write.
+  bool request(const std::string& reason, std::chrono::nanoseconds timeout);
 
  private:
   struct Entities;

@@ -27,6 +27,9 @@ class MonitorTick {
   /// Stamp and latency are the caller's to fill in.
   TickReport run(std::uint64_t tick, std::int64_t now_ns, std::int64_t rollout_deadline_ns) noexcept;
 
+  /// The inputs the last run() took (the frames' sequence numbers, for the recorder).
+  [[nodiscard]] const SensorSnapshot& last_inputs() const noexcept { return snapshot_; }
+
  private:
   models::Monitor& monitor_;
   SensorInputs& inputs_;

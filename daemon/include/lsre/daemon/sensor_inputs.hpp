@@ -36,6 +36,7 @@ struct SensorSnapshot {
   std::uint32_t faults = 0;       ///< DaemonFault bits; 0: every input is fresh and sane
   std::array<float, kViewCount> camera_age_ms{-1.0F, -1.0F, -1.0F, -1.0F};
   std::array<std::uint32_t, kViewCount> camera_faults{};
+  std::array<std::uint64_t, kViewCount> camera_sequence{};  ///< each view's frame number; 0: none yet
   float ego_age_ms = -1.0F;
 };
 

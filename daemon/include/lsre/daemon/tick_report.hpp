@@ -71,6 +71,8 @@ struct HealthReport {
   std::uint64_t can_dropped_frames = 0;
   std::uint64_t can_reconnects = 0;
   bool watchdog_tripped = false;
+  std::uint64_t recordings_written = 0;
+  std::uint64_t recordings_dropped = 0;
   std::string model_id;
   std::string engine;
 };

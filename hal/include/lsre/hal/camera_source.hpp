@@ -9,6 +9,7 @@
 #include <cstdint>
 
 #include "lsre/hal/camera_frame.hpp"
+#include "lsre/hal/frame_history.hpp"
 #include "lsre/rt/triple_buffer.hpp"
 
 namespace lsre::hal {
@@ -42,8 +43,14 @@ class CameraSource {
   /// The tick's side: update() then read_buffer().
   [[nodiscard]] rt::TripleBuffer<CameraFrame>& frames() noexcept { return frames_; }
 
+  /// Every frame published from now on is also kept in `history` (lsred's
+  /// recorder), by the thread that publishes it. Set before capturing starts;
+  /// null: none.
+  void keep_frames_in(FrameHistory* history) noexcept { history_ = history; }
+
  protected:
   rt::TripleBuffer<CameraFrame> frames_;
+  FrameHistory* history_ = nullptr;
 };
 
 }  // namespace lsre::hal

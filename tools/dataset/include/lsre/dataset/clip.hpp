@@ -45,6 +45,10 @@ std::string view_image_path(const std::string& folder, const std::string& view, 
 struct EgoSample {
   std::array<float, 4> ego{};
   std::array<float, 2> action{};
+  /// -1: every quantity valid; else the first quantity (hal::EgoQuantity)
+  /// stale or out of range at this frame (read_clip_ego_as_logged only).
+  int invalid_quantity = -1;
+  [[nodiscard]] bool valid() const noexcept { return invalid_quantity < 0; }
 };
 
 /// lsred.toml's default [can] timeout_ms: a quantity older than this is stale.
@@ -56,5 +60,10 @@ inline constexpr std::int64_t kEgoTimeoutNs = 200'000'000;
 /// not been logged in the kEgoTimeoutNs before it (the daemon would report
 /// FAULT there), or the log has lines that are not frames.
 std::vector<EgoSample> read_clip_ego(const ClipMeta& meta, const std::string& dbc_path);
+
+/// As read_clip_ego, but a frame without a valid quantity is marked (its
+/// invalid_quantity), not refused: lsred's recordings of a CAN fault hold
+/// such frames, as the daemon saw them. Lines that are not frames still throw.
+std::vector<EgoSample> read_clip_ego_as_logged(const ClipMeta& meta, const std::string& dbc_path);
 
 }  // namespace lsre::dataset
