@@ -26,7 +26,8 @@ add_executable(rt_tests
 target_link_libraries(rt_tests PRIVATE lsre::rt lsre_allocation_counter GTest::gtest_main lsre::project_flags)
 gtest_discover_tests(rt_tests PROPERTIES LABELS rt DISCOVERY_TIMEOUT 60)
 
-add_executable(hal_tests hal/camera_source_test.cpp hal/camera_test.cpp hal/can_bus_test.cpp hal/candump_log_test.cpp hal/candump_replay_test.cpp hal/dbc_test.cpp hal/ego_state_test.cpp)
+add_executable(hal_tests hal/camera_source_test.cpp hal/camera_test.cpp hal/can_bus_test.cpp hal/candump_log_test.cpp
+  hal/candump_replay_test.cpp hal/dbc_test.cpp hal/ego_state_test.cpp hal/frame_history_test.cpp)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs videoio)
 target_link_libraries(hal_tests PRIVATE lsre::hal lsre_allocation_counter opencv_core opencv_imgcodecs opencv_videoio GTest::gtest_main
   lsre::project_flags)
@@ -249,7 +250,7 @@ set_tests_properties(lsre.label.vlm_endpoint_labels_caches_and_resumes PROPERTIE
 # lsred's recorder end to end: DDS and SIGUSR1 requests, lsre inspect, lsre label --config on the spool.
 add_test(NAME lsred.recorder.requests_inspect_and_label
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/daemon/check-recording.sh $<TARGET_FILE:lsre> $<TARGET_FILE:lsred>
-    $<TARGET_FILE:scripted_vlm_server> ${PROJECT_SOURCE_DIR}/config recording_check 41)
+    $<TARGET_FILE:scripted_vlm_server> ${PROJECT_SOURCE_DIR}/config recording_check 230)
 set_tests_properties(lsred.recorder.requests_inspect_and_label PROPERTIES LABELS "daemon;label;tools" TIMEOUT 180)
 
 # `lsre label` as a user runs it: labels written into each clip, stride honoured, a broken labels.csv named.

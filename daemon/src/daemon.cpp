@@ -273,9 +273,13 @@ void Daemon::Parts::open_recorder() {
   settings.triggers.disagreement_ticks = ticks(wanted.disagreement_s);
   settings.triggers.near_zero_margin = static_cast<float>(wanted.near_zero_margin);
   settings.triggers.near_zero_ticks = ticks(wanted.near_zero_s);
-  for (const CameraConfig& camera : cameras_in_model_order(config, model)) {
-    settings.views.push_back(
-        {camera.view, camera.width, camera.height, camera.frames_per_second, camera.horizontal_fov_deg});
+  // A camera's field of view: the config's, else the model's rig (lsred checks the two agree when both are given).
+  const std::vector<CameraConfig> ordered = cameras_in_model_order(config, model);
+  for (std::size_t view = 0; view < ordered.size(); ++view) {
+    const CameraConfig& camera = ordered[view];
+    const double fov =
+        camera.horizontal_fov_deg > 0.0 ? camera.horizontal_fov_deg : model.metadata.horizontal_fov_deg[view];
+    settings.views.push_back({camera.view, camera.width, camera.height, camera.frames_per_second, fov});
   }
   settings.model_id = model_id;
   settings.can_interface = is_replay(config.can.interface) ? "can0" : config.can.interface;
@@ -288,8 +292,9 @@ void Daemon::Parts::open_recorder() {
   }
   for (std::size_t view = 0; view < cameras.size(); ++view)
     cameras[view]->keep_frames_in(&recorder->frame_history(view));
-  char line[96];
-  std::snprintf(line, sizeof line, ", %g s before and %g s after each trigger", wanted.before_s, wanted.after_s);
+  char line[128];
+  std::snprintf(line, sizeof line, ", %g s before and %g s after each trigger, %.1f MiB of history", wanted.before_s,
+                wanted.after_s, static_cast<double>(recorder->memory_bytes()) / (1 << 20));
   log(LogLevel::info, "recorder: on, " + wanted.spool + line);
 }
 

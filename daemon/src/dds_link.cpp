@@ -244,7 +244,10 @@ bool DdsRecordRequester::request(const std::string& reason, std::chrono::nanosec
   const std::int64_t now = dds_time();
   message.stamp = to_stamp(now);
   message.reason = const_cast<char*>(reason.c_str());  // only read during the write
-  return dds_write(entities_->writer, &message) == DDS_RETCODE_OK;
+  if (dds_write(entities_->writer, &message) != DDS_RETCODE_OK) return false;
+  // The caller may exit at once: the request must have reached lsred first.
+  return dds_wait_for_acks(entities_->writer, std::max<dds_duration_t>(deadline - dds_time(), DDS_MSECS(500))) ==
+         DDS_RETCODE_OK;
 }
 
 bool DdsPublisher::publish(const TickReport& report) noexcept {

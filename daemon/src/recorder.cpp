@@ -111,6 +111,14 @@ Recorder::Recorder(RecorderSettings settings)
 
 Recorder::~Recorder() = default;
 
+std::size_t Recorder::memory_bytes() const noexcept {
+  std::size_t bytes = sizeof(*ticks_) + sizeof(*can_frames_) + state_->contents.pixels.size() +
+                      state_->contents.ticks.capacity() * sizeof(RecorderTick) * 2 +
+                      state_->contents.can_frames.capacity() * sizeof(hal::CanFrame) * 2;
+  for (const auto& history : frame_histories_) bytes += history->capacity() * history->frame_bytes();
+  return bytes;
+}
+
 void Recorder::drain_can() noexcept {
   hal::CanFrame frame;
   while (can_frames_->try_pop(frame)) state_->can_frames.push(frame);

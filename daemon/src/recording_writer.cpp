@@ -34,10 +34,9 @@ nlohmann::json meta_json(const RecordingContents& contents, const RecorderSettin
   meta["can_log_start_ns"] = contents.ticks.front().sensor_ns;
   meta["cameras"] = nlohmann::json::array();
   for (const RecorderView& view : settings.views) {
-    meta["cameras"].push_back({{"name", view.name},
-                               {"width", view.width},
-                               {"height", view.height},
-                               {"horizontal_fov_deg", view.horizontal_fov_deg}});
+    nlohmann::json camera = {{"name", view.name}, {"width", view.width}, {"height", view.height}};
+    if (view.horizontal_fov_deg > 0.0) camera["horizontal_fov_deg"] = view.horizontal_fov_deg;  // 0: not known
+    meta["cameras"].push_back(std::move(camera));
   }
   nlohmann::json triggers = nlohmann::json::array();
   for (const RecordingTriggerEvent& event : contents.triggers) {

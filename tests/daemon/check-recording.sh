@@ -24,12 +24,15 @@ sed -e "s#\"\.\./models/#\"$config_dir/../models/#" -e "s#dbc = \"ego.dbc\"#dbc 
 "$lsred" --config lsred.toml --replay "$clip" 2> lsred.err &
 pid=$!
 trap 'kill $pid 2>/dev/null || true' EXIT
-sleep 3
+# Wait for a line of lsred's journal (at most 30 s).
+wait_for() { for _ in $(seq 300); do grep -q "$1" lsred.err && return 0; sleep 0.1; done; fail "no '$1': $(cat lsred.err)"; }
+wait_for 'ready:'
+sleep 2.5  # more than before_s of ticks
 "$lsre" monitor --domain "$domain" --cyclonedds-config "file://$config_dir/cyclonedds.xml" \
   --request-recording "driver pressed record" --timeout 10 > request.txt || fail "request: $(cat request.txt) $(cat lsred.err)"
-sleep 2
+wait_for 'recorder: wrote .*-external'
 kill -USR1 $pid
-sleep 6.5  # the clip's 10 s are over: its CAN log has ended (FAULT at about 10.2 s, recorded 1 s later)
+wait_for 'recorder: wrote .*-fault'  # the clip's 10 s are over: its CAN log has ended
 kill -INT $pid
 wait $pid || fail "lsred exited $?: $(cat lsred.err)"
 trap - EXIT
@@ -76,6 +79,16 @@ grep -q 'labels.csv 31 of 31 frames labelled' inspect.txt || fail "inspect: $(ca
 grep -q "$fault: .* key frames without a valid ego state (lsred reported FAULT) left unlabelled" label.txt ||
   fail "label on the FAULT recording: $(cat label.txt)"
 tail -1 "$fault/labels.csv" | grep -Eq '^[0-9]+,[0-9.]+,,,,[01]$' || fail "the FAULT's last frame is labelled: $(tail -1 "$fault/labels.csv")"
+# The recording `make run` leaves (the demo config as it is, replayed in lockstep):
+# the change to UNSAFE, labelled as it is.
+"$lsred" --config "$config_dir/demo.toml" --replay "$clip" --lockstep --no-dds --recordings "$work/demo" 2> demo.err ||
+  fail "the demo: $(cat demo.err)"
+unsafe=$(ls -d demo/*-unsafe 2> /dev/null | head -1)
+[ -n "$unsafe" ] || fail "the demo left no recording of the change to UNSAFE: $(ls demo)"
+"$lsre" label --config vlm.toml demo > demo-label.txt 2>&1 || fail "label the demo's recordings: $(cat demo-label.txt)"
+"$lsre" inspect "$unsafe" > inspect.txt || fail "inspect the labelled demo recording: $(cat inspect.txt)"
+grep -Eq 'labels.csv ([0-9]+) of \1 frames labelled' inspect.txt || fail "the demo recording's labels: $(cat inspect.txt)"
+
 "$lsre" eval recordings spool --out scores > scores.txt || fail "eval recordings: $(cat scores.txt)"
 grep -Eq "^\| $(basename "$first") \| external \| 31 \| 0 \| 31 \| [0-9.]+ % \|" scores.txt || fail "eval recordings: $(cat scores.txt)"
 grep -q 'not scored here' scores.txt || fail "eval recordings says nothing of what it cannot score"

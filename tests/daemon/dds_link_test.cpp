@@ -83,6 +83,8 @@ TEST(DdsLink, ReportsAndHealthCrossIntact) {
   health.model_id = "lsre-v1 sha256:abcd";
   health.engine = "cpu";
   health.watchdog_tripped = true;
+  health.recordings_written = 7;
+  health.recordings_dropped = 2;
   ASSERT_TRUE(publisher.publish(health));
   const std::optional<HealthReport> health_received = subscriber.next_health(seconds(5));
   ASSERT_TRUE(health_received.has_value());
@@ -93,6 +95,34 @@ TEST(DdsLink, ReportsAndHealthCrossIntact) {
   EXPECT_EQ(health_received->model_id, health.model_id);
   EXPECT_EQ(health_received->engine, "cpu");
   EXPECT_TRUE(health_received->watchdog_tripped);
+  EXPECT_EQ(health_received->recordings_written, 7U);
+  EXPECT_EQ(health_received->recordings_dropped, 2U);
+}
+
+TEST(DdsLink, ARecordingRequestReachesTheDaemonsReaderWithItsReason) {
+  DdsSettings settings = settings_for_test(3);
+  settings.record_request_topic = "rt/lsre/record_request_test";
+  DdsPublisher publisher(settings);
+  std::string reason;
+  EXPECT_FALSE(publisher.take_record_request(reason)) << "nothing requested yet";
+  DdsRecordRequester requester(settings, settings.record_request_topic);
+  ASSERT_TRUE(requester.request("driver pressed record", seconds(5)));
+  ASSERT_TRUE(requester.request("", seconds(5)));
+  const auto deadline = std::chrono::steady_clock::now() + seconds(5);
+  while (!publisher.take_record_request(reason) && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(milliseconds(10));
+  }
+  EXPECT_EQ(reason, "driver pressed record");
+  ASSERT_TRUE(publisher.take_record_request(reason)) << "the second request, acknowledged before request() returned";
+  EXPECT_EQ(reason, "");
+  EXPECT_FALSE(publisher.take_record_request(reason));
+
+  DdsSettings without = settings_for_test(3);  // no request topic: nothing to read
+  without.record_request_topic.clear();
+  DdsPublisher deaf(without);
+  EXPECT_FALSE(deaf.take_record_request(reason));
+  DdsRecordRequester unheard(without, "rt/lsre/record_request_nobody_reads");
+  EXPECT_FALSE(unheard.request("anyone?", milliseconds(300)));
 }
 
 TEST(DdsLink, ALateSubscriberGetsTheLastReportOnly) {

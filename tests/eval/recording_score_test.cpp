@@ -81,7 +81,6 @@ TEST_F(RecordingScoreTest, UnlabelledRecordingsScoreFramesOnly) {
   const RecordingScore score = score_recording(folder_.string());
   EXPECT_EQ(score.labelled_frames, 0);
   EXPECT_NE(recordings_markdown({score}).find("No recording is labelled yet"), std::string::npos);
-  EXPECT_EQ(recordings_in(spool_.string()), (std::vector<std::string>{folder_.string()}));
 }
 
 TEST_F(RecordingScoreTest, OtherClipsAndDisagreeingFilesAreRefusedByName) {

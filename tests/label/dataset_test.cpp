@@ -1,16 +1,19 @@
 // Clips on disk: labels.csv read strictly and written back unchanged,
 // meta.json errors that name the key, ego samples decoded from can.log; and
 // shards of a job over clips: each clip in exactly one, balanced, stable
-// whatever else is listed, the index taken from Kubernetes or Slurm.
+// whatever else is listed, the index taken from Kubernetes or Slurm; and
+// which of lsred's recordings training takes, and why not the others.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 
 #include "lsre/dataset/clip.hpp"
 #include "lsre/dataset/labels_csv.hpp"
+#include "lsre/dataset/recordings.hpp"
 #include "lsre/dataset/shard.hpp"
 #include "lsre/dataset/splits.hpp"
 #include "lsre/sim/clip_writer.hpp"
@@ -194,8 +197,7 @@ TEST(Shard, IsParsedOrTakenFromTheSchedulerAndRefusedByName) {
   EXPECT_EQ(parsed.count, 5);
   EXPECT_EQ(parsed.name(), "2/5");
   for (const char* bad : {"5/5", "-1/4", "1/0", "1", "a/4", "1/4x", "", "1/100001"}) {
-    EXPECT_NE(error_of([&] { (void)lsre::dataset::parse_shard(bad); }).find("expected INDEX/COUNT"),
-              std::string::npos)
+    EXPECT_NE(error_of([&] { (void)lsre::dataset::parse_shard(bad); }).find("expected INDEX/COUNT"), std::string::npos)
         << bad;
   }
   const auto environment = [](std::map<std::string, std::string> values) {
@@ -209,17 +211,19 @@ TEST(Shard, IsParsedOrTakenFromTheSchedulerAndRefusedByName) {
       4, environment({{"SLURM_ARRAY_TASK_ID", "2"}, {"SLURM_ARRAY_TASK_MIN", "1"}}));
   EXPECT_EQ(slurm.index, 1) << "an array 1-4 is shards 0-3";
   EXPECT_EQ(lsre::dataset::shard_from_environment(4, environment({{"SLURM_ARRAY_TASK_ID", "0"}})).index, 0);
-  EXPECT_EQ(lsre::dataset::shard_from_environment(
-                4, environment({{"SLURM_ARRAY_TASK_ID", "6"}, {"SLURM_ARRAY_TASK_MIN", "0"}, {"SLURM_ARRAY_TASK_STEP", "2"}}))
-                .index,
-            3)
+  EXPECT_EQ(
+      lsre::dataset::shard_from_environment(
+          4, environment({{"SLURM_ARRAY_TASK_ID", "6"}, {"SLURM_ARRAY_TASK_MIN", "0"}, {"SLURM_ARRAY_TASK_STEP", "2"}}))
+          .index,
+      3)
       << "an array 0-6:2 is shards 0-3";
   EXPECT_EQ(lsre::dataset::chosen_shard("", 0).count, 1) << "no option: the whole job";
   EXPECT_EQ(lsre::dataset::chosen_shard("1/3", 0).index, 1);
   EXPECT_EQ(lsre::dataset::chosen_shard("", 4, environment({{"JOB_COMPLETION_INDEX", "2"}})).index, 2);
   EXPECT_NE(error_of([&] { (void)lsre::dataset::chosen_shard("1/3", 3); }).find("give one"), std::string::npos);
-  EXPECT_NE(error_of([&] { (void)lsre::dataset::shard_from_environment(4, environment({})); })
-                .find("neither JOB_COMPLETION_INDEX"),
+  EXPECT_NE(error_of([&] {
+              (void)lsre::dataset::shard_from_environment(4, environment({}));
+            }).find("neither JOB_COMPLETION_INDEX"),
             std::string::npos);
   EXPECT_NE(error_of([&] {
               (void)lsre::dataset::shard_from_environment(4, environment({{"JOB_COMPLETION_INDEX", "4"}}));
@@ -229,4 +233,70 @@ TEST(Shard, IsParsedOrTakenFromTheSchedulerAndRefusedByName) {
               (void)lsre::dataset::shard_from_environment(4, environment({{"SLURM_ARRAY_TASK_ID", "x"}}));
             }).find("SLURM_ARRAY_TASK_ID=x (SLURM_ARRAY_TASK_MIN=0, SLURM_ARRAY_TASK_STEP=1) is not a task"),
             std::string::npos);
+}
+
+TEST(Recordings, TrainingTakesLabelledRecordingsWithAnEgoStateAtEveryFrameAndSaysWhyNotTheOthers) {
+  const fs::path spool = scratch("recordings");
+  lsre::sim::ClipOptions options;
+  options.width = options.height = 16;
+  options.dbc_path = std::string(LSRE_CONFIG_DIR) + "/ego.dbc";
+  // Simulated clips made into recordings as lsred writes them: no ground truth, source lsred.
+  const auto recording = [&](const std::string& name, bool labelled) {
+    const fs::path folder = spool / name;
+    lsre::sim::write_clip({lsre::sim::Scenario::school_bus, lsre::sim::Variant::indist, 3, 4.0}, options,
+                          folder.string());
+    nlohmann::json meta = nlohmann::json::parse(std::ifstream(folder / "meta.json"));
+    meta["source"] = "lsred";
+    meta["category"] = "unknown";
+    meta.erase("events");
+    std::ofstream(folder / "meta.json", std::ios::trunc) << meta.dump();
+    std::vector<FrameLabel> labels = lsre::dataset::read_labels_csv((folder / "labels.csv").string());
+    for (FrameLabel& label : labels) {
+      label.gt_unsafe.reset();
+      if (labelled) label.teacher_unsafe = label.frame >= 20;
+    }
+    if (labelled) {
+      lsre::dataset::write_labels_csv((folder / "labels.csv").string(), labels);
+    } else {
+      fs::remove(folder / "labels.csv");
+    }
+    return folder;
+  };
+  recording("20261221T000001.000Z-tick00000010-unsafe", true);
+  const fs::path fault = recording("20261221T000002.000Z-tick00000020-fault", true);
+  recording("20261221T000003.000Z-tick00000030-external", false);
+  lsre::sim::write_clip({lsre::sim::Scenario::normal, lsre::sim::Variant::indist, 4, 2.0}, options,
+                        (spool / "20261221T000004.000Z-a-simulated-clip").string());
+  fs::create_directories(spool / ".partial-20261221T000005.000Z-tick00000050-unsafe");
+  // The fault recording's CAN log stops after 1 s: frames from 12 on have no ego state.
+  {
+    std::ifstream in(fault / "can.log");
+    std::string kept, line;
+    for (int i = 0; i < 150 && std::getline(in, line); ++i) kept += line + "\n";
+    in.close();
+    std::ofstream(fault / "can.log", std::ios::trunc) << kept;
+  }
+  const auto logged =
+      lsre::dataset::read_clip_ego_as_logged(lsre::dataset::load_clip_meta(fault.string()), options.dbc_path);
+  ASSERT_EQ(logged.size(), 40U);
+  EXPECT_TRUE(logged[11].valid());
+  EXPECT_FALSE(logged[12].valid()) << "marked, not refused";
+  EXPECT_FALSE(logged[39].valid());
+
+  EXPECT_EQ(lsre::dataset::recordings_in(spool.string()).size(), 4U) << "the partial one is not a recording";
+  const lsre::dataset::RecordingSelection selection =
+      lsre::dataset::select_training_recordings(spool.string(), options.dbc_path);
+  ASSERT_EQ(selection.taken.size(), 1U);
+  EXPECT_EQ(fs::path(selection.taken[0]).filename(), "20261221T000001.000Z-tick00000010-unsafe");
+  EXPECT_EQ(selection.taken_frames, 40);
+  EXPECT_EQ(selection.labelled_frames, 40);
+  ASSERT_EQ(selection.skipped.size(), 3U);
+  EXPECT_NE(selection.skipped[0].reason.find("frame 12: no valid speed"), std::string::npos)
+      << selection.skipped[0].reason;
+  EXPECT_NE(selection.skipped[1].reason.find("not labelled yet"), std::string::npos) << selection.skipped[1].reason;
+  EXPECT_NE(selection.skipped[2].reason.find("not one of lsred's recordings"), std::string::npos)
+      << selection.skipped[2].reason;
+  EXPECT_NE(error_of([&] { (void)lsre::dataset::recordings_in((spool / "nothing").string()); }).find("not a folder"),
+            std::string::npos);
+  fs::remove_all(spool);
 }

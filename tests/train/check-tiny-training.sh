@@ -4,7 +4,12 @@
 # loss, the classifier's val accuracy against the ground truth beats
 # Always-Safe by 5 points, and the model file carries its calibration. Then
 # tools/train/ablations.sh on the same data, two rows of 4 steps each: its
-# table holds both, and the held-labels run read its labels held.
+# table holds both, and the held-labels run read its labels held. Last,
+# lsred's recordings join the train split: lsred replays two of the clips in
+# lockstep with the model just trained, its recorder keeps each warm-up's
+# CAUTION (a trigger of 0.3 s), one recording gets teacher labels (written
+# here as a labeller would), and `lsre train --recordings` takes that one and
+# says why it leaves the other out.
 # Usage: check-tiny-training.sh LSRE WORK_FOLDER
 set -eu
 lsre=$1
@@ -40,4 +45,33 @@ rows=$(grep -Ec '^\| (the reference recipe|labels held over ten frames, not obse
 grep -q '"labels": "held"' "$work/ablations/held-labels/model.safetensors.report.json" &&
   grep -q '"labels": "observed"' "$work/ablations/reference/model.safetensors.report.json" ||
   { echo "the ablation runs did not read their labels as asked"; exit 1; }
+
+config_dir=$(cd "$(dirname "$0")/../../config" && pwd)
+lsred=$(dirname "$lsre")/../daemon/lsred
+{
+  printf '[model]\npath = "%s"\nengine = "cpu"\n' "$(pwd)/$work/model.safetensors"
+  for view in front left right rear; do
+    printf '[cameras.%s]\nsource = "replay:unset"\nwidth = 64\nheight = 64\n' "$view"
+  done
+  printf '[can]\ninterface = "replay:unset"\ndbc = "%s/ego.dbc"\n' "$config_dir"
+  printf '[realtime]\nlock_memory = false\ntick_priority = 0\nheap_reserve_mb = 0\n[watchdog]\nsystemd = false\n'
+  printf '[recorder]\nenabled = true\nspool = "%s"\nbefore_s = 0\nafter_s = 2\n' "$(pwd)/$work/spool"
+  printf 'on_unsafe = false\non_fault = false\ncaution_s = 0.3\ndisagreement_s = 0\nnear_zero_s = 0\n'
+} > "$work/lsred.toml"
+for clip in normal_indist_0000 normal_indist_0001; do
+  "$lsred" --config "$work/lsred.toml" --replay "$work/data/$clip" --lockstep --no-dds 2> "$work/lsred.txt" ||
+    { cat "$work/lsred.txt"; exit 1; }
+done
+labelled=$(ls -d "$work"/spool/*-long_caution | head -1)
+[ "$(ls -d "$work"/spool/*-long_caution | wc -l)" = 2 ] || { ls "$work/spool"; echo "two recordings expected"; exit 1; }
+awk 'BEGIN { print "frame,t_s,gt_unsafe,teacher_unsafe,teacher_conf,key_frame"; for (f = 0; f < 21; f++)
+  printf "%d,%.3f,,0,0.900,%d\n", f, f / 10, f % 10 == 0 }' > "$labelled/labels.csv"
+"$lsre" train --dataset "$work/data" --preset tiny --recordings "$work/spool" --world-model "$work/model.safetensors" \
+  --epochs 1 --out "$work/with-recordings.safetensors" > "$work/recordings.txt" 2>&1 ||
+  { cat "$work/recordings.txt"; exit 1; }
+grep -q 'lsre train: 1 recordings (21 frames, 21 with a teacher label) join the train split' "$work/recordings.txt" &&
+  grep -q "left out: not labelled yet" "$work/recordings.txt" ||
+  { cat "$work/recordings.txt"; echo "the recordings were not chosen as they should be"; exit 1; }
+grep -q '"train": 21' "$work/with-recordings.safetensors.report.json" ||
+  { grep -A3 '"clips"' "$work/with-recordings.safetensors.report.json"; echo "the recording is not in the train split"; exit 1; }
 rm -rf "$work"

@@ -21,6 +21,7 @@
 
 #include "lsre/daemon/sha256.hpp"
 #include "lsre/dataset/json_file.hpp"
+#include "lsre/dataset/recordings.hpp"
 #include "lsre/dataset/shard.hpp"
 #include "lsre/dataset/splits.hpp"
 #include "lsre/eval/clip_evaluation.hpp"
@@ -305,7 +306,7 @@ int run_merge(const EvalOptions& options) {
 /// lsre eval recordings: lsred's recordings against their teacher labels.
 int run_recordings(const std::string& spool, const std::string& out) {
   std::vector<eval::RecordingScore> scores;
-  for (const std::string& folder : eval::recordings_in(spool)) scores.push_back(eval::score_recording(folder));
+  for (const std::string& folder : dataset::recordings_in(spool)) scores.push_back(eval::score_recording(folder));
   const std::string markdown = eval::recordings_markdown(scores);
   fs::create_directories(out);
   std::ofstream(fs::path(out) / "recordings.md") << markdown;

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "lsre/dataset/recordings.hpp"
 #include "lsre/source_revision.hpp"
 #include "lsre/train/pixel_probe.hpp"
 #include "lsre/train/trainer.hpp"
@@ -27,6 +28,7 @@ struct TrainCommandOptions {
   std::optional<int> batch, length, epochs;
   bool resume = false;
   std::string world_model;
+  std::string recordings;  // lsred's spool: its labelled recordings join the train split
   bool probe = false;
   std::optional<int> image_size, overshoot, overshoot_stride;
   std::optional<double> semantic_weight;
@@ -115,7 +117,8 @@ void print_probe(const nlohmann::json& report) {
   }
   std::printf("; %zu training frames, %d epochs\n\n", report["train_frames"].get<std::size_t>(),
               report["epochs"].get<int>());
-  std::printf("| val category | frames | accuracy | recall | false alarms | Always-Safe |\n|---|---|---|---|---|---|\n");
+  std::printf(
+      "| val category | frames | accuracy | recall | false alarms | Always-Safe |\n|---|---|---|---|---|---|\n");
   for (const auto& [category, s] : report["val_against_truth"].items()) {
     std::printf("| %s | %lld | %s | %s | %s | %s |\n", category.c_str(), s["frames"].get<long long>(),
                 percent(s["accuracy"]).c_str(), percent(s["recall"]).c_str(), percent(s["false_alarm_rate"]).c_str(),
@@ -136,6 +139,18 @@ std::function<void(std::size_t, std::size_t)> cache_progress_line(std::unique_pt
 }
 
 /// `lsre train --probe`: the supervised pixel probe instead of a model.
+
+/// --recordings: the spool's recordings training can use, and why the others are left out.
+std::vector<std::string> recordings_for_training(const TrainCommandOptions& command) {
+  const dataset::RecordingSelection selection = dataset::select_training_recordings(command.recordings, command.dbc);
+  for (const dataset::RecordingSelection::Skipped& skipped : selection.skipped) {
+    std::fprintf(stderr, "lsre train: recording %s left out: %s\n", skipped.folder.c_str(), skipped.reason.c_str());
+  }
+  std::fprintf(stderr, "lsre train: %zu recordings (%ld frames, %ld with a teacher label) join the train split\n",
+               selection.taken.size(), selection.taken_frames, selection.labelled_frames);
+  return selection.taken;
+}
+
 int run_probe(const TrainCommandOptions& command) {
   train::ProbeOptions options;
   options.dataset = command.dataset;
@@ -149,7 +164,8 @@ int run_probe(const TrainCommandOptions& command) {
   train::ProbeObserver observer;
   observer.on_cache = cache_progress_line(cache_progress);
   observer.on_progress = [&](int epoch, int epochs, std::int64_t done, std::int64_t per_epoch, double loss) {
-    if (!progress) progress = std::make_unique<ProgressLine>("probe", static_cast<double>(epochs * per_epoch), "frames");
+    if (!progress)
+      progress = std::make_unique<ProgressLine>("probe", static_cast<double>(epochs * per_epoch), "frames");
     char detail[96];
     std::snprintf(detail, sizeof(detail), "epoch %d/%d loss %.4f", epoch, epochs, loss);
     const double total = static_cast<double>((epoch - 1) * per_epoch + done);
@@ -187,6 +203,7 @@ int run_train(const TrainCommandOptions& command) {
   options.seed = command.seed;
   options.resume = command.resume;
   options.world_model_file = command.world_model;
+  if (!command.recordings.empty()) options.extra_train_clips = recordings_for_training(command);
   options.source_revision = LSRE_SOURCE_REVISION;
   if (command.steps) options.steps = *command.steps;
   if (command.batch) options.batch = *command.batch;
@@ -241,6 +258,8 @@ void add_train_command(CLI::App& app, int& exit_code) {
   CLI::App* command = app.add_subcommand("train", "Train the world model and the classifier into a model file");
   command->add_option("--dataset", options->dataset, "Labelled dataset (splits.json; run lsre label first)")
       ->required();
+  command->add_option("--recordings", options->recordings,
+                      "lsred's recorder spool: its labelled recordings join the train split (val stays the dataset's)");
   command->add_option("--out", options->out,
                       "The model file to write (.safetensors); with --probe, where to write its report (JSON)");
   command->add_flag("--probe", options->probe,
@@ -264,17 +283,21 @@ void add_train_command(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(1, 10000));
   command->add_option("--image-size", options->image_size, "Side of the model's square views (default 64)")
       ->check(CLI::Range(16, 512));
-  command->add_option("--semantic-weight", options->semantic_weight,
-                      "Weight of the semantic head in stage 1 (overrides the preset; 0: the paper's stage 1)")
+  command
+      ->add_option("--semantic-weight", options->semantic_weight,
+                   "Weight of the semantic head in stage 1 (overrides the preset; 0: the paper's stage 1)")
       ->check(CLI::Range(0.0, 1000.0));
-  command->add_option("--overshoot", options->overshoot,
-                      "Open-loop prior steps the semantic head learns on (overrides the preset)")
+  command
+      ->add_option("--overshoot", options->overshoot,
+                   "Open-loop prior steps the semantic head learns on (overrides the preset)")
       ->check(CLI::Range(0, 1000));
-  command->add_option("--overshoot-stride", options->overshoot_stride,
-                      "Overshoot from one frame in this many of each sequence (overrides the preset)")
+  command
+      ->add_option("--overshoot-stride", options->overshoot_stride,
+                   "Overshoot from one frame in this many of each sequence (overrides the preset)")
       ->check(CLI::Range(1, 1000));
-  command->add_option("--view-weights", options->view_weights,
-                      "Reconstruction weight of each view in the model's order, e.g. 1,0.3,0.3,1")
+  command
+      ->add_option("--view-weights", options->view_weights,
+                   "Reconstruction weight of each view in the model's order, e.g. 1,0.3,0.3,1")
       ->delimiter(',')
       ->expected(4);
   command

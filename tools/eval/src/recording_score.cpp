@@ -107,19 +107,6 @@ RecordingScore score_recording(const std::string& folder) {
   return score;
 }
 
-std::vector<std::string> recordings_in(const std::string& spool) {
-  if (!fs::is_directory(spool)) throw std::runtime_error(spool + ": not a folder");
-  std::vector<std::string> found;
-  for (const fs::directory_entry& entry : fs::directory_iterator(spool)) {
-    const std::string name = entry.path().filename().string();
-    if (!entry.is_directory() || name.front() == '.' || !fs::exists(entry.path() / "meta.json")) continue;
-    found.push_back(entry.path().string());
-  }
-  std::sort(found.begin(), found.end());
-  if (found.empty()) throw std::runtime_error(spool + ": no recording in it (folders with a meta.json)");
-  return found;
-}
-
 std::string recordings_markdown(const std::vector<RecordingScore>& scores) {
   std::string text =
       "# lsred's recordings against the teacher\n\n"

@@ -347,14 +347,18 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
   const dataset::DatasetSplits splits = dataset::load_splits(options.dataset);
   if (splits.all.train.empty()) throw std::runtime_error(options.dataset + "/splits.json: the train split is empty");
   if (splits.all.val.empty()) throw std::runtime_error(options.dataset + "/splits.json: the val split is empty");
+  // Train clips first (the dataset's, then the extra ones, by absolute path:
+  // the frame cache joins each name to the dataset folder), then val.
   std::vector<std::string> names = splits.all.train;
+  for (const std::string& extra : options.extra_train_clips) names.push_back(fs::absolute(extra).string());
+  const std::size_t train_count = names.size();
   names.insert(names.end(), splits.all.val.begin(), splits.all.val.end());
   std::vector<std::size_t> train_clips, val_clips;
-  for (std::size_t i = 0; i < names.size(); ++i) (i < splits.all.train.size() ? train_clips : val_clips).push_back(i);
+  for (std::size_t i = 0; i < names.size(); ++i) (i < train_count ? train_clips : val_clips).push_back(i);
 
-  const FrameCache cache(options.dataset, names,
-                         frame_cache_options(a.views, a.image_size, options.dbc_path, options.threads,
-                                             observer.on_cache));
+  const FrameCache cache(
+      options.dataset, names,
+      frame_cache_options(a.views, a.image_size, options.dbc_path, options.threads, observer.on_cache));
   const double cache_seconds = seconds_since(started);
   observer.on_message(std::string(cache.rebuilt() ? "frame cache built: " : "frame cache reused: ") + cache.path() +
                       " (" + std::to_string(cache.frame_count()) + " frames)");
@@ -441,8 +445,8 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
       margins.insert(margins.end(), signals[i].margin.begin(), signals[i].margin.end());
       for (const bool unsafe : signals[i].unsafe) labels.push_back(unsafe ? -1.0F : 1.0F);
       subset.push_back(signals[i]);
-      state.push_back(hysteresis_flags(state_signal(signals[i].margin, calibration.state_window),
-                                       calibration.state_band));
+      state.push_back(
+          hysteresis_flags(state_signal(signals[i].margin, calibration.state_window), calibration.state_band));
       warning.push_back(hysteresis_flags(signals[i].value, calibration.warning_band));
     }
     per_category[category] = {

@@ -102,6 +102,8 @@ class Recorder {
   void run(const std::atomic<bool>& stop);
 
   [[nodiscard]] const RecorderCounters& counters() const noexcept { return counters_; }
+  /// What the constructor allocated: the frame histories, the rings and the window's buffers.
+  [[nodiscard]] std::size_t memory_bytes() const noexcept;
   /// Ticks and CAN frames the rings overwrote before the recorder read them.
   [[nodiscard]] std::uint64_t ticks_lost() const noexcept { return ticks_->lost(); }
   [[nodiscard]] std::uint64_t can_frames_lost() const noexcept { return can_frames_->lost(); }

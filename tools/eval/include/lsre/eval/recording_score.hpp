@@ -30,9 +30,6 @@ struct RecordingScore {
 /// files disagree on the frame count.
 [[nodiscard]] RecordingScore score_recording(const std::string& folder);
 
-/// The recordings in `spool` (folders with a meta.json whose source is lsred), in name order.
-[[nodiscard]] std::vector<std::string> recordings_in(const std::string& spool);
-
 /// The report: a Markdown table, the totals, and what cannot be scored.
 [[nodiscard]] std::string recordings_markdown(const std::vector<RecordingScore>& scores);
 /// The same as JSON.

@@ -26,7 +26,10 @@ struct RolloutShape {
 
 struct TrainingOptions {
   std::string dataset;  ///< folder with splits.json and labelled clips
-  std::string out;      ///< the model file to write
+  /// More train clips outside the dataset (lsred's recordings, chosen by
+  /// dataset::select_training_recordings): absolute or relative folders.
+  std::vector<std::string> extra_train_clips;
+  std::string out;  ///< the model file to write
   std::string dbc_path;
   std::string preset = "tiny";
   int threads = 2;
