@@ -26,7 +26,7 @@ test: build
 
 test-tsan: deps
 	cmake -S . -B $(TSAN_BUILD_DIR) -G Ninja -DLSRE_SANITIZE=thread -DLSRE_WITH_TORCH=OFF -DLSRE_WITH_CUDA=OFF
-	cmake --build $(TSAN_BUILD_DIR) -j $(JOBS) --target rt_tests
+	cmake --build $(TSAN_BUILD_DIR) -j $(JOBS) --target rt_tests frame_history_tests
 	ctest --test-dir $(TSAN_BUILD_DIR) --output-on-failure -j $(JOBS) -L rt
 
 # The main job: lsred with the committed reference model on a simulated drive

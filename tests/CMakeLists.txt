@@ -26,8 +26,15 @@ add_executable(rt_tests
 target_link_libraries(rt_tests PRIVATE lsre::rt lsre_allocation_counter GTest::gtest_main lsre::project_flags)
 gtest_discover_tests(rt_tests PROPERTIES LABELS rt DISCOVERY_TIMEOUT 60)
 
+# The recorder's lock-free frame history (hal/): a hand-over structure like
+# rt's, so it runs with them under ThreadSanitizer too (label rt).
+add_executable(frame_history_tests hal/frame_history_test.cpp)
+target_link_libraries(frame_history_tests PRIVATE lsre::hal_camera lsre_allocation_counter GTest::gtest_main
+  lsre::project_flags)
+gtest_discover_tests(frame_history_tests PROPERTIES LABELS "rt;hal" DISCOVERY_TIMEOUT 60)
+
 add_executable(hal_tests hal/camera_source_test.cpp hal/camera_test.cpp hal/can_bus_test.cpp hal/candump_log_test.cpp
-  hal/candump_replay_test.cpp hal/dbc_test.cpp hal/ego_state_test.cpp hal/frame_history_test.cpp)
+  hal/candump_replay_test.cpp hal/dbc_test.cpp hal/ego_state_test.cpp)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs videoio)
 target_link_libraries(hal_tests PRIVATE lsre::hal lsre_allocation_counter opencv_core opencv_imgcodecs opencv_videoio GTest::gtest_main
   lsre::project_flags)

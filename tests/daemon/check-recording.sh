@@ -9,6 +9,7 @@
 # frames without an ego state unlabelled.
 # Usage: check-recording.sh LSRE LSRED SERVER CONFIG_DIR WORK_DIR DDS_DOMAIN
 set -eu
+. "$(dirname "$0")/../label/scripted-vlm.sh"
 lsre=$1 lsred=$2 server=$3 config_dir=$4 work=$5 domain=$6
 rm -rf "$work" && mkdir -p "$work" && cd "$work" && work=$(pwd)
 fail() { echo "check-recording: $*" >&2; exit 1; }
@@ -57,21 +58,7 @@ status=0
 [ $status = 1 ] || fail "a recording with a missing image: exit $status"
 grep -q 'broken/cam/left: 30 images, but meta.json has 31 frames' broken.txt || fail "the refusal: $(cat broken.txt)"
 
-"$server" --key sk-recording --port-file port --report server.json &
-server_pid=$!
-trap 'kill $server_pid 2>/dev/null || true' EXIT
-for _ in $(seq 100); do [ -s port ] && [ -s server.json ] && break; sleep 0.05; done
-[ -s port ] || fail "the server did not start"
-cat > vlm.toml <<TOML
-[vlm]
-base_url = "http://127.0.0.1:$(cat port)/v1"
-model = "scripted-vl-1"
-api_key_env = "LSRE_RECORDING_VLM_KEY"
-prompt = "$config_dir/prompts/semantic_risk.md"
-image_size = 48
-TOML
-export LSRE_RECORDING_VLM_KEY=sk-recording
-export no_proxy=127.0.0.1
+start_scripted_vlm "$server" LSRE_RECORDING_VLM_KEY sk-recording "$config_dir"
 "$lsre" label --config vlm.toml spool > label.txt 2>&1 || fail "label: $(cat label.txt)"
 [ "$(wc -l < "$first/labels.csv")" = 32 ] || fail "labels.csv: $(wc -l < "$first/labels.csv") lines"
 "$lsre" inspect "$first" > inspect.txt || fail "inspect after labelling: $(cat inspect.txt)"

@@ -6,29 +6,15 @@
 # command resumes it without asking again what was answered.
 # Usage: check-vlm-labelling.sh LSRE SERVER CONFIG_DIR WORK_DIR
 set -eu
+. "$(dirname "$0")/scripted-vlm.sh"
 lsre=$1 server=$2 config_dir=$3 work=$4
 rm -rf "$work" && mkdir -p "$work" && cd "$work"
 fail() { echo "check-vlm-labelling: $*" >&2; exit 1; }
 report() { sed -n "s/.*\"$1\":\([0-9]*\).*/\1/p" server.json; }
 
 "$lsre" sim --scenario school_bus --clips 3 --duration 3 --size 16 --out clips > /dev/null
-"$server" --key sk-e2e-secret --delay 0.5 --port-file port --report server.json &
-server_pid=$!
-trap 'kill $server_pid 2>/dev/null || true' EXIT
-for _ in $(seq 100); do [ -s port ] && [ -s server.json ] && break; sleep 0.05; done
-[ -s port ] || fail "the server did not start"
-cat > vlm.toml <<TOML
-[vlm]
-base_url = "http://127.0.0.1:$(cat port)/v1"
-model = "scripted-vl-1"
-api_key_env = "LSRE_E2E_VLM_KEY"
-prompt = "$config_dir/prompts/semantic_risk.md"
-image_size = 48
-max_in_flight = 2
-backoff_initial_s = 0.01
-TOML
-export LSRE_E2E_VLM_KEY=sk-e2e-secret
-export no_proxy=127.0.0.1  # a proxy set for the machine must not carry test traffic
+start_scripted_vlm "$server" LSRE_E2E_VLM_KEY sk-e2e-secret "$config_dir" --delay 0.5
+printf 'max_in_flight = 2\nbackoff_initial_s = 0.01\n' >> vlm.toml
 
 "$lsre" label --config vlm.toml clips > first.txt 2> first.err || fail "first run: $(cat first.err)"
 # 3 clips x key frames 0, 10, 20: nine new answers.
