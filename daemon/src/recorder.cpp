@@ -4,6 +4,7 @@
 #include <pthread.h>
 #include <sched.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -183,11 +184,16 @@ void Recorder::seal_and_write() {
     contents.ticks.push_back(tick);
   }
   // Each tick's frames by sequence number. Ticks before every camera had
-  // delivered are left out; a frame gone later means the recorder was too slow.
+  // delivered are left out, and a camera without a usable frame (none, or
+  // another size: sequence 0) ends the clip there; a frame gone from the
+  // history means the recorder was too slow.
   std::size_t kept = 0;
   std::uint8_t* pixels = contents.pixels.data();
   for (const RecorderTick& tick : contents.ticks) {
-    bool all = true;
+    const auto unusable = std::find(tick.frame_sequence.begin(), tick.frame_sequence.begin() + frame_histories_.size(),
+                                    std::uint64_t{0}) != tick.frame_sequence.begin() + frame_histories_.size();
+    if (unusable && kept > 0) break;
+    bool all = !unusable;
     std::uint8_t* at = pixels;
     for (std::size_t view = 0; view < frame_histories_.size() && all; ++view) {
       all = frame_histories_[view]->copy_out(tick.frame_sequence[view], at);

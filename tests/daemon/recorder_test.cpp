@@ -1,7 +1,8 @@
 // lsred's recorder in the daemon's real wiring: lockstep replays with scripted
 // recording requests (what SIGUSR1 and the DDS topic make) and real faults
 // write clips whose frames are the replayed clip's, byte for byte, with the
-// CAN frames and reports of their window; the spool keeps within its limit,
+// CAN frames and reports of their window (ending before an image of another
+// size); the spool keeps within its limit,
 // oldest first; a full disk (a small tmpfs) drops recordings, leaves no
 // partial folder and loses no tick; and in real time a writer stalled for
 // seconds delays no tick.
@@ -208,6 +209,21 @@ TEST_F(Recording, AFrozenCameraFaultIsRecordedWithTheFaultReports) {
                                     [](const std::string& row) { return row.find(",FAULT,") != std::string::npos; });
   EXPECT_GE(faults, 6) << "the trigger tick and the 0.5 s after it";
   EXPECT_LT(faults, static_cast<long>(rows.size()) - 1) << "and the sound ticks before it";
+}
+
+TEST_F(Recording, AnImageOfAnotherSizeEndsTheRecordingBeforeIt) {
+  // Frame 22 of the front camera is a quarter of the size: tick 23 has no usable front image.
+  prepare({.frames = 40, .small_front_frame = 22}, recorder_table("spool"));
+  options_.record_requests_at = {20};
+  const auto [written, dropped] = run_lockstep();
+  EXPECT_EQ(written, 1U);
+  EXPECT_EQ(dropped, 0U);
+  const std::vector<fs::path> recordings = recordings_in(spool_);
+  ASSERT_EQ(recordings.size(), 1U);
+  const nlohmann::json meta = read_json(recordings[0] / "meta.json");
+  EXPECT_EQ(meta["recording"]["first_tick"], 10);
+  EXPECT_EQ(meta["recording"]["last_tick"], 22) << "the window would end at 25";
+  EXPECT_EQ(meta["frames"], 13);
 }
 
 TEST_F(Recording, TheSpoolKeepsWithinItsLimitOldestFirst) {
