@@ -2,10 +2,11 @@
 # runs the dependency installer, which does nothing when all is present.
 BUILD_DIR ?= build
 TSAN_BUILD_DIR ?= build-tsan
+RELEASE_BUILD_DIR ?= build-release
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build test test-tsan run bench format clean
+.PHONY: all deps configure build test test-tsan build-release run bench format clean
 
 all: build
 
@@ -19,15 +20,24 @@ build: configure
 	cmake --build $(BUILD_DIR) -j $(JOBS)
 
 # Everything: the full build and all tests, then the rt tests again under
-# ThreadSanitizer (the hand-over structures must be race-free, not just pass).
+# ThreadSanitizer (the hand-over structures must be race-free, not just pass),
+# then the libraries a package build once broke, built as Release.
 test: build
 	ctest --test-dir $(BUILD_DIR) --output-on-failure -j $(JOBS)
 	$(MAKE) --no-print-directory test-tsan
+	$(MAKE) --no-print-directory build-release
 
 test-tsan: deps
 	cmake -S . -B $(TSAN_BUILD_DIR) -G Ninja -DLSRE_SANITIZE=thread -DLSRE_WITH_TORCH=OFF -DLSRE_WITH_CUDA=OFF
 	cmake --build $(TSAN_BUILD_DIR) -j $(JOBS) --target rt_tests frame_history_tests
 	ctest --test-dir $(TSAN_BUILD_DIR) --output-on-failure -j $(JOBS) -L rt
+
+# A package build uses -DCMAKE_BUILD_TYPE=Release (-O3), where GCC 12 warns
+# (as errors here) about things -O2 does not see. Every build type builds the
+# whole tree; CI builds these three, the ones that once failed at -O3.
+build-release: deps
+	cmake -S . -B $(RELEASE_BUILD_DIR) -G Ninja -DCMAKE_BUILD_TYPE=Release -DLSRE_WITH_CUDA=OFF
+	cmake --build $(RELEASE_BUILD_DIR) -j $(JOBS) --target lsre_rt lsre_daemon_core lsre_train
 
 # The main job: lsred with the committed reference model on a simulated drive
 # (a school bus stopped ahead, unsafe from 4.5 s to 6.4 s), replayed in real
@@ -48,4 +58,4 @@ format:
 	git ls-files '*.cpp' '*.hpp' | xargs clang-format -i
 
 clean:
-	rm -rf $(BUILD_DIR) $(TSAN_BUILD_DIR)
+	rm -rf $(BUILD_DIR) $(TSAN_BUILD_DIR) $(RELEASE_BUILD_DIR)

@@ -57,7 +57,11 @@ std::string TomlTableReader::where(const std::string& key) const {
   const toml::source_region& source = node != nullptr ? node->source() : table_.source();
   std::string location = file_;
   if (source.begin.line != 0) {
-    location += ":" + std::to_string(source.begin.line) + ":" + std::to_string(source.begin.column);
+    // Appended piece by piece: GCC 12 at -O3 misreads ":" + a temporary string as an overlapping copy.
+    location += ':';
+    location += std::to_string(source.begin.line);
+    location += ':';
+    location += std::to_string(source.begin.column);
   }
   return location + ": " + (path_.empty() ? key : path_ + "." + key);
 }

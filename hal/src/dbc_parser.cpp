@@ -103,14 +103,29 @@ class Lexer {
 
 /// Statements that lsre reads past: everything up to their ';'.
 const std::set<std::string>& skipped_statements() {
-  static const std::set<std::string> names = {"CM_",          "BA_DEF_",       "BA_",
-                                              "BA_DEF_DEF_",  "VAL_TABLE_",    "SIG_GROUP_",
-                                              "SIG_VALTYPE_", "BO_TX_BU_",     "EV_",
-                                              "ENVVAR_DATA_", "SGTYPE_",       "BA_DEF_SGTYPE_",
-                                              "BA_SGTYPE_",   "SIG_TYPE_REF_", "SIGTYPE_VALTYPE_",
-                                              "BA_DEF_REL_",  "BA_REL_",       "BA_DEF_DEF_REL_",
-                                              "BU_SG_REL_",   "BU_EV_REL_",    "BU_BO_REL_",
-                                              "SG_MUL_VAL_",  "CAT_DEF_",      "CAT_",
+  static const std::set<std::string> names = {"CM_",
+                                              "BA_DEF_",
+                                              "BA_DEF_DEF_",
+                                              "VAL_TABLE_",
+                                              "SIG_GROUP_",
+                                              "SIG_VALTYPE_",
+                                              "BO_TX_BU_",
+                                              "EV_",
+                                              "ENVVAR_DATA_",
+                                              "SGTYPE_",
+                                              "BA_DEF_SGTYPE_",
+                                              "BA_SGTYPE_",
+                                              "SIG_TYPE_REF_",
+                                              "SIGTYPE_VALTYPE_",
+                                              "BA_DEF_REL_",
+                                              "BA_REL_",
+                                              "BA_DEF_DEF_REL_",
+                                              "BU_SG_REL_",
+                                              "BU_EV_REL_",
+                                              "BU_BO_REL_",
+                                              "SG_MUL_VAL_",
+                                              "CAT_DEF_",
+                                              "CAT_",
                                               "FILTER"};
   return names;
 }
@@ -208,14 +223,48 @@ class Parser {
       signal(database_.messages.back());
     } else if (keyword == "VAL_") {
       value_names();
+    } else if (keyword == "BA_") {
+      attribute();
     } else if (skipped_statements().count(keyword) != 0) {
-      while (current_.kind != Token::Kind::end && !(current_.kind == Token::Kind::symbol && current_.text == ";"))
-        shift();
-      if (current_.kind == Token::Kind::end) fail_here(keyword + " statement has no closing ';'");
-      shift();
+      skip_to_semicolon(keyword);
     } else {
       fail_here("unknown keyword '" + keyword + "'");
     }
+  }
+
+  void skip_to_semicolon(const std::string& keyword) {
+    while (current_.kind != Token::Kind::end && !(current_.kind == Token::Kind::symbol && current_.text == ";"))
+      shift();
+    if (current_.kind == Token::Kind::end) fail_here(keyword + " statement has no closing ';'");
+    shift();
+  }
+
+  /// BA_ "Name" BO_ id value; is kept on its message (the output DBC's cycle
+  /// time and E2E settings); attributes of the network, nodes and signals,
+  /// and of messages no BO_ defines, are read past.
+  void attribute() {
+    shift();  // BA_
+    const std::string name = expect_string("the attribute name");
+    if (current_.kind == Token::Kind::identifier && current_.text == "BO_") {
+      shift();
+      const auto raw_id = static_cast<std::uint64_t>(expect_integer("the message id", 0, 0xFFFFFFFF));
+      std::string value;
+      if (current_.kind == Token::Kind::symbol && (current_.text == "-" || current_.text == "+")) {
+        if (current_.text == "-") value = "-";
+        shift();
+      }
+      if (current_.kind != Token::Kind::number && (current_.kind != Token::Kind::string || !value.empty())) {
+        fail_here("expected the value of attribute \"" + name + "\", got " + describe(current_));
+      }
+      value += current_.text;
+      shift();
+      const bool extended = (raw_id & 0x80000000U) != 0;
+      const auto id = static_cast<std::uint32_t>(raw_id & 0x1FFFFFFFU);
+      for (DbcMessage& message : database_.messages) {
+        if (message.id == id && message.extended == extended) message.attributes[name] = value;
+      }
+    }
+    skip_to_semicolon("BA_");
   }
 
   void message() {

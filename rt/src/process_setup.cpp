@@ -145,7 +145,10 @@ SetupStep set_timer_slack(std::int64_t slack_ns) {
 
 SetupStep set_cpu_affinity(std::span<const int> cpus) {
   std::string list;
-  for (int cpu : cpus) list += (list.empty() ? "" : ",") + std::to_string(cpu);
+  for (int cpu : cpus) {
+    if (!list.empty()) list += ',';
+    list += std::to_string(cpu);  // appended, not "," + string: GCC 12 at -O3 misreads that as an overlapping copy
+  }
   const std::string name = "CPU affinity {" + list + "}";
   if (cpus.empty()) return failed(name, "no CPU given");
   const long online = sysconf(_SC_NPROCESSORS_CONF);

@@ -1,8 +1,9 @@
 // The risk CAN frame: the CRC is CRC-8 SAE J1850, the alive counter runs
 // 0..14 as E2E profile 1 wants, every field decodes with
 // config/lsre_output.dbc through the DBC decoder (so the file and the code
-// agree), and values out of range or not finite saturate or say "not
-// available" instead of wrapping.
+// agree), the file's cycle time and E2E data id are lsred's defaults, and
+// values out of range or not finite saturate or say "not available" instead
+// of wrapping.
 #include "lsre/daemon/risk_frame.hpp"
 
 #include <gtest/gtest.h>
@@ -11,6 +12,7 @@
 #include <string_view>
 
 #include "lsre/daemon/crc8_sae_j1850.hpp"
+#include "lsre/daemon/daemon_config.hpp"
 #include "lsre/daemon/fault_flags.hpp"
 #include "lsre/hal/dbc.hpp"
 
@@ -44,9 +46,8 @@ TEST(RiskFrame, TheCrcIsE2eProfile1sAsItsSpecificationComputesIt) {
   // then the high byte, then the data, each chained; the result XORed with 0xFF.
   RiskFrameEncoder encoder(kDefaultRiskFrameId, 0x1234);
   for (int i = 0; i < 20; ++i) {
-    const hal::CanFrame frame =
-        encoder.encode({static_cast<models::RiskState>(i % 4), i % 5 == 0, 0.1F * i, -0.2F * i, 0.05F * i,
-                        static_cast<std::uint32_t>(i) << 4, i % 2 == 0, i % 3 == 0});
+    const hal::CanFrame frame = encoder.encode({static_cast<models::RiskState>(i % 4), i % 5 == 0, 0.1F * i, -0.2F * i,
+                                                0.05F * i, static_cast<std::uint32_t>(i) << 4, i % 2 == 0, i % 3 == 0});
     const std::uint8_t low = 0x34, high = 0x12;
     std::uint8_t crc = autosar_crc8(&low, 1, 0xFF, false);
     crc = autosar_crc8(&high, 1, crc, false);
@@ -80,6 +81,19 @@ TEST(RiskFrame, EveryFieldDecodesWithTheOutputDbc) {
   EXPECT_EQ(message->signal("State")->value_names.size(), 4U);
 }
 
+TEST(RiskFrame, TheOutputDbcCarriesLsredsCycleTimeAndE2eSettingsAsAttributes) {
+  const hal::DbcDatabase database = hal::load_dbc(LSRE_CONFIG_DIR "/lsre_output.dbc");
+  const hal::DbcMessage* message = database.message(kDefaultRiskFrameId);
+  ASSERT_NE(message, nullptr);
+  const DaemonConfig defaults;  // lsred.toml's defaults: tick.period_ms, can_output.data_id
+  EXPECT_EQ(message->attributes.at("GenMsgCycleTime"), std::to_string(defaults.tick.period_ns / 1'000'000));
+  EXPECT_EQ(message->attributes.at("GenMsgSendType"), "0") << "Cyclic, the first of its ENUM";
+  EXPECT_EQ(message->attributes.at("E2EDataID"), std::to_string(defaults.can_output.data_id));
+  EXPECT_EQ(message->attributes.at("E2EProfile"), "AUTOSAR E2E profile 1");
+  EXPECT_EQ(defaults.can_output.data_id, kDataId);
+  EXPECT_EQ(defaults.can_output.id, kDefaultRiskFrameId);
+}
+
 TEST(RiskFrame, TheAliveCounterRunsZeroToFourteenAndEveryCrcChecks) {
   RiskFrameEncoder encoder(kDefaultRiskFrameId, kDataId);
   for (int i = 0; i < 40; ++i) {
@@ -108,8 +122,8 @@ TEST(RiskFrame, ValuesSaturateAndNonFiniteOnesAreNotAvailable) {
       encoder.encode({models::RiskState::safe, false, 100.0F, -100.0F, 7.0F, 0, false, true}), kDataId);
   EXPECT_FLOAT_EQ(decoded.margin, 16.383F) << "the margin has 15 bits";
   EXPECT_FALSE(decoded.warning) << "a saturated margin does not spill into the warning bit";
-  decoded = decode_risk_frame(encoder.encode({models::RiskState::safe, true, -100.0F, 0.0F, 0.0F, 0, false, false}),
-                              kDataId);
+  decoded =
+      decode_risk_frame(encoder.encode({models::RiskState::safe, true, -100.0F, 0.0F, 0.0F, 0, false, false}), kDataId);
   EXPECT_FLOAT_EQ(decoded.margin, -16.383F);
   EXPECT_TRUE(decoded.warning);
   decoded = decode_risk_frame(encoder.encode({models::RiskState::safe, false, 100.0F, -100.0F, 7.0F, 0, false, true}),

@@ -173,11 +173,34 @@ TEST(Dbc, MalformedFilesAreRefusedWithLineAndColumn) {
       {message + "VAL_ 256 Nope 0 \"x\";\n", "bad.dbc:2:6: VAL_ for unknown signal 'Nope'"},
       {"CM_ \"never closed\"\n", "bad.dbc:2:1: CM_ statement has no closing ';'"},
       {"BO_ 256 M 8 ECU\n", "bad.dbc:1:11: expected ':' after the message name, got '8'"},
+      {message + "BA_ GenMsgCycleTime BO_ 256 100;\n", "bad.dbc:2:5: expected the attribute name in quotes"},
+      {message + "BA_ \"GenMsgCycleTime\" BO_ 256 ;\n",
+       "bad.dbc:2:31: expected the value of attribute \"GenMsgCycleTime\", got ';'"},
+      {message + "BA_ \"GenMsgCycleTime\" BO_ 256 100\n", "BA_ statement has no closing ';'"},
   };
   for (const auto& [text, expected] : cases) {
     const std::string got = refusal(text);
     EXPECT_NE(got.find(expected), std::string::npos) << "for:\n" << text << "got: " << got;
   }
+}
+
+TEST(Dbc, MessageAttributesAreKeptAsWrittenAndOthersReadPast) {
+  const DbcDatabase database = parse_dbc(
+      "BO_ 256 M: 8 ECU\n SG_ A : 0|8@1+ (1,0) [0|255] \"\" X\nBO_ 2147483904 E: 8 ECU\n"
+      "BA_DEF_ BO_ \"GenMsgCycleTime\" INT 0 65535;\n"
+      "BA_ \"BusType\" \"CAN\";\n"
+      "BA_ \"GenSigStartValue\" SG_ 256 A 3;\n"
+      "BA_ \"GenMsgCycleTime\" BO_ 256 100;\n"
+      "BA_ \"Offset\" BO_ 256 -5;\n"
+      "BA_ \"Note\" BO_ 2147483904 \"extended, id 0x100\";\n"
+      "BA_ \"GenMsgCycleTime\" BO_ 999 20;\n",
+      "attributes.dbc");
+  const DbcMessage* standard = database.message(256);
+  const DbcMessage* extended = database.message(256, /*extended=*/true);
+  ASSERT_NE(standard, nullptr);
+  ASSERT_NE(extended, nullptr);
+  EXPECT_EQ(standard->attributes, (std::map<std::string, std::string>{{"GenMsgCycleTime", "100"}, {"Offset", "-5"}}));
+  EXPECT_EQ(extended->attributes, (std::map<std::string, std::string>{{"Note", "extended, id 0x100"}}));
 }
 
 TEST(Dbc, AMissingFileIsAClearError) { EXPECT_THROW(load_dbc("/nonexistent/ego.dbc"), DbcError); }

@@ -14,17 +14,20 @@ std::vector<std::optional<bool>> observed_labels(const std::vector<dataset::Fram
     return observed;
   }
   // The previous key frame, when it holds a judgement (a failed VLM answer
-  // leaves its key frame empty, and nothing is carried across it).
-  std::optional<std::size_t> previous;
+  // leaves its key frame empty, and nothing is carried across it). A plain
+  // index with a "none" value: GCC 12 at -Os reads an optional<size_t> here
+  // as maybe uninitialized.
+  const std::size_t none = labels.size();
+  std::size_t previous = none;
   for (std::size_t t = 0; t < labels.size(); ++t) {
     if (!labels[t].key_frame) continue;
     if (!labels[t].teacher_unsafe) {
-      previous.reset();
+      previous = none;
       continue;
     }
     observed[t] = labels[t].teacher_unsafe;
-    if (previous && *labels[*previous].teacher_unsafe == *labels[t].teacher_unsafe) {
-      for (std::size_t between = *previous + 1; between < t; ++between) observed[between] = labels[t].teacher_unsafe;
+    if (previous != none && *labels[previous].teacher_unsafe == *labels[t].teacher_unsafe) {
+      for (std::size_t between = previous + 1; between < t; ++between) observed[between] = labels[t].teacher_unsafe;
     }
     previous = t;
   }

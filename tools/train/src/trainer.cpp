@@ -33,7 +33,10 @@ double seconds_since(Clock::time_point start) { return std::chrono::duration<dou
 /// finished run can be resumed with more steps.
 std::string fingerprint_of(const TrainingOptions& o, const std::string& data_hash) {
   std::string weights;
-  for (const double w : o.world_model.view_weights) weights += " " + std::to_string(w);
+  for (const double w : o.world_model.view_weights) {
+    weights += ' ';
+    weights += std::to_string(w);  // appended: GCC 12 at -O3 misreads " " + a temporary as an overlapping copy
+  }
   return data_hash + "/seed " + std::to_string(o.seed) + "/" + std::to_string(o.batch) + "x" +
          std::to_string(o.length) + "/decoder " + std::to_string(o.world_model.decoder_side) + "/views" + weights +
          "/semantic " + std::to_string(o.world_model.semantic_weight) + " overshoot " +

@@ -55,6 +55,9 @@ struct DbcMessage {
   int length = 0;  ///< bytes, 0..64
   std::string transmitter;
   std::vector<DbcSignal> signals;
+  /// The message's attribute values (`BA_ "Name" BO_ id value;`) as written,
+  /// strings without their quotes: "GenMsgCycleTime" -> "100".
+  std::map<std::string, std::string> attributes;
 
   [[nodiscard]] const DbcSignal* signal(std::string_view signal_name) const noexcept;
   [[nodiscard]] const DbcSignal* multiplexor() const noexcept;
