@@ -226,7 +226,10 @@ void Recorder::seal_and_write() {
     return drop(contents.name, failure.what());
   }
   const SpoolTrim trim = state.spool.keep_within_limit(contents.name);
-  counters_.deleted_for_space.fetch_add(trim.older_deleted, std::memory_order_relaxed);
+  if (trim.older_deleted > 0) {
+    log(LogLevel::info, "recorder: deleted the " + std::to_string(trim.older_deleted) +
+                            " oldest recordings to keep the spool within its limit");
+  }
   if (trim.newest_deleted) return drop(contents.name, "it alone is larger than the spool's limit");
   counters_.written.fetch_add(1, std::memory_order_relaxed);
   log(LogLevel::info, "recorder: wrote " + (state.spool.folder() / contents.name).string() + " (" +

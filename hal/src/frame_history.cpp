@@ -13,9 +13,7 @@ constexpr std::size_t kWordBytes = sizeof(std::uint64_t);
 }  // namespace
 
 FrameHistory::FrameHistory(int width, int height, std::size_t capacity)
-    : width_(width),
-      height_(height),
-      frame_bytes_(static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3),
+    : frame_bytes_(static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3),
       word_count_((frame_bytes_ + kWordBytes - 1) / kWordBytes),
       capacity_(capacity) {
   if (capacity == 0) throw std::invalid_argument("FrameHistory: a capacity of 0 frames keeps nothing");

@@ -233,7 +233,6 @@ TEST_F(Recording, TheSpoolKeepsWithinItsLimitOldestFirst) {
   const std::vector<fs::path> all = recordings_in(spool_);
   ASSERT_EQ(all.size(), 3U);
   const std::uint64_t largest = std::max({folder_bytes(all[0]), folder_bytes(all[1]), folder_bytes(all[2])});
-  const std::string newest = all[2].filename().string();
 
   // Room for one and a half recordings: each new one pushes the older out.
   fs::remove_all(spool_);
@@ -253,7 +252,6 @@ TEST_F(Recording, TheSpoolKeepsWithinItsLimitOldestFirst) {
   EXPECT_EQ(none_written, 0U);
   EXPECT_EQ(all_dropped, 3U);
   EXPECT_TRUE(recordings_in(spool_).empty());
-  (void)newest;
 }
 
 TEST_F(Recording, AFullDiskDropsRecordingsLeavesNoPartialFolderAndLosesNoTick) {

@@ -69,7 +69,6 @@ struct RecorderSettings {
 struct RecorderCounters {
   std::atomic<std::uint64_t> written{0};
   std::atomic<std::uint64_t> dropped{0};
-  std::atomic<std::uint64_t> deleted_for_space{0};  ///< older recordings removed to keep within the limit
 };
 
 class Recorder {
@@ -104,9 +103,6 @@ class Recorder {
   [[nodiscard]] const RecorderCounters& counters() const noexcept { return counters_; }
   /// What the constructor allocated: the frame histories, the rings and the window's buffers.
   [[nodiscard]] std::size_t memory_bytes() const noexcept;
-  /// Ticks and CAN frames the rings overwrote before the recorder read them.
-  [[nodiscard]] std::uint64_t ticks_lost() const noexcept { return ticks_->lost(); }
-  [[nodiscard]] std::uint64_t can_frames_lost() const noexcept { return can_frames_->lost(); }
 
   static constexpr std::size_t kTickRingSize = 512;
   static constexpr std::size_t kCanRingSize = 8192;

@@ -43,8 +43,6 @@ class FrameHistory {
 
   [[nodiscard]] std::size_t capacity() const noexcept { return capacity_; }
   [[nodiscard]] std::size_t frame_bytes() const noexcept { return frame_bytes_; }
-  [[nodiscard]] int width() const noexcept { return width_; }
-  [[nodiscard]] int height() const noexcept { return height_; }
 
  private:
   struct Slot {
@@ -52,8 +50,6 @@ class FrameHistory {
     std::unique_ptr<std::atomic<std::uint64_t>[]> words;
   };
 
-  int width_;
-  int height_;
   std::size_t frame_bytes_;
   std::size_t word_count_;
   std::size_t capacity_;
