@@ -111,6 +111,7 @@ else()
 endif()
 
 add_subdirectory(bench)
+add_subdirectory(ros2)
 
 # The `lsre` command, run as a user would run it. A test that checks output
 # runs through expect_output.sh, which checks the exit status too (ctest's

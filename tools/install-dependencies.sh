@@ -28,6 +28,10 @@ packages=(
   libtorch-dev libopenblas0-pthread
   # lsre eval's plots (tools/eval/plot_risk.py)
   python3 python3-matplotlib
+  # the ROS 2 interface package's check (rosidl translate and its parser)
+  rosidl-tools python3-rosidl
+  # the Debian package's check (cpack -G DEB, then lintian)
+  lintian dpkg-dev
 )
 
 missing=()
