@@ -15,6 +15,7 @@ list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(LsreCompilerFlags)
 include(LsreOptionalDependencies)
 include(GNUInstallDirs)
+include(LsreInstallLayout)
 
 find_package(Threads REQUIRED)
 find_package(GTest REQUIRED)
@@ -37,7 +38,13 @@ add_subdirectory(tests)
 lsre_print_summary()
 add_subdirectory(systemd)
 
-# The configuration lsred.service points at, and the files it names.
-install(FILES config/lsred.toml config/ego.dbc config/lsre_output.dbc config/cyclonedds.xml
-  DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/lsre)
-install(FILES README.md DESTINATION share/doc/lsre)
+# The configuration lsred.service points at, and the files it names: lsred.toml
+# with the installed reference model and DBC.
+lsre_write_with_install_paths(config/lsred.toml ${CMAKE_CURRENT_BINARY_DIR}/installed/lsred.toml)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/installed/lsred.toml config/ego.dbc config/lsre_output.dbc
+  config/cyclonedds.xml DESTINATION ${LSRE_INSTALL_CONFDIR})
+install(FILES models/lsre-v1.safetensors models/lsre-v1.safetensors.report.json
+  DESTINATION ${LSRE_INSTALL_DATADIR}/models)
+install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+add_subdirectory(docs/man)
+include(LsrePackage)

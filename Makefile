@@ -5,6 +5,10 @@ TSAN_BUILD_DIR ?= build-tsan
 RELEASE_BUILD_DIR ?= build-release
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
+# The Debian layout, as a package build configures it (cmake/LsreInstallLayout.cmake):
+# `cmake --install` and `cpack -G DEB` in build/ put lsred in /usr/sbin, its
+# configuration in /etc/lsre. A bare cmake configure installs under its prefix.
+INSTALL_LAYOUT = -DCMAKE_INSTALL_PREFIX=/usr -DCMAKE_INSTALL_SYSCONFDIR=/etc -DCMAKE_INSTALL_LOCALSTATEDIR=/var
 
 .PHONY: all deps configure build test test-tsan build-release run bench format clean
 
@@ -14,7 +18,7 @@ deps:
 	@bash tools/install-dependencies.sh
 
 configure: deps
-	cmake -S . -B $(BUILD_DIR) -G Ninja $(CMAKE_FLAGS)
+	cmake -S . -B $(BUILD_DIR) -G Ninja $(INSTALL_LAYOUT) $(CMAKE_FLAGS)
 
 build: configure
 	cmake --build $(BUILD_DIR) -j $(JOBS)

@@ -54,4 +54,9 @@ endif()
 
 add_executable(lsred src/main.cpp)
 target_link_libraries(lsred PRIVATE lsre::daemon CLI11::CLI11 nlohmann_json::nlohmann_json lsre::project_flags)
-install(TARGETS lsred RUNTIME DESTINATION sbin)
+target_compile_definitions(lsred PRIVATE LSRED_DEFAULT_CONFIG="${CMAKE_INSTALL_FULL_SYSCONFDIR}/lsre/lsred.toml")
+install(TARGETS lsred RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})
+# The definition of every DDS field, for subscribers of other stacks, and the
+# ROS 2 interface package with the same types.
+install(DIRECTORY idl/ DESTINATION ${LSRE_INSTALL_DATADIR}/idl)
+install(DIRECTORY ros2/lsre DESTINATION ${LSRE_INSTALL_DATADIR}/ros2)

@@ -298,3 +298,14 @@ set_tests_properties(lsre.inspect.prints_metadata_tensors_and_checksum PROPERTIE
 add_test(NAME lsre.inspect.refuses_a_file_that_is_not_a_model
   COMMAND sh -c "$<TARGET_FILE:lsre> inspect ${CMAKE_CURRENT_SOURCE_DIR}/hal/dbc/vehicle.dbc; test $? -eq 1")
 set_tests_properties(lsre.inspect.refuses_a_file_that_is_not_a_model PROPERTIES LABELS tools)
+
+# The Debian package: cpack, lintian, its contents, lsred --check-config from
+# the unpacked tree. It needs the Debian layout that `make configure` gives.
+if(CMAKE_INSTALL_PREFIX STREQUAL "/usr" AND CMAKE_INSTALL_SYSCONFDIR STREQUAL "/etc")
+  add_test(NAME package.deb_passes_lintian_and_runs_unpacked
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/package/check-package.sh ${PROJECT_BINARY_DIR} package_check)
+  set_tests_properties(package.deb_passes_lintian_and_runs_unpacked PROPERTIES LABELS "tools;package" TIMEOUT 300)
+else()
+  message(WARNING "the Debian package test needs -DCMAKE_INSTALL_PREFIX=/usr -DCMAKE_INSTALL_SYSCONFDIR=/etc "
+    "(make configure passes them): not run in this build folder")
+endif()

@@ -19,6 +19,7 @@ add_executable(lsre
   lsre/label_command.cpp
   lsre/vlm_labelling.cpp
   lsre/monitor.cpp
+  lsre/default_paths.cpp
   lsre/progress_line.cpp
   lsre/sim_command.cpp)
 target_include_directories(lsre PRIVATE lsre)
@@ -46,3 +47,9 @@ if(LSRE_WITH_CUDA)
 endif()
 # Eigen inlined with AVX-512 trips GCC 12's bug 105593 (see models/CMakeLists.txt).
 set_source_files_properties(lsre/bench_model.cpp PROPERTIES COMPILE_OPTIONS "-Wno-maybe-uninitialized;-Wno-uninitialized")
+
+# Installed with the files it uses by default (default_paths.hpp): the
+# reference model (top level), the ego DBC and the plot script.
+install(TARGETS lsre RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES ${PROJECT_SOURCE_DIR}/config/ego.dbc DESTINATION ${LSRE_INSTALL_DATADIR}/dbc)
+install(PROGRAMS eval/plot_risk.py DESTINATION ${LSRE_INSTALL_DATADIR}/eval)

@@ -101,7 +101,7 @@ std::function<void(const lsre::daemon::TickReport&)> csv_writer(const std::strin
 
 int main(int argc, char** argv) {
   CLI::App app{"lsred: on-vehicle semantic-risk monitor (LSRE). Publishes risk over DDS and CAN every tick."};
-  std::string config_path = "/etc/lsre/lsred.toml";
+  std::string config_path = LSRED_DEFAULT_CONFIG;
   bool check_only = false;
   std::string clip;
   bool lockstep = false;

@@ -1,6 +1,8 @@
 // `lsre eval` (see eval_command.hpp).
 #include "eval_command.hpp"
 
+#include "default_paths.hpp"
+
 #include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -44,10 +46,10 @@ namespace fs = std::filesystem;
 struct EvalOptions {
   std::string preset;  ///< paper or tiny: make the dataset when it is missing
   std::string dataset;
-  std::string model = LSRE_MODELS_DIR "/lsre-v1.safetensors";
+  std::string model = default_model();
   std::string out = "eval";
   std::string split = "test";
-  std::string dbc = LSRE_CONFIG_DIR "/ego.dbc";
+  std::string dbc = default_ego_dbc();
   int threads = 2;
   double lead_window_s = 3.0;
   bool plots = true;
@@ -155,7 +157,7 @@ void write_text(const fs::path& path, const std::string& text) {
 /// to, not whatever python3 is first on PATH), its output to /dev/null; no
 /// shell, so no path needs quoting. Returns its exit status.
 int run_plot_script(const std::string& plots_json, const std::string& folder) {
-  std::string interpreter = "/usr/bin/python3", script = LSRE_TOOLS_DIR "/eval/plot_risk.py";
+  std::string interpreter = "/usr/bin/python3", script = default_plot_script();
   std::string json = plots_json, out = folder;
   char* argv[] = {interpreter.data(), script.data(), json.data(), out.data(), nullptr};
   posix_spawn_file_actions_t actions;

@@ -1,6 +1,8 @@
 // `lsre inspect` (see inspect_command.hpp).
 #include "inspect_command.hpp"
 
+#include "default_paths.hpp"
+
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -73,7 +75,7 @@ int inspect_clip(const std::string& folder, const std::string& dbc) {
 void add_inspect_command(CLI::App& app, int& exit_code) {
   auto path = std::make_shared<std::string>();
   auto json_only = std::make_shared<bool>(false);
-  auto dbc = std::make_shared<std::string>(LSRE_CONFIG_DIR "/ego.dbc");
+  auto dbc = std::make_shared<std::string>(default_ego_dbc());
   CLI::App* command = app.add_subcommand(
       "inspect", "Check a model file (metadata, tensors) or a clip folder (meta.json, images, can.log, labels)");
   command->add_option("path", *path, "A .safetensors model file, or a clip folder")->required();

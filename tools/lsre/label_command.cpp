@@ -1,6 +1,8 @@
 // `lsre label` (see label_command.hpp).
 #include "label_command.hpp"
 
+#include "default_paths.hpp"
+
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -30,7 +32,7 @@ struct LabelOptions {
   std::string dataset;
   std::string teacher = "sim";
   std::string config;
-  std::string dbc = LSRE_CONFIG_DIR "/ego.dbc";
+  std::string dbc = default_ego_dbc();
   int every = 10;
   label::EmulatedTeacherErrors errors;
   std::string shard;  ///< INDEX/COUNT: label only this shard's clips

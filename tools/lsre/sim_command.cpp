@@ -1,6 +1,8 @@
 // `lsre sim` (see sim_command.hpp).
 #include "sim_command.hpp"
 
+#include "default_paths.hpp"
+
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -46,7 +48,7 @@ struct SimOptions {
   std::vector<int> preview_frames = {0, 30, 60, 90};
   std::string preset = "paper";
   int threads = 2;
-  std::string dbc = LSRE_CONFIG_DIR "/ego.dbc";
+  std::string dbc = default_ego_dbc();
   std::string shard;  ///< dataset: INDEX/COUNT, make only this shard's clips
   int shards = 0;     ///< dataset: COUNT, the index from the scheduler's environment
 };

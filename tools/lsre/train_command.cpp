@@ -1,6 +1,8 @@
 // `lsre train` (see train_command.hpp).
 #include "train_command.hpp"
 
+#include "default_paths.hpp"
+
 #include <malloc.h>
 
 #include <cstdio>
@@ -21,7 +23,7 @@ namespace lsre::tools {
 namespace {
 
 struct TrainCommandOptions {
-  std::string dataset, out, preset = "tiny", dbc = LSRE_CONFIG_DIR "/ego.dbc";
+  std::string dataset, out, preset = "tiny", dbc = default_ego_dbc();
   int threads = 2;
   std::uint64_t seed = 1;
   std::optional<std::int64_t> steps;
