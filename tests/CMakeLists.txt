@@ -119,6 +119,20 @@ add_subdirectory(ros2)
 set(EXPECT_OUTPUT ${CMAKE_CURRENT_SOURCE_DIR}/support/expect_output.sh)
 # Every tick runs; how many overran depends on the machine's load, which the
 # benchmark reports and no test asserts.
+# lsre inspect FILE.dbc lists what it read (extended multiplexing, a float
+# signal) and the file's warnings; a DBC it cannot read exits 1, naming the place.
+add_test(NAME lsre.inspect.dbc_lists_messages_signals_and_warnings
+  COMMAND ${EXPECT_OUTPUT} 0 "Inner +8.8 +@1 unsigned .* multiplexed multiplexor by Outer 1-1 5-7"
+          $<TARGET_FILE:lsre> inspect ${CMAKE_CURRENT_SOURCE_DIR}/hal/dbc/cantools_constructs.dbc)
+set_tests_properties(lsre.inspect.dbc_lists_messages_signals_and_warnings PROPERTIES LABELS tools)
+add_test(NAME lsre.inspect.dbc_warns_where_the_file_is_odd
+  COMMAND ${EXPECT_OUTPUT} 0 "warning: .*cantools_constructs.dbc:35:6: VAL_ for unknown signal 'NoSuchSignal'"
+          $<TARGET_FILE:lsre> inspect ${CMAKE_CURRENT_SOURCE_DIR}/hal/dbc/cantools_constructs.dbc)
+set_tests_properties(lsre.inspect.dbc_warns_where_the_file_is_odd PROPERTIES LABELS tools)
+add_test(NAME lsre.inspect.dbc_refuses_a_broken_file_by_place
+  COMMAND ${EXPECT_OUTPUT} 1 "float_of_16_bits.dbc:3:14: signal 'A' is 16 bits, but SIG_VALTYPE_ 1"
+          $<TARGET_FILE:lsre> inspect ${CMAKE_CURRENT_SOURCE_DIR}/hal/dbc/float_of_16_bits.dbc)
+set_tests_properties(lsre.inspect.dbc_refuses_a_broken_file_by_place PROPERTIES LABELS tools)
 add_test(NAME lsre.bench_scheduler.runs_every_tick
   COMMAND ${EXPECT_OUTPUT} 0 "ticks 30, overruns [0-9]+, deadline misses [0-9]+"
           $<TARGET_FILE:lsre> bench scheduler --period-ms 10 --seconds 0.3 --work-ms 0)

@@ -207,6 +207,7 @@ void Daemon::Parts::open_cameras() {
 
 void Daemon::Parts::open_can() {
   const hal::DbcDatabase database = hal::load_dbc(config.can.dbc);
+  for (const std::string& warning : database.warnings) log(LogLevel::warning, "DBC " + warning);
   try {
     ego = std::make_unique<hal::EgoStateDecoder>(database, config.can.ego);
   } catch (const hal::DbcError& error) {

@@ -6,6 +6,7 @@
 // Big endian (Motorola, @0): the start bit is the signal's most significant
 // bit in the same numbering; walking towards less significant bits goes down
 // within a byte and, past bit 0, on to bit 7 of the next byte.
+#include <bit>
 #include <cmath>
 
 #include "lsre/hal/dbc.hpp"
@@ -56,6 +57,13 @@ std::int64_t extract_raw(const DbcSignal& signal, std::span<const std::uint8_t> 
 
 double decode(const DbcSignal& signal, std::span<const std::uint8_t> data) noexcept {
   const std::int64_t raw = extract_raw(signal, data);
+  if (signal.value_type == SignalValueType::float32) {
+    const auto bits = static_cast<std::uint32_t>(static_cast<std::uint64_t>(raw));
+    return static_cast<double>(std::bit_cast<float>(bits)) * signal.factor + signal.offset;
+  }
+  if (signal.value_type == SignalValueType::float64) {
+    return std::bit_cast<double>(static_cast<std::uint64_t>(raw)) * signal.factor + signal.offset;
+  }
   const double value =
       signal.is_signed ? static_cast<double>(raw) : static_cast<double>(static_cast<std::uint64_t>(raw));
   return value * signal.factor + signal.offset;
@@ -67,7 +75,11 @@ bool encode(const DbcSignal& signal, double value, std::span<std::uint8_t> data)
   if (bounded && (value < signal.minimum || value > signal.maximum)) return false;
   const double raw_value = std::round((value - signal.offset) / signal.factor);
   std::uint64_t raw = 0;
-  if (signal.is_signed) {
+  if (signal.value_type == SignalValueType::float32) {
+    raw = std::bit_cast<std::uint32_t>(static_cast<float>((value - signal.offset) / signal.factor));
+  } else if (signal.value_type == SignalValueType::float64) {
+    raw = std::bit_cast<std::uint64_t>((value - signal.offset) / signal.factor);
+  } else if (signal.is_signed) {
     const double limit = std::ldexp(1.0, signal.length - 1);
     if (raw_value < -limit || raw_value >= limit) return false;
     raw = static_cast<std::uint64_t>(static_cast<std::int64_t>(raw_value)) & max_raw(signal.length);
@@ -89,10 +101,33 @@ bool encode(const DbcSignal& signal, double value, std::span<std::uint8_t> data)
   return true;
 }
 
-bool is_present(const DbcMessage& message, const DbcSignal& signal, std::span<const std::uint8_t> data) noexcept {
+namespace {
+
+bool selected_by(const DbcSignal& signal, std::int64_t raw) noexcept {
+  if (signal.multiplex_ranges.empty()) return raw == signal.multiplex_value;
+  for (const MultiplexRange& range : signal.multiplex_ranges) {
+    if (raw >= range.first && raw <= range.last) return true;
+  }
+  return false;
+}
+
+// With extended multiplexing a multiplexor may itself be multiplexed: present
+// only when its own multiplexor selects it. The parser refuses cycles; the
+// depth bound keeps a hand-built database from recursing for ever.
+bool present_within(const DbcMessage& message, const DbcSignal& signal, std::span<const std::uint8_t> data,
+                    std::size_t depth) noexcept {
   if (signal.multiplexing != Multiplexing::multiplexed) return true;
-  const DbcSignal* selector = message.multiplexor();
-  return selector != nullptr && fits(*selector, data.size()) && extract_raw(*selector, data) == signal.multiplex_value;
+  if (depth > message.signals.size()) return false;
+  const DbcSignal* selector =
+      signal.multiplexor_name.empty() ? message.multiplexor() : message.signal(signal.multiplexor_name);
+  if (selector == nullptr || selector == &signal || !fits(*selector, data.size())) return false;
+  return present_within(message, *selector, data, depth + 1) && selected_by(signal, extract_raw(*selector, data));
+}
+
+}  // namespace
+
+bool is_present(const DbcMessage& message, const DbcSignal& signal, std::span<const std::uint8_t> data) noexcept {
+  return present_within(message, signal, data, 0);
 }
 
 const DbcSignal* DbcMessage::signal(std::string_view signal_name) const noexcept {

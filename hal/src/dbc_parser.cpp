@@ -1,6 +1,8 @@
 // The DBC parser (see dbc.hpp): a tokenizer that keeps line and column, and
-// a recursive-descent reader of the statements lsre needs (BO_, SG_, VAL_);
-// every other statement is read past to its end.
+// a recursive-descent reader of the statements lsre needs (BO_, SG_, VAL_,
+// BA_ of messages, SG_MUL_VAL_, SIG_VALTYPE_); every other statement is read
+// past to its end. It accepts what cantools accepts in its normal mode, and
+// says in DbcDatabase::warnings where a file is odd.
 #include <algorithm>
 #include <cctype>
 #include <charconv>
@@ -79,8 +81,17 @@ class Lexer {
   bool next_is_digit() const {
     return position_ + 1 < text_.size() && std::isdigit(static_cast<unsigned char>(text_[position_ + 1]));
   }
+  // Blanks, and `//` comments to the end of their line (some tools write them).
   void skip_space() {
-    while (position_ < text_.size() && std::isspace(static_cast<unsigned char>(text_[position_]))) advance();
+    while (position_ < text_.size()) {
+      if (std::isspace(static_cast<unsigned char>(text_[position_]))) {
+        advance();
+      } else if (text_.compare(position_, 2, "//") == 0) {
+        while (position_ < text_.size() && text_[position_] != '\n') advance();
+      } else {
+        return;
+      }
+    }
   }
   void read_number(std::string& out) {
     while (position_ < text_.size()) {
@@ -108,7 +119,6 @@ const std::set<std::string>& skipped_statements() {
                                               "BA_DEF_DEF_",
                                               "VAL_TABLE_",
                                               "SIG_GROUP_",
-                                              "SIG_VALTYPE_",
                                               "BO_TX_BU_",
                                               "EV_",
                                               "ENVVAR_DATA_",
@@ -123,12 +133,23 @@ const std::set<std::string>& skipped_statements() {
                                               "BU_SG_REL_",
                                               "BU_EV_REL_",
                                               "BU_BO_REL_",
-                                              "SG_MUL_VAL_",
                                               "CAT_DEF_",
                                               "CAT_",
                                               "FILTER"};
   return names;
 }
+
+/// The keywords that start a statement: a node list or a BS_ section runs
+/// until one of them.
+bool is_statement_keyword(const std::string& word) {
+  static const std::set<std::string> own = {"VERSION", "NS_",          "BS_",         "BU_",
+                                            "BO_",     "SG_",          "VAL_",        "BA_",
+                                            "SG_MUL_VAL_", "SIG_VALTYPE_"};
+  return own.count(word) != 0 || skipped_statements().count(word) != 0;
+}
+
+/// The pseudo-message Vector's tools keep signals in that belong to no message.
+constexpr std::string_view kIndependentSignals = "VECTOR__INDEPENDENT_SIG_MSG";
 
 class Parser {
  public:
@@ -142,6 +163,13 @@ class Parser {
 
  private:
   void shift() { current_ = lexer_.next(); }
+  void warn(const Token& at, const std::string& what) {
+    database_.warnings.push_back(source_ + ":" + std::to_string(at.line) + ":" + std::to_string(at.column) + ": " +
+                                 what);
+  }
+  bool at_symbol(const char* symbol) const {
+    return current_.kind == Token::Kind::symbol && current_.text == symbol;
+  }
   [[noreturn]] void fail_here(const std::string& problem) const {
     lexer_.fail(current_.line, current_.column, problem);
   }
@@ -212,19 +240,28 @@ class Parser {
         shift();
       }
     } else if (keyword == "BS_" || keyword == "BU_") {
-      const int line = current_.line;
       shift();
       expect_symbol(":", "after the section name");
-      while (current_.kind != Token::Kind::end && current_.line == line) shift();
+      // The node names (or BS_'s bit timing) may run over several lines, up to the next statement.
+      while (current_.kind != Token::Kind::end &&
+             !(current_.kind == Token::Kind::identifier && is_statement_keyword(current_.text))) {
+        shift();
+      }
     } else if (keyword == "BO_") {
       message();
     } else if (keyword == "SG_") {
-      if (database_.messages.empty()) fail_here("SG_ before any BO_: a signal must follow its message");
-      signal(database_.messages.back());
+      if (database_.messages.empty() && !in_independent_signals_) {
+        fail_here("SG_ before any BO_: a signal must follow its message");
+      }
+      signal();
     } else if (keyword == "VAL_") {
       value_names();
     } else if (keyword == "BA_") {
       attribute();
+    } else if (keyword == "SG_MUL_VAL_") {
+      multiplex_values();
+    } else if (keyword == "SIG_VALTYPE_") {
+      signal_value_type();
     } else if (skipped_statements().count(keyword) != 0) {
       skip_to_semicolon(keyword);
     } else {
@@ -282,13 +319,18 @@ class Parser {
     expect_symbol(":", "after the message name");
     message.length = static_cast<int>(expect_integer("the message length", 0, 64));
     message.transmitter = expect_identifier("the transmitting node");
+    in_independent_signals_ = message.name == kIndependentSignals;
+    if (in_independent_signals_) {
+      warn(at, std::string(kIndependentSignals) + ": signals of no message, read past");
+      return;
+    }
     if (database_.message(message.id, message.extended) != nullptr) {
       lexer_.fail(at.line, at.column, "message id " + std::to_string(message.id) + " is defined twice");
     }
     database_.messages.push_back(std::move(message));
   }
 
-  void signal(DbcMessage& message) {
+  void signal() {
     const int line = current_.line;
     shift();  // SG_
     const Token at = current_;
@@ -324,6 +366,8 @@ class Parser {
       if (current_.kind == Token::Kind::symbol && current_.text == ",") shift();
     }
     if (signal.factor == 0.0) lexer_.fail(at.line, at.column, "signal '" + signal.name + "' has factor 0");
+    if (in_independent_signals_) return;
+    DbcMessage& message = database_.messages.back();
     if (!fits(signal, static_cast<std::size_t>(message.length))) {
       lexer_.fail(at.line, at.column,
                   "signal '" + signal.name + "' (start bit " + std::to_string(signal.start_bit) + ", " +
@@ -341,11 +385,16 @@ class Parser {
     const std::string& text = current_.text;
     if (text == "M") {
       signal.multiplexing = Multiplexing::multiplexor;
+    } else if (text == "m") {
+      warn(current_, "signal '" + signal.name + "': lower-case 'm' read as the multiplexor 'M'");
+      signal.multiplexing = Multiplexing::multiplexor;
     } else if (text.size() >= 2 && text[0] == 'm' && std::isdigit(static_cast<unsigned char>(text[1]))) {
       std::size_t digits = 1;
       while (digits < text.size() && std::isdigit(static_cast<unsigned char>(text[digits]))) ++digits;
       if (digits != text.size() && text.substr(digits) != "M") fail_here("bad multiplex indicator '" + text + "'");
-      signal.multiplexing = Multiplexing::multiplexed;  // "m3M" (nested multiplexing) is read as multiplexed
+      if (digits > 19) fail_here("multiplex value '" + text + "' is too large");
+      signal.multiplexing = Multiplexing::multiplexed;
+      signal.also_multiplexor = digits != text.size();  // "m3M": extended multiplexing
       signal.multiplex_value = std::stoll(text.substr(1, digits - 1));
     } else {
       fail_here("expected ':' or a multiplex indicator (M, mN) after the signal name, got '" + text + "'");
@@ -353,9 +402,24 @@ class Parser {
     shift();
   }
 
+  /// The signal `name` of message `raw_id` (bit 31: extended), or null.
+  DbcSignal* find_signal(std::uint64_t raw_id, const std::string& name) {
+    for (DbcMessage& candidate : database_.messages) {
+      if (candidate.id != (raw_id & 0x1FFFFFFFU) || candidate.extended != ((raw_id & 0x80000000U) != 0)) continue;
+      for (DbcSignal& signal : candidate.signals) {
+        if (signal.name == name) return &signal;
+      }
+    }
+    return nullptr;
+  }
+
   void value_names() {
     shift();  // VAL_
     const Token at = current_;
+    if (current_.kind == Token::Kind::identifier) {  // value names of an environment variable
+      skip_to_semicolon("VAL_");
+      return;
+    }
     const auto raw_id = static_cast<std::uint64_t>(expect_integer("the message id", 0, 0xFFFFFFFF));
     const std::string signal_name = expect_identifier("the signal name");
     DbcMessage* message = nullptr;
@@ -369,15 +433,74 @@ class Parser {
         if (candidate.name == signal_name) signal = &candidate;
       }
     }
-    if (signal == nullptr) {
-      lexer_.fail(at.line, at.column,
-                  "VAL_ for unknown signal '" + signal_name + "' of message " + std::to_string(raw_id));
-    }
-    while (!(current_.kind == Token::Kind::symbol && current_.text == ";")) {
+    std::map<std::int64_t, std::string> names;
+    while (!at_symbol(";")) {
       const std::int64_t value = expect_integer("a raw value", INT64_MIN / 2, INT64_MAX / 2);
-      signal->value_names[value] = expect_string("the value's description");
+      names[value] = expect_string("the value's description");
     }
     shift();
+    if (signal == nullptr) {
+      warn(at, "VAL_ for unknown signal '" + signal_name + "' of message " + std::to_string(raw_id) + ": read past");
+      return;
+    }
+    signal->value_names = std::move(names);
+  }
+
+  /// SG_MUL_VAL_ id signal multiplexor first-last, ...; (extended multiplexing).
+  void multiplex_values() {
+    shift();  // SG_MUL_VAL_
+    const Token at = current_;
+    const auto raw_id = static_cast<std::uint64_t>(expect_integer("the message id", 0, 0xFFFFFFFF));
+    const std::string signal_name = expect_identifier("the signal name");
+    const std::string multiplexor_name = expect_identifier("the multiplexor's name");
+    std::vector<MultiplexRange> ranges;
+    while (!at_symbol(";")) {
+      MultiplexRange range;
+      const Token range_at = current_;
+      range.first = expect_integer("the range's first value", 0, INT64_MAX / 2);
+      expect_symbol("-", "between a range's first and last value");
+      range.last = expect_integer("the range's last value", 0, INT64_MAX / 2);
+      if (range.last < range.first) lexer_.fail(range_at.line, range_at.column, "multiplex range ends before it starts");
+      ranges.push_back(range);
+      if (at_symbol(",")) shift();
+    }
+    shift();
+    DbcSignal* signal = find_signal(raw_id, signal_name);
+    if (signal == nullptr) {
+      warn(at, "SG_MUL_VAL_ for unknown signal '" + signal_name + "' of message " + std::to_string(raw_id) +
+                   ": read past");
+      return;
+    }
+    if (signal->multiplexing != Multiplexing::multiplexed) {
+      lexer_.fail(at.line, at.column, "SG_MUL_VAL_ for signal '" + signal_name + "', which is not multiplexed (mN)");
+    }
+    signal->multiplexor_name = multiplexor_name;
+    signal->multiplex_ranges = std::move(ranges);
+  }
+
+  /// SIG_VALTYPE_ id signal : 1 (float) or 2 (double);
+  void signal_value_type() {
+    shift();  // SIG_VALTYPE_
+    const Token at = current_;
+    const auto raw_id = static_cast<std::uint64_t>(expect_integer("the message id", 0, 0xFFFFFFFF));
+    const std::string signal_name = expect_identifier("the signal name");
+    if (at_symbol(":")) shift();
+    const std::int64_t type = expect_integer("the value type (0 integer, 1 float, 2 double)", 0, 2);
+    expect_symbol(";", "after SIG_VALTYPE_");
+    DbcSignal* signal = find_signal(raw_id, signal_name);
+    if (signal == nullptr) {
+      warn(at, "SIG_VALTYPE_ for unknown signal '" + signal_name + "' of message " + std::to_string(raw_id) +
+                   ": read past");
+      return;
+    }
+    const int bits = type == 1 ? 32 : 64;
+    if (type != 0 && signal->length != bits) {
+      lexer_.fail(at.line, at.column,
+                  "signal '" + signal_name + "' is " + std::to_string(signal->length) + " bits, but SIG_VALTYPE_ " +
+                      std::to_string(type) + " makes it a " + std::to_string(bits) + "-bit IEEE 754 value");
+    }
+    signal->value_type = type == 0 ? SignalValueType::integer
+                                   : (type == 1 ? SignalValueType::float32 : SignalValueType::float64);
   }
 
   void check_multiplexing() const {
@@ -388,10 +511,37 @@ class Parser {
       const auto multiplexors = std::count_if(message.signals.begin(), message.signals.end(), [](const DbcSignal& s) {
         return s.multiplexing == Multiplexing::multiplexor;
       });
-      if (multiplexors > 1 || (has_multiplexed && multiplexors == 0)) {
+      const bool all_named = std::all_of(message.signals.begin(), message.signals.end(), [](const DbcSignal& s) {
+        return s.multiplexing != Multiplexing::multiplexed || !s.multiplexor_name.empty();
+      });
+      if (multiplexors > 1 || (has_multiplexed && multiplexors == 0 && !all_named)) {
         throw DbcError(source_ + ": message '" + message.name +
                        (multiplexors > 1 ? "' has more than one multiplexor (M)"
                                          : "' has multiplexed signals but no multiplexor (M)"));
+      }
+      check_extended_multiplexing(message);
+    }
+  }
+
+  // Each SG_MUL_VAL_ multiplexor is a multiplexor ("M" or "mNM") of the same
+  // message, and following them never comes back to a signal (no cycle).
+  void check_extended_multiplexing(const DbcMessage& message) const {
+    for (const DbcSignal& signal : message.signals) {
+      if (signal.multiplexor_name.empty()) continue;
+      const DbcSignal* selector = message.signal(signal.multiplexor_name);
+      if (selector == nullptr ||
+          !(selector->multiplexing == Multiplexing::multiplexor || selector->also_multiplexor)) {
+        throw DbcError(source_ + ": message '" + message.name + "': signal '" + signal.name +
+                       "' is multiplexed by '" + signal.multiplexor_name +
+                       "' (SG_MUL_VAL_), which is not a multiplexor (M or mNM) of the message");
+      }
+      const DbcSignal* walker = &signal;
+      for (std::size_t steps = 0; walker != nullptr && walker->multiplexing == Multiplexing::multiplexed; ++steps) {
+        if (steps > message.signals.size()) {
+          throw DbcError(source_ + ": message '" + message.name + "': the multiplexors of signal '" + signal.name +
+                         "' form a cycle");
+        }
+        walker = walker->multiplexor_name.empty() ? message.multiplexor() : message.signal(walker->multiplexor_name);
       }
     }
   }
@@ -399,6 +549,7 @@ class Parser {
   Lexer lexer_;
   Token current_;
   DbcDatabase database_;
+  bool in_independent_signals_ = false;  // the SG_ lines that follow belong to no message
 };
 
 }  // namespace

@@ -170,7 +170,19 @@ TEST(Dbc, MalformedFilesAreRefusedWithLineAndColumn) {
       {message + " SG_ A X : 0|8@1+ (1,0) [0|1] \"\" X\n", "bad.dbc:2:8: expected ':' or a multiplex indicator"},
       {message + message, "bad.dbc:2:5: message id 256 is defined twice"},
       {"BO_ 4000 M: 8 ECU\n", "bad.dbc:1:5: standard id 4000 exceeds 0x7FF"},
-      {message + "VAL_ 256 Nope 0 \"x\";\n", "bad.dbc:2:6: VAL_ for unknown signal 'Nope'"},
+      {message + " SG_ A : 0|16@1+ (1,0) [0|1] \"\" X\nSIG_VALTYPE_ 256 A : 1;\n",
+       "bad.dbc:3:14: signal 'A' is 16 bits, but SIG_VALTYPE_ 1 makes it a 32-bit IEEE 754 value"},
+      {message + " SG_ A : 0|8@1+ (1,0) [0|1] \"\" X\nSG_MUL_VAL_ 256 A B 1-1;\n",
+       "bad.dbc:3:13: SG_MUL_VAL_ for signal 'A', which is not multiplexed (mN)"},
+      {message + " SG_ A M : 0|8@1+ (1,0) [0|1] \"\" X\n SG_ B m1 : 8|8@1+ (1,0) [0|1] \"\" X\n"
+                 " SG_ C m1 : 16|8@1+ (1,0) [0|1] \"\" X\nSG_MUL_VAL_ 256 B C 1-1;\n",
+       "bad.dbc: message 'M': signal 'B' is multiplexed by 'C' (SG_MUL_VAL_), which is not a multiplexor"},
+      {message + " SG_ A m1M : 0|8@1+ (1,0) [0|1] \"\" X\n SG_ B m1M : 8|8@1+ (1,0) [0|1] \"\" X\n"
+                 "SG_MUL_VAL_ 256 A B 1-1;\nSG_MUL_VAL_ 256 B A 1-1;\n",
+       "bad.dbc: message 'M': the multiplexors of signal 'A' form a cycle"},
+      {message + " SG_ A M : 0|8@1+ (1,0) [0|1] \"\" X\n SG_ B m1 : 8|8@1+ (1,0) [0|1] \"\" X\n"
+                 "SG_MUL_VAL_ 256 B A 3-1;\n",
+       "bad.dbc:4:21: multiplex range ends before it starts"},
       {"CM_ \"never closed\"\n", "bad.dbc:2:1: CM_ statement has no closing ';'"},
       {"BO_ 256 M 8 ECU\n", "bad.dbc:1:11: expected ':' after the message name, got '8'"},
       {message + "BA_ GenMsgCycleTime BO_ 256 100;\n", "bad.dbc:2:5: expected the attribute name in quotes"},
@@ -201,6 +213,76 @@ TEST(Dbc, MessageAttributesAreKeptAsWrittenAndOthersReadPast) {
   ASSERT_NE(extended, nullptr);
   EXPECT_EQ(standard->attributes, (std::map<std::string, std::string>{{"GenMsgCycleTime", "100"}, {"Offset", "-5"}}));
   EXPECT_EQ(extended->attributes, (std::map<std::string, std::string>{{"Note", "extended, id 0x100"}}));
+}
+
+// A file of our own with each construct cantools reads in its normal mode and
+// lsre once refused: `//` comments, a node list over several lines, the
+// VECTOR__INDEPENDENT_SIG_MSG pseudo-message, value names of an unknown
+// signal and of an environment variable, a lower-case 'm' multiplexor,
+// SIG_VALTYPE_ float and double signals, extended multiplexing (SG_MUL_VAL_
+// with ranges and a multiplexed multiplexor).
+TEST(Dbc, WhatCantoolsAcceptsIsReadWithAWarningWhereTheFileIsOdd) {
+  const DbcDatabase database = load_dbc(std::string(LSRE_TEST_DATA_DIR) + "/dbc/cantools_constructs.dbc");
+  ASSERT_EQ(database.messages.size(), 4U);  // the pseudo-message is not one
+  EXPECT_EQ(database.message("VECTOR__INDEPENDENT_SIG_MSG"), nullptr);
+  ASSERT_EQ(database.warnings.size(), 3U);
+  EXPECT_NE(database.warnings[0].find("cantools_constructs.dbc:14:5: VECTOR__INDEPENDENT_SIG_MSG"), std::string::npos)
+      << database.warnings[0];
+  EXPECT_NE(database.warnings[1].find(":18:11: signal 'Mode': lower-case 'm' read as the multiplexor"),
+            std::string::npos)
+      << database.warnings[1];
+  EXPECT_NE(database.warnings[2].find(":35:6: VAL_ for unknown signal 'NoSuchSignal' of message 512: read past"),
+            std::string::npos)
+      << database.warnings[2];
+
+  const DbcMessage& mixed = *database.message(512);
+  EXPECT_EQ(mixed.multiplexor(), mixed.signal("Mode"));
+  EXPECT_EQ(mixed.signal("Mode")->value_names.at(2), "two");
+  const std::array<std::uint8_t, 8> mode2{0x02, 0x50, 0, 0, 0, 0, 0, 0};
+  const std::array<std::uint8_t, 8> mode1{0x01, 0x50, 0, 0, 0, 0, 0, 0};
+  EXPECT_TRUE(is_present(mixed, *mixed.signal("OnlyInMode2"), mode2));
+  EXPECT_FALSE(is_present(mixed, *mixed.signal("OnlyInMode2"), mode1));
+  EXPECT_DOUBLE_EQ(decode(*mixed.signal("OnlyInMode2"), mode2), 40.0);
+
+  // IEEE 754: -2.5f is 0xC0200000 and 3.25 is 0x400A000000000000 (little endian here).
+  const DbcMessage& floats = *database.message(513);
+  const DbcSignal& pressure = *floats.signal("Pressure");
+  EXPECT_EQ(pressure.value_type, SignalValueType::float32);
+  EXPECT_EQ(floats.signal("Spare")->value_type, SignalValueType::integer);
+  const std::array<std::uint8_t, 8> pressure_bytes{0x00, 0x00, 0x20, 0xC0, 0x07, 0, 0, 0};
+  EXPECT_EQ(decode(pressure, pressure_bytes), -2.5);
+  EXPECT_EQ(decode(*floats.signal("Spare"), pressure_bytes), 7.0);
+  std::array<std::uint8_t, 8> encoded{};
+  ASSERT_TRUE(encode(pressure, -2.5, encoded));
+  EXPECT_EQ(encoded, (std::array<std::uint8_t, 8>{0x00, 0x00, 0x20, 0xC0, 0, 0, 0, 0}));
+  const DbcSignal& angle = *database.message(514)->signal("Angle");
+  EXPECT_EQ(angle.value_type, SignalValueType::float64);
+  const std::array<std::uint8_t, 8> angle_bytes{0, 0, 0, 0, 0, 0, 0x0A, 0x40};
+  EXPECT_EQ(decode(angle, angle_bytes), 3.25 * 2 + 1);  // scaled as any signal
+
+  // Extended multiplexing: Leaf is present when Inner is 0 or 10..12 and
+  // Inner itself is present (Outer 1 or 5..7); Direct when Outer is 3.
+  ASSERT_NE(database.message(0x18FF01FE, true), nullptr);
+  const DbcMessage& extended = *database.message(0x18FF01FE, true);
+  const DbcSignal& inner = *extended.signal("Inner");
+  const DbcSignal& leaf = *extended.signal("Leaf");
+  const DbcSignal& direct = *extended.signal("Direct");
+  EXPECT_TRUE(inner.also_multiplexor);
+  EXPECT_EQ(leaf.multiplexor_name, "Inner");
+  ASSERT_EQ(inner.multiplex_ranges.size(), 2U);
+  EXPECT_EQ(inner.multiplex_ranges[1].first, 5);
+  EXPECT_EQ(inner.multiplex_ranges[1].last, 7);
+  auto frame = [](std::uint8_t outer, std::uint8_t inner_value) {
+    return std::array<std::uint8_t, 8>{outer, inner_value, 0x11, 0x22, 0, 0, 0, 0};
+  };
+  EXPECT_TRUE(is_present(extended, inner, frame(6, 0)));
+  EXPECT_FALSE(is_present(extended, inner, frame(2, 0)));
+  EXPECT_TRUE(is_present(extended, leaf, frame(6, 11)));
+  EXPECT_TRUE(is_present(extended, leaf, frame(1, 0)));
+  EXPECT_FALSE(is_present(extended, leaf, frame(6, 9)));   // Inner out of Leaf's ranges
+  EXPECT_FALSE(is_present(extended, leaf, frame(2, 11)));  // Inner itself absent
+  EXPECT_TRUE(is_present(extended, direct, frame(3, 0)));
+  EXPECT_FALSE(is_present(extended, direct, frame(1, 0)));
 }
 
 TEST(Dbc, AMissingFileIsAClearError) { EXPECT_THROW(load_dbc("/nonexistent/ego.dbc"), DbcError); }

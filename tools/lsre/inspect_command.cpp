@@ -11,6 +11,7 @@
 
 #include "lsre/daemon/sha256.hpp"
 #include "lsre/dataset/clip_check.hpp"
+#include "lsre/hal/dbc.hpp"
 #include "lsre/models/model_file.hpp"
 #include "lsre/models/model_metadata.hpp"
 #include "lsre/models/safetensors.hpp"
@@ -70,6 +71,46 @@ int inspect_clip(const std::string& folder, const std::string& dbc) {
   return 0;
 }
 
+const char* multiplexing_text(const hal::DbcSignal& signal) {
+  if (signal.multiplexing == hal::Multiplexing::multiplexor) return " multiplexor";
+  if (signal.multiplexing == hal::Multiplexing::multiplexed)
+    return signal.also_multiplexor ? " multiplexed multiplexor" : " multiplexed";
+  return "";
+}
+
+const char* value_type_text(const hal::DbcSignal& signal) {
+  if (signal.value_type == hal::SignalValueType::float32) return " float32";
+  if (signal.value_type == hal::SignalValueType::float64) return " float64";
+  return signal.is_signed ? " signed" : " unsigned";
+}
+
+/// A DBC file: its messages and signals as lsre reads them, then its warnings.
+int inspect_dbc(const std::string& path) {
+  const hal::DbcDatabase database = hal::load_dbc(path);
+  std::printf("%s: %zu messages\n", path.c_str(), database.messages.size());
+  for (const hal::DbcMessage& message : database.messages) {
+    std::printf("  %s 0x%X%s, %d bytes, from %s\n", message.name.c_str(), message.id,
+                message.extended ? " (extended)" : "", message.length, message.transmitter.c_str());
+    for (const hal::DbcSignal& signal : message.signals) {
+      std::printf("    %-24s %3d|%-2d @%d%s x%g %+g [%g, %g] \"%s\"%s", signal.name.c_str(), signal.start_bit,
+                  signal.length, signal.byte_order == hal::ByteOrder::little_endian ? 1 : 0, value_type_text(signal),
+                  signal.factor, signal.offset, signal.minimum, signal.maximum, signal.unit.c_str(),
+                  multiplexing_text(signal));
+      if (signal.multiplexing == hal::Multiplexing::multiplexed) {
+        std::printf(" by %s", signal.multiplexor_name.empty() ? "M" : signal.multiplexor_name.c_str());
+        if (signal.multiplex_ranges.empty()) std::printf(" = %lld", static_cast<long long>(signal.multiplex_value));
+        for (const hal::MultiplexRange& range : signal.multiplex_ranges) {
+          std::printf(" %lld-%lld", static_cast<long long>(range.first), static_cast<long long>(range.last));
+        }
+      }
+      if (!signal.value_names.empty()) std::printf(", %zu value names", signal.value_names.size());
+      std::printf("\n");
+    }
+  }
+  for (const std::string& warning : database.warnings) std::printf("warning: %s\n", warning.c_str());
+  return 0;
+}
+
 }  // namespace
 
 void add_inspect_command(CLI::App& app, int& exit_code) {
@@ -77,13 +118,20 @@ void add_inspect_command(CLI::App& app, int& exit_code) {
   auto json_only = std::make_shared<bool>(false);
   auto dbc = std::make_shared<std::string>(default_ego_dbc());
   CLI::App* command = app.add_subcommand(
-      "inspect", "Check a model file (metadata, tensors) or a clip folder (meta.json, images, can.log, labels)");
-  command->add_option("path", *path, "A .safetensors model file, or a clip folder")->required();
+      "inspect",
+      "Check a model file (metadata, tensors), a clip folder (meta.json, images, can.log, labels) or a DBC file");
+  command->add_option("path", *path, "A .safetensors model file, a clip folder, or a .dbc file")->required();
   command->add_flag("--json", *json_only, "Model: print only the metadata, as JSON");
   command->add_option("--dbc", *dbc, "Clip: the DBC of its can.log")->capture_default_str();
   command->callback([path, json_only, dbc, &exit_code] {
     try {
-      exit_code = std::filesystem::is_directory(*path) ? inspect_clip(*path, *dbc) : inspect(*path, *json_only);
+      if (std::filesystem::is_directory(*path)) {
+        exit_code = inspect_clip(*path, *dbc);
+      } else if (std::filesystem::path(*path).extension() == ".dbc") {
+        exit_code = inspect_dbc(*path);
+      } else {
+        exit_code = inspect(*path, *json_only);
+      }
     } catch (const std::exception& error) {
       std::fprintf(stderr, "lsre inspect: %s\n", error.what());
       exit_code = 1;

@@ -28,7 +28,20 @@ enum class ByteOrder {
 enum class Multiplexing {
   none,
   multiplexor,  ///< "M": selects which multiplexed signals are present
-  multiplexed,  ///< "mN": present when the multiplexor's raw value is N
+  multiplexed,  ///< "mN": present when its multiplexor's raw value is N (or in its SG_MUL_VAL_ ranges)
+};
+
+/// How a signal's raw bits are read (SIG_VALTYPE_).
+enum class SignalValueType {
+  integer,  ///< the default: raw bits as an integer, signed per '+'/'-'
+  float32,  ///< SIG_VALTYPE_ 1: the 32 bits are an IEEE 754 single
+  float64,  ///< SIG_VALTYPE_ 2: the 64 bits are an IEEE 754 double
+};
+
+/// One range of multiplexor values (inclusive) for which a signal is present.
+struct MultiplexRange {
+  std::int64_t first = 0;
+  std::int64_t last = 0;
 };
 
 struct DbcSignal {
@@ -44,6 +57,14 @@ struct DbcSignal {
   std::string unit;
   Multiplexing multiplexing = Multiplexing::none;
   std::int64_t multiplex_value = 0;  ///< for Multiplexing::multiplexed
+  /// "mNM": multiplexed itself and the multiplexor of others (extended multiplexing).
+  bool also_multiplexor = false;
+  /// Extended multiplexing (SG_MUL_VAL_): the signal that selects this one,
+  /// and the values for which it is present. Empty: the message's "M" signal
+  /// and multiplex_value alone.
+  std::string multiplexor_name;
+  std::vector<MultiplexRange> multiplex_ranges;
+  SignalValueType value_type = SignalValueType::integer;
   std::vector<std::string> receivers;
   std::map<std::int64_t, std::string> value_names;  ///< from VAL_
 };
@@ -65,6 +86,11 @@ struct DbcMessage {
 
 struct DbcDatabase {
   std::vector<DbcMessage> messages;
+  /// What the file does that is odd but readable, "source:line:column: what
+  /// was done": a VAL_ of a signal no message has, the signals of the
+  /// VECTOR__INDEPENDENT_SIG_MSG pseudo-message (read past), a lower-case 'm'
+  /// multiplexor. Readers log them; `lsre inspect FILE.dbc` prints them.
+  std::vector<std::string> warnings;
 
   [[nodiscard]] const DbcMessage* message(std::uint32_t id, bool extended = false) const noexcept;
   [[nodiscard]] const DbcMessage* message(std::string_view name) const noexcept;
@@ -85,7 +111,7 @@ DbcDatabase load_dbc(const std::string& path);
 /// Whether every bit of the signal lies inside `bytes` bytes of data.
 [[nodiscard]] bool fits(const DbcSignal& signal, std::size_t bytes) noexcept;
 
-/// raw * factor + offset.
+/// raw * factor + offset; for float signals the raw bits as IEEE 754.
 [[nodiscard]] double decode(const DbcSignal& signal, std::span<const std::uint8_t> data) noexcept;
 
 /// Writes the physical `value` (rounded to the nearest raw step) into `data`.
@@ -93,7 +119,8 @@ DbcDatabase load_dbc(const std::string& path);
 /// the signal's bits or the value is outside [minimum, maximum].
 bool encode(const DbcSignal& signal, double value, std::span<std::uint8_t> data) noexcept;
 
-/// Whether `signal` is present in this frame (always, unless multiplexed).
+/// Whether `signal` is present in this frame: always, unless multiplexed;
+/// then when its multiplexor is present and holds a value it is selected by.
 [[nodiscard]] bool is_present(const DbcMessage& message, const DbcSignal& signal,
                               std::span<const std::uint8_t> data) noexcept;
 
