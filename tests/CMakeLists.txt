@@ -310,7 +310,7 @@ add_test(NAME lsre.inspect.prints_metadata_tensors_and_checksum
   COMMAND sh -c "golden=${CMAKE_CURRENT_SOURCE_DIR}/models/golden/golden_model.safetensors && sum=$(sha256sum $golden | cut -d' ' -f1) && ${EXPECT_OUTPUT} 0 \"sha256 +$sum .*horizon.*rssm.gru.weight.*tensors, [0-9]+ parameters\" $<TARGET_FILE:lsre> inspect $golden")
 set_tests_properties(lsre.inspect.prints_metadata_tensors_and_checksum PROPERTIES LABELS tools)
 add_test(NAME lsre.inspect.refuses_a_file_that_is_not_a_model
-  COMMAND sh -c "$<TARGET_FILE:lsre> inspect ${CMAKE_CURRENT_SOURCE_DIR}/hal/dbc/vehicle.dbc; test $? -eq 1")
+  COMMAND sh -c "$<TARGET_FILE:lsre> inspect ${PROJECT_SOURCE_DIR}/config/lsred.toml; test $? -eq 1")
 set_tests_properties(lsre.inspect.refuses_a_file_that_is_not_a_model PROPERTIES LABELS tools)
 
 # The Debian package: cpack, lintian, its contents, lsred --check-config from
