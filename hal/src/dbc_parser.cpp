@@ -142,9 +142,8 @@ const std::set<std::string>& skipped_statements() {
 /// The keywords that start a statement: a node list or a BS_ section runs
 /// until one of them.
 bool is_statement_keyword(const std::string& word) {
-  static const std::set<std::string> own = {"VERSION", "NS_",          "BS_",         "BU_",
-                                            "BO_",     "SG_",          "VAL_",        "BA_",
-                                            "SG_MUL_VAL_", "SIG_VALTYPE_"};
+  static const std::set<std::string> own = {"VERSION", "NS_",  "BS_", "BU_",         "BO_",
+                                            "SG_",     "VAL_", "BA_", "SG_MUL_VAL_", "SIG_VALTYPE_"};
   return own.count(word) != 0 || skipped_statements().count(word) != 0;
 }
 
@@ -167,9 +166,7 @@ class Parser {
     database_.warnings.push_back(source_ + ":" + std::to_string(at.line) + ":" + std::to_string(at.column) + ": " +
                                  what);
   }
-  bool at_symbol(const char* symbol) const {
-    return current_.kind == Token::Kind::symbol && current_.text == symbol;
-  }
+  bool at_symbol(const char* symbol) const { return current_.kind == Token::Kind::symbol && current_.text == symbol; }
   [[noreturn]] void fail_here(const std::string& problem) const {
     lexer_.fail(current_.line, current_.column, problem);
   }
@@ -413,6 +410,16 @@ class Parser {
     return nullptr;
   }
 
+  /// The signal a statement names, or null after a warning that the statement is read past.
+  DbcSignal* named_signal(const Token& at, const char* statement, std::uint64_t raw_id, const std::string& name) {
+    DbcSignal* signal = find_signal(raw_id, name);
+    if (signal == nullptr) {
+      warn(at, std::string(statement) + " for unknown signal '" + name + "' of message " + std::to_string(raw_id) +
+                   ": read past");
+    }
+    return signal;
+  }
+
   void value_names() {
     shift();  // VAL_
     const Token at = current_;
@@ -422,28 +429,14 @@ class Parser {
     }
     const auto raw_id = static_cast<std::uint64_t>(expect_integer("the message id", 0, 0xFFFFFFFF));
     const std::string signal_name = expect_identifier("the signal name");
-    DbcMessage* message = nullptr;
-    for (DbcMessage& candidate : database_.messages) {
-      if (candidate.id == (raw_id & 0x1FFFFFFFU) && candidate.extended == ((raw_id & 0x80000000U) != 0))
-        message = &candidate;
-    }
-    DbcSignal* signal = nullptr;
-    if (message != nullptr) {
-      for (DbcSignal& candidate : message->signals) {
-        if (candidate.name == signal_name) signal = &candidate;
-      }
-    }
     std::map<std::int64_t, std::string> names;
     while (!at_symbol(";")) {
       const std::int64_t value = expect_integer("a raw value", INT64_MIN / 2, INT64_MAX / 2);
       names[value] = expect_string("the value's description");
     }
     shift();
-    if (signal == nullptr) {
-      warn(at, "VAL_ for unknown signal '" + signal_name + "' of message " + std::to_string(raw_id) + ": read past");
-      return;
-    }
-    signal->value_names = std::move(names);
+    DbcSignal* signal = named_signal(at, "VAL_", raw_id, signal_name);
+    if (signal != nullptr) signal->value_names = std::move(names);
   }
 
   /// SG_MUL_VAL_ id signal multiplexor first-last, ...; (extended multiplexing).
@@ -460,17 +453,14 @@ class Parser {
       range.first = expect_integer("the range's first value", 0, INT64_MAX / 2);
       expect_symbol("-", "between a range's first and last value");
       range.last = expect_integer("the range's last value", 0, INT64_MAX / 2);
-      if (range.last < range.first) lexer_.fail(range_at.line, range_at.column, "multiplex range ends before it starts");
+      if (range.last < range.first)
+        lexer_.fail(range_at.line, range_at.column, "multiplex range ends before it starts");
       ranges.push_back(range);
       if (at_symbol(",")) shift();
     }
     shift();
-    DbcSignal* signal = find_signal(raw_id, signal_name);
-    if (signal == nullptr) {
-      warn(at, "SG_MUL_VAL_ for unknown signal '" + signal_name + "' of message " + std::to_string(raw_id) +
-                   ": read past");
-      return;
-    }
+    DbcSignal* signal = named_signal(at, "SG_MUL_VAL_", raw_id, signal_name);
+    if (signal == nullptr) return;
     if (signal->multiplexing != Multiplexing::multiplexed) {
       lexer_.fail(at.line, at.column, "SG_MUL_VAL_ for signal '" + signal_name + "', which is not multiplexed (mN)");
     }
@@ -487,20 +477,16 @@ class Parser {
     if (at_symbol(":")) shift();
     const std::int64_t type = expect_integer("the value type (0 integer, 1 float, 2 double)", 0, 2);
     expect_symbol(";", "after SIG_VALTYPE_");
-    DbcSignal* signal = find_signal(raw_id, signal_name);
-    if (signal == nullptr) {
-      warn(at, "SIG_VALTYPE_ for unknown signal '" + signal_name + "' of message " + std::to_string(raw_id) +
-                   ": read past");
-      return;
-    }
+    DbcSignal* signal = named_signal(at, "SIG_VALTYPE_", raw_id, signal_name);
+    if (signal == nullptr) return;
     const int bits = type == 1 ? 32 : 64;
     if (type != 0 && signal->length != bits) {
       lexer_.fail(at.line, at.column,
                   "signal '" + signal_name + "' is " + std::to_string(signal->length) + " bits, but SIG_VALTYPE_ " +
                       std::to_string(type) + " makes it a " + std::to_string(bits) + "-bit IEEE 754 value");
     }
-    signal->value_type = type == 0 ? SignalValueType::integer
-                                   : (type == 1 ? SignalValueType::float32 : SignalValueType::float64);
+    signal->value_type =
+        type == 0 ? SignalValueType::integer : (type == 1 ? SignalValueType::float32 : SignalValueType::float64);
   }
 
   void check_multiplexing() const {
@@ -529,10 +515,9 @@ class Parser {
     for (const DbcSignal& signal : message.signals) {
       if (signal.multiplexor_name.empty()) continue;
       const DbcSignal* selector = message.signal(signal.multiplexor_name);
-      if (selector == nullptr ||
-          !(selector->multiplexing == Multiplexing::multiplexor || selector->also_multiplexor)) {
-        throw DbcError(source_ + ": message '" + message.name + "': signal '" + signal.name +
-                       "' is multiplexed by '" + signal.multiplexor_name +
+      if (selector == nullptr || !(selector->multiplexing == Multiplexing::multiplexor || selector->also_multiplexor)) {
+        throw DbcError(source_ + ": message '" + message.name + "': signal '" + signal.name + "' is multiplexed by '" +
+                       signal.multiplexor_name +
                        "' (SG_MUL_VAL_), which is not a multiplexor (M or mNM) of the message");
       }
       const DbcSignal* walker = &signal;

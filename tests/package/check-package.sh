@@ -15,10 +15,12 @@ deb=$(ls out/lsre_*.deb)
 echo "check-package: $deb, $(stat -c %s "$deb") bytes"
 
 # lintian: any error or warning fails (info and pedantic tags are printed only).
-lintian --tag-display-limit 0 "$deb" > lintian.txt 2> lintian.err || true
+# (lintian exits non-zero on an error tag and when it cannot run at all.)
+status=0
+lintian --tag-display-limit 0 "$deb" > lintian.txt 2> lintian.err || status=$?
 cat lintian.txt
 ! grep -q '^[EW]: ' lintian.txt || fail "lintian: $(grep '^[EW]: ' lintian.txt)"
-grep -q 'running with root' lintian.err || [ ! -s lintian.err ] || fail "lintian failed: $(cat lintian.err)"
+[ $status -eq 0 ] || fail "lintian exited $status: $(cat lintian.err)"
 
 dpkg-deb -x "$deb" root && dpkg-deb -e "$deb" control
 for path in usr/bin/lsre usr/sbin/lsred etc/lsre/lsred.toml etc/lsre/ego.dbc etc/lsre/lsre_output.dbc \

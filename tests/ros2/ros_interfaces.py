@@ -122,16 +122,6 @@ def compare(ros_idl, daemon_idl):
     return 0 if differences == 0 else 1
 
 
-def idl_type(type_):
-    if isinstance(type_, BasicType):
-        return type_.typename
-    if isinstance(type_, UnboundedString):
-        return "string"
-    if isinstance(type_, NamespacedType):
-        return dds_type_name(type_.namespaces, type_.name)
-    sys.exit(f"a member type lsre's messages do not use: {type_}")
-
-
 def dds_idl_text(source, message):
     namespaced = message.structure.namespaced_type
     includes = re.findall(r'^#include\s+"[^"]+"', pathlib.Path(source).read_text(), re.MULTILINE)
@@ -147,9 +137,9 @@ def dds_idl_text(source, message):
     for member in message.structure.members:
         type_ = member.type
         if isinstance(type_, Array):
-            lines.append(f"{indent}  {idl_type(type_.value_type)} {member.name}[{type_.size}];")
+            lines.append(f"{indent}  {element_type_text(type_.value_type, True)} {member.name}[{type_.size}];")
         else:
-            lines.append(f"{indent}  {idl_type(type_)} {member.name};")
+            lines.append(f"{indent}  {element_type_text(type_, True)} {member.name};")
     lines.append(f"{indent}}};")
     for _ in [*namespaced.namespaces, "dds_"]:
         indent = indent[:-2]
