@@ -13,6 +13,7 @@ add_library(lsre_hal_can
   src/dbc_codec.cpp
   src/dbc_parser.cpp
   src/ego_state.cpp
+  src/physical_unit.cpp
   src/socketcan.cpp)
 add_library(lsre::hal_can ALIAS lsre_hal_can)
 target_include_directories(lsre_hal_can PUBLIC include)

@@ -34,7 +34,7 @@ target_link_libraries(frame_history_tests PRIVATE lsre::hal_camera lsre_allocati
 gtest_discover_tests(frame_history_tests PROPERTIES LABELS "rt;hal" DISCOVERY_TIMEOUT 60)
 
 add_executable(hal_tests hal/camera_source_test.cpp hal/camera_test.cpp hal/can_bus_test.cpp hal/candump_log_test.cpp
-  hal/candump_replay_test.cpp hal/dbc_test.cpp hal/ego_state_test.cpp)
+  hal/candump_replay_test.cpp hal/dbc_test.cpp hal/ego_state_test.cpp hal/physical_unit_test.cpp)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs videoio)
 target_link_libraries(hal_tests PRIVATE lsre::hal lsre_allocation_counter opencv_core opencv_imgcodecs opencv_videoio GTest::gtest_main
   lsre::project_flags)
@@ -184,7 +184,7 @@ add_executable(lsred_process_tests daemon/lsred_process_test.cpp)
 target_link_libraries(lsred_process_tests PRIVATE lsre::daemon_dds lsre_daemon_test_clip GTest::gtest_main
   lsre::project_flags)
 target_compile_definitions(lsred_process_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config"
-  LSRE_LSRED="$<TARGET_FILE:lsred>" LSRE_LSRE="$<TARGET_FILE:lsre>")
+  LSRE_TEST_DBC_DIR="${CMAKE_CURRENT_SOURCE_DIR}/hal/dbc" LSRE_LSRED="$<TARGET_FILE:lsred>" LSRE_LSRE="$<TARGET_FILE:lsre>")
 add_dependencies(lsred_process_tests lsred lsre)
 gtest_discover_tests(lsred_process_tests PROPERTIES LABELS "daemon;process" DISCOVERY_TIMEOUT 60)
 

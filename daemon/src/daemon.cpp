@@ -213,6 +213,7 @@ void Daemon::Parts::open_can() {
   } catch (const hal::DbcError& error) {
     throw ConfigError(config.file + ": can.ego (with " + config.can.dbc + "): " + error.what());
   }
+  for (const std::string& conversion : ego->conversions()) log(LogLevel::info, "ego " + conversion);
   if (is_replay(config.can.interface)) {
     can_replay = std::make_unique<hal::CandumpReplay>(replay_path(config.can.interface),
                                                       [this](const hal::CanFrame& frame) { on_can_frame(frame); });

@@ -70,20 +70,47 @@ void read_cameras(TomlTableReader table, DaemonConfig& config) {
   table.finish();
 }
 
+/// The hal's refusal of a mapping as a config error at `key` of `table`.
+template <typename Parse>
+auto naming_key(const TomlTableReader& table, const std::string& key, Parse parse) {
+  try {
+    return parse();
+  } catch (const hal::DbcError& error) {
+    throw ConfigError(table.where(key) + ": " + error.what());
+  }
+}
+
+/// `quantity = "Message.Signal"`, or a table: signal, and optionally unit,
+/// scale, sign and negative_when (hal::EgoSignalMapping).
+hal::EgoSignalMapping read_ego_entry(TomlTableReader& ego, const std::string& quantity) {
+  if (!ego.is_table(quantity)) {
+    const std::string signal = ego.required_string(quantity);
+    return naming_key(ego, quantity, [&] { return hal::parse_ego_signal(quantity, signal); });
+  }
+  TomlTableReader entry = ego.table(quantity);
+  const std::string signal = entry.required_string("signal");
+  hal::EgoSignalMapping mapping = naming_key(entry, "signal", [&] { return hal::parse_ego_signal(quantity, signal); });
+  mapping.unit = entry.string("unit", "");
+  mapping.scale = entry.optional_number("scale", -1000.0, 1000.0);
+  if (mapping.scale.has_value() && *mapping.scale == 0.0) throw ConfigError(entry.where("scale") + ": must not be 0");
+  if (entry.has("sign")) {
+    const std::string sign = entry.required_string("sign");
+    mapping.sign_signal = naming_key(entry, "sign", [&] { return hal::parse_sign_signal(mapping, sign); });
+  } else if (entry.has("negative_when")) {
+    throw ConfigError(entry.where("negative_when") + ": needs a sign signal (sign = \"Message.Signal\")");
+  }
+  mapping.negative_when = entry.number("negative_when", -1e9, 1e9, mapping.negative_when);
+  entry.finish();
+  return mapping;
+}
+
 void read_can(TomlTableReader table, DaemonConfig::Can& can) {
   can.interface = table.string("interface", can.interface);
   if (can.interface.empty()) throw ConfigError(table.where("interface") + ": must not be empty");
   can.dbc = table.required_string("dbc");
   can.timeout_ns = milliseconds(table, "timeout_ms", 1, 10'000, can.timeout_ns);
   TomlTableReader ego = table.table("ego");
-  for (const std::string& quantity : ego.keys()) {
-    const std::string signal = ego.required_string(quantity);
-    try {
-      can.ego.push_back(hal::parse_ego_signal(quantity, signal));
-    } catch (const std::exception& error) {
-      throw ConfigError(ego.where(quantity) + ": " + error.what());
-    }
-  }
+  for (const std::string& quantity : ego.keys()) can.ego.push_back(read_ego_entry(ego, quantity));
   if (ego.keys().empty()) can.ego = hal::default_ego_mapping();  // config/ego.dbc's signals
   ego.finish();
   table.finish();

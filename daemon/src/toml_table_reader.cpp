@@ -47,6 +47,11 @@ TomlTableReader::TomlTableReader(const toml::table& table, std::string path, std
 
 bool TomlTableReader::has(const std::string& key) const { return table_.contains(key); }
 
+bool TomlTableReader::is_table(const std::string& key) const {
+  const toml::node* node = table_.get(key);
+  return node != nullptr && node->is_table();
+}
+
 const toml::node* TomlTableReader::find(const std::string& key) {
   read_.insert(key);
   return table_.get(key);

@@ -99,6 +99,37 @@ TEST(DaemonConfig, ACycloneDdsFileNameIsRelativeToTheConfigFile) {
   std::remove(path.c_str());
 }
 
+TEST(DaemonConfig, AnEgoEntryMayStateItsUnitScaleAndSign) {
+  const DaemonConfig config = parse_daemon_config(std::string(kMinimal) + R"(
+[can.ego]
+speed = "WheelSpeeds.VehicleSpeed"
+accel = "WheelSpeeds.LongitudinalAccel"
+yaw_rate = "WheelSpeeds.YawRate"
+accel_command = "Commands.AccelRequest"
+steering_command = "Commands.RoadWheelAngleRequest"
+[can.ego.steering]
+signal = "SteeringWheel.WheelAngle"
+unit = "deg"
+scale = 0.0625
+sign = "SteeringWheel.WheelAngleSign"
+negative_when = 0
+)",
+                                                  "test.toml");
+  ASSERT_EQ(config.can.ego.size(), 6U);
+  EXPECT_EQ(config.can.ego[0].signal, "VehicleSpeed");
+  EXPECT_TRUE(config.can.ego[0].unit.empty()) << "a plain entry takes the DBC's unit";
+  EXPECT_FALSE(config.can.ego[0].scale.has_value());
+  EXPECT_TRUE(config.can.ego[0].sign_signal.empty());
+  const hal::EgoSignalMapping& steering = config.can.ego[5];
+  EXPECT_EQ(steering.quantity, hal::EgoQuantity::steering);
+  EXPECT_EQ(steering.message, "SteeringWheel");
+  EXPECT_EQ(steering.signal, "WheelAngle");
+  EXPECT_EQ(steering.unit, "deg");
+  EXPECT_EQ(steering.scale, 0.0625);
+  EXPECT_EQ(steering.sign_signal, "WheelAngleSign");
+  EXPECT_EQ(steering.negative_when, 0.0);
+}
+
 TEST(DaemonConfig, EveryMistakeNamesItsPlaceAndWhatWasExpected) {
   struct Case {
     std::string text;
@@ -115,6 +146,15 @@ TEST(DaemonConfig, EveryMistakeNamesItsPlaceAndWhatWasExpected) {
       {base + "[cameras.rear]\nsource = \"0\"\nwidth = 64\n", "cameras.rear.height: is required"},
       {base + "[can.ego]\nvelocity = \"EgoMotion.Speed\"\n", "can.ego.velocity: ego mapping: unknown quantity"},
       {base + "[can.ego]\nspeed = \"EgoMotionSpeed\"\n", "can.ego.speed: ego mapping: speed = 'EgoMotionSpeed'"},
+      {base + "[can.ego.steering]\nunit = \"deg\"\n", "can.ego.steering.signal: is required (a string)"},
+      {base + "[can.ego.steering]\nsignal = \"Wheel.Angle\"\nratio = 16\n", "can.ego.steering.ratio: unknown key"},
+      {base + "[can.ego.steering]\nsignal = \"Wheel.Angle\"\nscale = 0\n", "can.ego.steering.scale: must not be 0"},
+      {base + "[can.ego.steering]\nsignal = \"Wheel.Angle\"\nsign = \"Other.Sign\"\n",
+       "can.ego.steering.sign: ego mapping: steering = Wheel.Angle: sign 'Other.Sign' is in message 'Other'"},
+      {base + "[can.ego.steering]\nsignal = \"Wheel.Angle\"\nnegative_when = 0\n",
+       "can.ego.steering.negative_when: needs a sign signal"},
+      {base + "[can.ego.steering]\nsignal = \"WheelAngle\"\n",
+       "can.ego.steering.signal: ego mapping: steering = 'WheelAngle' is not \"Message.Signal\""},
       {base + "[dds]\ndomain = 300\n", "dds.domain: must be in 0..232, got 300"},
       {base + "[hysteresis]\nstate_theta_low = 0.5\nstate_theta_high = 0.1\n",
        "hysteresis.state_theta_low: must be below hysteresis.state_theta_high"},

@@ -378,5 +378,46 @@ TEST_F(LsredProcessTest, StartUpRefusalsExitNonZeroNamingTheProblem) {
   }
 }
 
+TEST_F(LsredProcessTest, CheckConfigSaysHowEachEgoSignalIsConvertedAndRefusesASteeringWheelAngle) {
+  prepare({.frames = 2});
+  std::stringstream text;
+  text << std::ifstream(folder_ + "/lsred.toml").rdbuf();
+  std::string config = text.str();
+  const std::string ego_dbc = LSRE_CONFIG_DIR "/ego.dbc";
+  config.replace(config.find(ego_dbc), ego_dbc.size(), LSRE_TEST_DBC_DIR "/vehicle_units.dbc");
+  config += R"(
+[can.ego]
+speed = "WheelSpeeds.VehicleSpeed"
+accel = "WheelSpeeds.LongitudinalAccel"
+yaw_rate = "WheelSpeeds.YawRate"
+accel_command = "Commands.AccelRequest"
+steering_command = "Commands.RoadWheelAngleRequest"
+[can.ego.steering]
+signal = "SteeringWheel.WheelAngle"
+sign = "SteeringWheel.WheelAngleSign"
+)";
+  const std::string ratio = "scale = 0.0625\n";
+  std::ofstream(folder_ + "/lsred.toml", std::ios::trunc) << config << ratio;
+  {
+    auto check = start({"--check-config", "--no-dds"});
+    EXPECT_EQ(check->wait_for_exit(seconds(20)), 0) << check->log();
+    EXPECT_NE(check->log().find("ego speed = WheelSpeeds.VehicleSpeed in km/h, x 0.277778 to m/s"), std::string::npos)
+        << check->log();
+    EXPECT_NE(check->log().find("ego steering = SteeringWheel.WheelAngle in deg, negative when "
+                                "SteeringWheel.WheelAngleSign = 1, x 0.00109083 to rad"),
+              std::string::npos)
+        << check->log();
+  }
+  std::ofstream(folder_ + "/lsred.toml", std::ios::trunc) << config;  // the steering ratio left out
+  {
+    auto check = start({"--check-config", "--no-dds"});
+    EXPECT_EQ(check->wait_for_exit(seconds(20)), 2) << check->log();
+    EXPECT_NE(check->log().find("steering = SteeringWheel.WheelAngle: its DBC range reaches 13.6136 rad, more than a "
+                                "road wheel turns"),
+              std::string::npos)
+        << check->log();
+  }
+}
+
 }  // namespace
 }  // namespace lsre::daemon

@@ -20,6 +20,8 @@ class TomlTableReader {
   TomlTableReader(const toml::table& table, std::string path, std::string file);
 
   [[nodiscard]] bool has(const std::string& key) const;
+  /// Whether `key` holds a table (for entries that are a value or a table of options).
+  [[nodiscard]] bool is_table(const std::string& key) const;
   [[nodiscard]] std::string string(const std::string& key, const std::string& fallback);
   [[nodiscard]] std::string required_string(const std::string& key);
   [[nodiscard]] std::string choice(const std::string& key, const std::vector<std::string>& allowed,
