@@ -16,6 +16,7 @@ add_library(lsre_daemon_core
   src/risk_frame.cpp
   src/sensor_inputs.cpp
   src/sha256.cpp
+  src/toml_config_file.cpp
   src/toml_table_reader.cpp)
 add_library(lsre::daemon_core ALIAS lsre_daemon_core)
 target_include_directories(lsre_daemon_core PUBLIC include)

@@ -310,8 +310,34 @@ add_test(NAME lsre.inspect.prints_metadata_tensors_and_checksum
   COMMAND sh -c "golden=${CMAKE_CURRENT_SOURCE_DIR}/models/golden/golden_model.safetensors && sum=$(sha256sum $golden | cut -d' ' -f1) && ${EXPECT_OUTPUT} 0 \"sha256 +$sum .*horizon.*rssm.gru.weight.*tensors, [0-9]+ parameters\" $<TARGET_FILE:lsre> inspect $golden")
 set_tests_properties(lsre.inspect.prints_metadata_tensors_and_checksum PROPERTIES LABELS tools)
 add_test(NAME lsre.inspect.refuses_a_file_that_is_not_a_model
-  COMMAND sh -c "$<TARGET_FILE:lsre> inspect ${PROJECT_SOURCE_DIR}/config/lsred.toml; test $? -eq 1")
+  COMMAND ${EXPECT_OUTPUT} 1 "README.md: header length [0-9]+ does not fit the file"
+          $<TARGET_FILE:lsre> inspect ${PROJECT_SOURCE_DIR}/README.md)
 set_tests_properties(lsre.inspect.refuses_a_file_that_is_not_a_model PROPERTIES LABELS tools)
+
+# lsre inspect on the text formats: a summary and exit 0, a broken file exit 1
+# naming the line, a bad config exit 2 naming the key (tests/inspect/).
+set(INSPECT_FILES ${CMAKE_CURRENT_SOURCE_DIR}/inspect)
+add_test(NAME lsre.inspect.candump_log_lists_its_ids
+  COMMAND ${EXPECT_OUTPUT} 0 "4 frames over 0.100 s .*1 extended.* id +100 +2 frames .* id +18DAF110 +1 frames"
+          $<TARGET_FILE:lsre> inspect ${INSPECT_FILES}/ego.log)
+add_test(NAME lsre.inspect.candump_log_with_garbage_is_broken
+  COMMAND ${EXPECT_OUTPUT} 1 "sample.log:4: timestamp 'this' is not .*sample.log: 4 line\\(s\\) are not frames \\(8 are\\)"
+          $<TARGET_FILE:lsre> inspect ${CMAKE_CURRENT_SOURCE_DIR}/hal/candump/sample.log)
+add_test(NAME lsre.inspect.lsred_config_summary
+  COMMAND ${EXPECT_OUTPUT} 0 "an lsred config .*camera +rear +/dev/video3, 640x480 .*6 ego signals"
+          $<TARGET_FILE:lsre> inspect ${PROJECT_SOURCE_DIR}/config/lsred.toml)
+add_test(NAME lsre.inspect.vlm_config_summary
+  COMMAND ${EXPECT_OUTPUT} 0 "a VLM config for lsre label --config .*server +http://127.0.0.1:8000/v1"
+          $<TARGET_FILE:lsre> inspect ${PROJECT_SOURCE_DIR}/config/vlm.toml)
+add_test(NAME lsre.inspect.bad_config_exits_2_naming_the_key
+  COMMAND ${EXPECT_OUTPUT} 2 "typo.toml:10:13: tick.budjet_ms: unknown key"
+          $<TARGET_FILE:lsre> inspect ${INSPECT_FILES}/typo.toml)
+add_test(NAME lsre.inspect.labels_whose_time_runs_back_are_broken
+  COMMAND ${EXPECT_OUTPUT} 1 "labels.csv:4: t_s 0.100000 must be after the frame before's \\(0.200000\\)"
+          $<TARGET_FILE:lsre> inspect ${INSPECT_FILES}/labels.csv)
+set_tests_properties(lsre.inspect.candump_log_lists_its_ids lsre.inspect.candump_log_with_garbage_is_broken
+  lsre.inspect.lsred_config_summary lsre.inspect.vlm_config_summary lsre.inspect.bad_config_exits_2_naming_the_key
+  lsre.inspect.labels_whose_time_runs_back_are_broken PROPERTIES LABELS tools)
 
 # The Debian package: cpack, lintian, its contents, lsred --check-config from
 # the unpacked tree. It needs the Debian layout that `make configure` gives.

@@ -16,6 +16,7 @@ add_executable(lsre
   lsre/blas_tuning.cpp
   lsre/eval_command.cpp
   lsre/inspect_command.cpp
+  lsre/inspect_files.cpp
   lsre/label_command.cpp
   lsre/vlm_labelling.cpp
   lsre/monitor.cpp

@@ -112,6 +112,18 @@ void log_engine_memory(const models::CpuEngine& engine) {
   }
 }
 
+/// A replayed log without one frame would run the whole replay in FAULT:
+/// refused at start-up, with the first line that could not be read.
+[[noreturn]] void refuse_frameless_log(const DaemonConfig& config, const std::vector<hal::SkippedLine>& skipped) {
+  std::string why = "the log is empty";
+  if (!skipped.empty()) {
+    why = std::to_string(skipped.size()) + " line(s), none a CAN frame; line " +
+          std::to_string(skipped.front().line_number) + ": " + skipped.front().problem;
+  }
+  throw ConfigError(config.file + ": can.interface: " + replay_path(config.can.interface) + " has no CAN frame (" +
+                    why + ")");
+}
+
 }  // namespace
 
 struct Daemon::Parts {
@@ -217,6 +229,7 @@ void Daemon::Parts::open_can() {
   if (is_replay(config.can.interface)) {
     can_replay = std::make_unique<hal::CandumpReplay>(replay_path(config.can.interface),
                                                       [this](const hal::CanFrame& frame) { on_can_frame(frame); });
+    if (can_replay->finished()) refuse_frameless_log(config, can_replay->skipped());
   } else {
     if (options.lockstep) throw ConfigError(config.file + ": can.interface: lockstep replay needs \"replay:<log>\"");
     hal::CanReceiverOptions receiver;

@@ -4,10 +4,9 @@
 #include <algorithm>
 #include <cctype>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "lsre/daemon/config_error.hpp"
+#include "lsre/daemon/toml_config_file.hpp"
 #include "lsre/daemon/toml_table_reader.hpp"
 #include "lsre/models/model_metadata.hpp"
 
@@ -230,14 +229,7 @@ void resolve(std::string& path, const std::filesystem::path& base) {
 }  // namespace
 
 DaemonConfig parse_daemon_config(std::string_view text, const std::string& file) {
-  toml::table root;
-  try {
-    root = toml::parse(text, file);
-  } catch (const toml::parse_error& error) {
-    const auto& where = error.source().begin;
-    throw ConfigError(file + ":" + std::to_string(where.line) + ":" + std::to_string(where.column) + ": " +
-                      std::string(error.description()));
-  }
+  const toml::table root = parse_toml_config(text, file);
   DaemonConfig config;
   config.file = file;
   TomlTableReader reader(root, "", file);
@@ -260,11 +252,7 @@ DaemonConfig parse_daemon_config(std::string_view text, const std::string& file)
 }
 
 DaemonConfig load_daemon_config(const std::string& path) {
-  std::ifstream stream(path, std::ios::binary);
-  if (!stream) throw ConfigError(path + ": cannot open the config file");
-  std::ostringstream text;
-  text << stream.rdbuf();
-  DaemonConfig config = parse_daemon_config(text.str(), path);
+  DaemonConfig config = parse_daemon_config(read_config_file(path), path);
   const std::filesystem::path base = std::filesystem::path(path).parent_path();
   resolve(config.model.path, base);
   resolve(config.can.dbc, base);

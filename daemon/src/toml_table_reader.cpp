@@ -79,7 +79,10 @@ std::string TomlTableReader::string(const std::string& key, const std::string& f
   const toml::node* node = find(key);
   if (node == nullptr) return fallback;
   if (!node->is_string()) fail(key, "expected a string, got " + type_name(*node));
-  return node->as_string()->get();
+  const std::string& value = node->as_string()->get();
+  // "\u0000" is legal TOML, but a path or name would end there for every C API.
+  if (value.find('\0') != std::string::npos) fail(key, "contains a NUL character (\\u0000)");
+  return value;
 }
 
 std::string TomlTableReader::required_string(const std::string& key) {

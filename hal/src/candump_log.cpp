@@ -10,6 +10,9 @@ namespace {
 
 constexpr std::uint32_t kErrorFlag = 0x20000000U;  // CAN_ERR_FLAG in a printed 8-digit id
 constexpr std::int64_t kNanosecondsPerSecond = 1'000'000'000;
+// The latest second whose nanoseconds still fit an int64 (the year 2262).
+constexpr std::int64_t kLatestSecond = 9'223'372'035;
+constexpr std::size_t kErrorFrameLength = 8;  // CAN_ERR_DLC: the kernel's error frames carry 8 bytes
 
 int hex_value(char c) {
   if (c >= '0' && c <= '9') return c - '0';
@@ -26,8 +29,9 @@ bool parse_timestamp(std::string_view text, std::int64_t& nanoseconds) {
   if (dot == std::string_view::npos || dot == 0 || dot + 1 == text.size() || text.size() - dot - 1 > 9) return false;
   std::int64_t seconds = 0;
   for (char c : text.substr(0, dot)) {
-    if (!std::isdigit(static_cast<unsigned char>(c)) || seconds > 9'000'000'000LL) return false;
+    if (!std::isdigit(static_cast<unsigned char>(c))) return false;
     seconds = seconds * 10 + (c - '0');
+    if (seconds > kLatestSecond) return false;
   }
   std::int64_t fraction = 0;
   int digits = 0;
@@ -99,7 +103,13 @@ bool parse_frame(std::string_view text, CanFrame& frame, std::string& problem) {
     }
     frame.fd = true;
     frame.fd_flags = static_cast<std::uint8_t>(hex_value(rest[1]));
-    return parse_data(rest.substr(2), frame, 64, problem);
+    if (!parse_data(rest.substr(2), frame, 64, problem)) return false;
+    if (!is_can_data_length(frame.length)) {
+      problem = "CAN FD frame of " + std::to_string(frame.length) +
+                " bytes (a CAN FD frame carries 0..8, 12, 16, 20, 24, 32, 48 or 64)";
+      return false;
+    }
+    return true;
   }
   if (!rest.empty() && (rest.front() == 'R' || rest.front() == 'r')) {  // remote request, optional length
     frame.remote = true;
@@ -113,7 +123,12 @@ bool parse_frame(std::string_view text, CanFrame& frame, std::string& problem) {
   }
   const std::size_t underscore = rest.find('_');  // classic frame with a DLC above 8: "..._9" to "..._F"
   if (underscore != std::string_view::npos) rest = rest.substr(0, underscore);
-  return parse_data(rest, frame, 8, problem);
+  if (!parse_data(rest, frame, 8, problem)) return false;
+  if (frame.error && frame.length != kErrorFrameLength) {
+    problem = "error frame of " + std::to_string(frame.length) + " bytes (error frames carry 8)";
+    return false;
+  }
+  return true;
 }
 
 }  // namespace

@@ -8,14 +8,22 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <fstream>
 #include <set>
 #include <sstream>
 
+#include "lsre/hal/can_frame.hpp"
 #include "lsre/hal/dbc.hpp"
 
 namespace lsre::hal {
 namespace {
+
+std::string format_number(double value) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%g", value);
+  return text;
+}
 
 struct Token {
   enum class Kind { identifier, number, string, symbol, end };
@@ -314,7 +322,13 @@ class Parser {
     }
     message.name = expect_identifier("the message name");
     expect_symbol(":", "after the message name");
+    const Token length_at = current_;
     message.length = static_cast<int>(expect_integer("the message length", 0, 64));
+    if (!is_can_data_length(message.length)) {
+      lexer_.fail(length_at.line, length_at.column,
+                  "message '" + message.name + "': " + std::to_string(message.length) +
+                      " bytes is not a CAN data length (0..8, or CAN FD's 12, 16, 20, 24, 32, 48, 64)");
+    }
     message.transmitter = expect_identifier("the transmitting node");
     in_independent_signals_ = message.name == kIndependentSignals;
     if (in_independent_signals_) {
@@ -363,6 +377,11 @@ class Parser {
       if (current_.kind == Token::Kind::symbol && current_.text == ",") shift();
     }
     if (signal.factor == 0.0) lexer_.fail(at.line, at.column, "signal '" + signal.name + "' has factor 0");
+    if (signal.minimum > signal.maximum) {
+      lexer_.fail(at.line, at.column,
+                  "signal '" + signal.name + "': its minimum " + format_number(signal.minimum) +
+                      " is above its maximum " + format_number(signal.maximum));
+    }
     if (in_independent_signals_) return;
     DbcMessage& message = database_.messages.back();
     if (!fits(signal, static_cast<std::size_t>(message.length))) {

@@ -14,6 +14,10 @@
 namespace lsre::models {
 namespace {
 
+// A header is tensors with their dtype, shape and offsets, and metadata: a
+// few levels; a far deeper one is refused while it is parsed.
+constexpr int kDeepestHeaderNesting = 32;
+
 static_assert(std::endian::native == std::endian::little, "safetensors data is little-endian");
 
 using nlohmann::json;
@@ -98,12 +102,21 @@ SafetensorsFile parse_safetensors(std::span<const std::byte> bytes, const std::s
                          std::to_string(bytes.size()) + " bytes (truncated, or not a safetensors file)");
   }
   const auto* header_begin = reinterpret_cast<const char*>(bytes.data() + kHeaderLengthBytes);
+  // JSON text holds no NUL, and the format pads with spaces; a NUL would end
+  // the text for some readers and not for others.
+  if (const void* nul = std::memchr(header_begin, '\0', header_length); nul != nullptr) {
+    throw ModelFileError(source + ": header holds a NUL byte at offset " +
+                         std::to_string(kHeaderLengthBytes + (static_cast<const char*>(nul) - header_begin)));
+  }
   json header;
   std::set<std::string> top_level_keys;
   std::string duplicate;
   // JSON lets a later key silently replace an earlier one; a tensor defined
   // twice must be refused instead.
   const json::parser_callback_t note_duplicates = [&](int depth, json::parse_event_t event, json& parsed) {
+    if (depth > kDeepestHeaderNesting) {
+      throw ModelFileError(source + ": header nests deeper than " + std::to_string(kDeepestHeaderNesting) + " levels");
+    }
     if (depth == 1 && event == json::parse_event_t::key && !top_level_keys.insert(parsed.get<std::string>()).second) {
       duplicate = parsed.get<std::string>();
     }

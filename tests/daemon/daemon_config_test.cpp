@@ -7,6 +7,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 #include "lsre/daemon/config_error.hpp"
@@ -130,6 +131,29 @@ negative_when = 0
   EXPECT_EQ(steering.negative_when, 0.0);
 }
 
+TEST(DaemonConfig, TextOutsideAsciiMayStandInStringsAndComments) {
+  const std::string text = std::string(kMinimal) +
+                           "# Fahrzeug \xC3\xBC\n[recorder]\nspool = \"/var/\xC3\xBC\" # \xC2\xA1\n"
+                           "[dds]\nrisk_topic = '''rt/\xC3\xBC'''\n";
+  const DaemonConfig config = parse_daemon_config(text, "test.toml");
+  EXPECT_EQ(config.recorder.spool, "/var/\xC3\xBC");
+  EXPECT_EQ(config.dds.risk_topic, "rt/\xC3\xBC");
+}
+
+TEST(DaemonConfig, AFileTooLargeForAConfigIsRefusedBeforeItIsRead) {
+  const std::string path = std::filesystem::temp_directory_path() / "lsre_config_test_huge.toml";
+  std::ofstream(path, std::ios::trunc).close();
+  std::filesystem::resize_file(path, std::uintmax_t{2} << 30);  // 2 GiB, sparse: nothing is written
+  std::string message = "(accepted)";
+  try {
+    (void)load_daemon_config(path);
+  } catch (const ConfigError& error) {
+    message = error.what();
+  }
+  std::filesystem::remove(path);
+  EXPECT_EQ(message, path + ": 2147483648 bytes; a config file is at most 1048576 bytes");
+}
+
 TEST(DaemonConfig, EveryMistakeNamesItsPlaceAndWhatWasExpected) {
   struct Case {
     std::string text;
@@ -155,6 +179,10 @@ TEST(DaemonConfig, EveryMistakeNamesItsPlaceAndWhatWasExpected) {
        "can.ego.steering.negative_when: needs a sign signal"},
       {base + "[can.ego.steering]\nsignal = \"WheelAngle\"\n",
        "can.ego.steering.signal: ego mapping: steering = 'WheelAngle' is not \"Message.Signal\""},
+      {base + "[recorder]\nspool = \"/var/spool/lsre\\u0000/etc\"\n", "recorder.spool: contains a NUL character"},
+      {base + "[tick]\nperiod_ms\xC2\xA0= 100\n",
+       "test.toml:11:10: a character outside ASCII outside a string or comment"},
+      {base + "[tick]\n\xC2\xA1period_ms = 100\n", "test.toml:11:1: a character outside ASCII"},
       {base + "[dds]\ndomain = 300\n", "dds.domain: must be in 0..232, got 300"},
       {base + "[hysteresis]\nstate_theta_low = 0.5\nstate_theta_high = 0.1\n",
        "hysteresis.state_theta_low: must be below hysteresis.state_theta_high"},

@@ -364,6 +364,23 @@ TEST_F(LsredProcessTest, StartUpRefusalsExitNonZeroNamingTheProblem) {
         << other_lens->log();
     std::ofstream(folder_ + "/lsred.toml", std::ios::trunc) << original;
   }
+  {
+    // A replayed CAN log of garbage only: every tick would be FAULT.
+    const std::string log = folder_ + "/clip/can.log";
+    std::filesystem::copy_file(log, log + ".kept");
+    std::ofstream(log, std::ios::trunc) << "not a frame\n(1.0) can0 123#112\n";
+    auto garbage = start({"--check-config", "--no-dds"});
+    EXPECT_EQ(garbage->wait_for_exit(seconds(20)), 2);
+    EXPECT_NE(garbage->log().find("can.interface: " + log +
+                                  " has no CAN frame (2 line(s), none a CAN frame; line 1: timestamp 'not' is not"),
+              std::string::npos)
+        << garbage->log();
+    std::ofstream(log, std::ios::trunc).close();
+    auto empty = start({"--check-config", "--no-dds"});
+    EXPECT_EQ(empty->wait_for_exit(seconds(20)), 2);
+    EXPECT_NE(empty->log().find("has no CAN frame (the log is empty)"), std::string::npos) << empty->log();
+    std::filesystem::rename(log + ".kept", log);
+  }
   std::ofstream(folder_ + "/model.safetensors", std::ios::trunc) << "not a model";
   {
     auto corrupt = start({"--no-dds"});

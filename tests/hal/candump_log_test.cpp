@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <unistd.h>
+#include <array>
 #include <filesystem>
 #include <random>
 
@@ -44,8 +45,8 @@ TEST(CandumpLog, ReadsEveryFrameFormAndSkipsGarbageWithLineNumbers) {
   const CanFrame& fd = records[3].frame;
   EXPECT_TRUE(fd.fd);
   EXPECT_EQ(fd.fd_flags, CanFrame::kBitRateSwitch | CanFrame::kErrorStateIndicator);
-  EXPECT_EQ(fd.length, 14);
-  EXPECT_EQ(fd.data[13], 0x44);
+  EXPECT_EQ(fd.length, 16);
+  EXPECT_EQ(fd.data[15], 0x66);
 
   EXPECT_TRUE(records[4].frame.error);
   EXPECT_EQ(records[4].frame.id, 0x80U) << "the error class bits, without CAN_ERR_FLAG";
@@ -65,6 +66,28 @@ TEST(CandumpLog, ReadsEveryFrameFormAndSkipsGarbageWithLineNumbers) {
   EXPECT_EQ(skipped[3].line_number, 12U);
   EXPECT_NE(skipped[3].problem.find("pairs of hex digits"), std::string::npos);
   EXPECT_EQ(reader.frames_read(), 8U);
+}
+
+TEST(CandumpLog, ImpossibleFramesAndTimesAreRefusedNamingTheProblem) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"(1.0) can0 123##0112233445566778899AABBCCDDEE", "CAN FD frame of 14 bytes"},
+      {"(1.0) can0 123##0" + std::string(2 * 9, 'A'), "CAN FD frame of 9 bytes"},
+      {"(1.0) can0 20000004#000800", "error frame of 3 bytes (error frames carry 8)"},
+      {"(1.0) can0 123#11223344 junk", "unexpected text after the frame"},
+      {"(9223372036.0) can0 123#11", "timestamp '(9223372036.0)' is not"},
+      {"(99999999999999999999.0) can0 123#11", "timestamp"},
+  };
+  for (const auto& [line, expected] : cases) {
+    std::string problem;
+    EXPECT_FALSE(parse_candump_line(line, problem).has_value()) << line;
+    EXPECT_NE(problem.find(expected), std::string::npos) << line << ": " << problem;
+  }
+  std::string problem;
+  const std::optional<CandumpRecord> latest =
+      parse_candump_line("(9223372035.999999) can0 123##0" + std::string(24, '5'), problem);
+  ASSERT_TRUE(latest.has_value()) << problem;
+  EXPECT_EQ(latest->frame.timestamp_ns, 9'223'372'035'999'999'000LL) << "the latest second that fits int64 nanoseconds";
+  EXPECT_EQ(latest->frame.length, 12);
 }
 
 TEST(CandumpLog, CanonicalLinesFormatBackIdentically) {
@@ -92,7 +115,8 @@ TEST(CandumpLog, WrittenFramesReadBackIdentically) {
       record.frame.extended = random() % 2 == 0;
       record.frame.id = record.frame.extended ? random() & 0x1FFFFFFFU : random() & 0x7FFU;
       record.frame.fd = random() % 4 == 0;
-      record.frame.length = static_cast<std::uint8_t>(random() % (record.frame.fd ? 65 : 9));
+      constexpr std::array<std::uint8_t, 16> kLengths = {0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64};
+      record.frame.length = record.frame.fd ? kLengths[random() % kLengths.size()] : random() % 9;
       for (std::size_t b = 0; b < record.frame.length; ++b) record.frame.data[b] = static_cast<std::uint8_t>(random());
       writer.write(record);
       written.push_back(record);

@@ -189,6 +189,10 @@ TEST(Dbc, MalformedFilesAreRefusedWithLineAndColumn) {
       {message + "BA_ \"GenMsgCycleTime\" BO_ 256 ;\n",
        "bad.dbc:2:31: expected the value of attribute \"GenMsgCycleTime\", got ';'"},
       {message + "BA_ \"GenMsgCycleTime\" BO_ 256 100\n", "BA_ statement has no closing ';'"},
+      {"BO_ 256 M: 9 ECU\n", "bad.dbc:1:12: message 'M': 9 bytes is not a CAN data length (0..8, or CAN FD's 12"},
+      {"BO_ 256 M: 63 ECU\n", "message 'M': 63 bytes is not a CAN data length"},
+      {message + " SG_ A : 0|8@1+ (1,0) [10|0] \"\" X\n",
+       "bad.dbc:2:6: signal 'A': its minimum 10 is above its maximum 0"},
   };
   for (const auto& [text, expected] : cases) {
     const std::string got = refusal(text);

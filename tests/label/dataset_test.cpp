@@ -80,6 +80,16 @@ TEST(LabelsCsv, RefusesBadRowsNamingTheLine) {
   write_text(path, header + "0,0.0,1\n");
   EXPECT_NE(error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find("expected 6 fields, got 3"),
             std::string::npos);
+  write_text(path, header + "0,0.0,1,,,\n1,0.2,1,,,\n2,0.1,1,,,\n");
+  EXPECT_NE(error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find(":4: t_s 0.100000 must be after"),
+            std::string::npos)
+      << "time runs backwards";
+  write_text(path, header + "0,-0.1,1,,,\n");
+  EXPECT_NE(error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find(":2: t_s -0.100000 must be after"),
+            std::string::npos);
+  write_text(path, header + "1e20,0.0,1,,,\n");
+  EXPECT_NE(error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find(":2: frame must be a whole number in"),
+            std::string::npos);
   write_text(path, "frame,t,gt\n0,0,1\n");
   EXPECT_NE(error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find(":1: expected the header"),
             std::string::npos);
@@ -93,6 +103,36 @@ TEST(ClipMeta, NamesTheMissingKey) {
   write_text(folder / "meta.json", R"({"source": "lsre sim", "category": "normal", "fps": "ten", "frames": 3})");
   EXPECT_NE(error_of([&] { (void)lsre::dataset::load_clip_meta(folder.string()); }).find("\"fps\" has the wrong type"),
             std::string::npos);
+}
+
+TEST(ClipMeta, RefusesNumbersThatWrapNamesThatArePathsAndFilesTooDeep) {
+  const fs::path folder = scratch("meta_hostile");
+  const std::string base = R"("source": "lsre sim", "category": "normal", "variant": "indist", "fps": 10, )"
+                           R"("can_log_start_ns": 0, )";
+  auto refusal = [&](const std::string& rest) {
+    write_text(folder / "meta.json", "{" + base + rest + "}");
+    return error_of([&] { (void)lsre::dataset::load_clip_meta(folder.string()); });
+  };
+  const std::string views = R"("cameras": [{"name": "front"}])";
+  EXPECT_NE(refusal(R"("frames": 4294967297, "seed": 1, )" + views).find("key \"frames\" is out of range (4294967297)"),
+            std::string::npos);
+  EXPECT_NE(refusal(R"("frames": 10, "seed": -1, )" + views).find("key \"seed\" is out of range (-1)"),
+            std::string::npos);
+  EXPECT_NE(refusal(R"("frames": 10, "seed": 1e400, )" + views).find("meta.json: not JSON"), std::string::npos)
+      << "a number beyond double: nlohmann's out_of_range, as a named error";
+  for (const std::string name : {"", "..", "../../etc", "cam/front"}) {
+    EXPECT_NE(refusal(R"("frames": 10, "seed": 1, "cameras": [{"name": ")" + name + R"("}])")
+                  .find("cameras[0].name \"" + name + "\" is not a folder name"),
+              std::string::npos)
+        << name;
+  }
+  EXPECT_NE(refusal(R"("frames": 10, "seed": 1, "cameras": [{"name": "front"}, {"name": "front"}])")
+                .find("cameras[1].name \"front\" is given twice"),
+            std::string::npos);
+  write_text(folder / "meta.json", std::string(100000, '[') + std::string(100000, ']'));
+  EXPECT_NE(
+      error_of([&] { (void)lsre::dataset::load_clip_meta(folder.string()); }).find("nested deeper than 32 levels"),
+      std::string::npos);
 }
 
 TEST(Splits, RefusesAClipThatIsNotThere) {

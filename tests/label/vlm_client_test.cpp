@@ -360,6 +360,16 @@ TEST(VlmAnswer, AcceptsOnlyTheFourKeyObject) {
           "usage": {"prompt_tokens": 7, "completion_tokens": 3}})");
   EXPECT_EQ(usage.usage.prompt, 7);
   EXPECT_EQ(usage.usage.total, 10);
+  for (const char* count : {"-5", "1000.5", "\"7\"", "18446744073709551615"}) {
+    const auto bad = lsre::label::parse_chat_completion(
+        std::string(R"({"choices": [{"message": {"content": "{}"}}], "usage": {"prompt_tokens": )") + count + "}}");
+    EXPECT_FALSE(bad.judgement.has_value()) << count;
+    EXPECT_EQ(bad.problem, std::string("usage.prompt_tokens is not a token count (") + count + ")");
+  }
+  const auto deep = lsre::label::parse_chat_completion(std::string(100000, '[') + std::string(100000, ']'));
+  EXPECT_EQ(deep.problem, "the response is not a JSON object");
+  const auto deep_content = lsre::label::parse_answer_content(std::string(50000, '[') + std::string(50000, ']'));
+  EXPECT_NE(deep_content.problem.find("not JSON (or nests too deep)"), std::string::npos);
 }
 
 TEST(VlmConfig, ReadsTheSectionAndNamesWhatIsWrong) {
@@ -395,6 +405,19 @@ TEST(VlmConfig, ReadsTheSectionAndNamesWhatIsWrong) {
   EXPECT_NE(refused("model = 1\n").find("no [vlm] section"), std::string::npos);
   EXPECT_NE(refused("[vlm]\nbase_url = \"https://me:pw@h/v1\"\nmodel = \"m\"\nprompt = \"p\"\n").find("no user"),
             std::string::npos);
+  const auto url_refusal = [&](const std::string& url) {
+    return refused("[vlm]\nbase_url = \"" + url + "\"\nmodel = \"m\"\nprompt = \"p\"\n");
+  };
+  EXPECT_NE(url_refusal("http://my host/v1").find("vlm.base_url: a URL has no spaces or control characters"),
+            std::string::npos);
+  EXPECT_NE(url_refusal("http://host/v1\t").find("no spaces or control characters"), std::string::npos);
+  EXPECT_NE(url_refusal("http:///v1").find("vlm.base_url: the URL has no host, got \"http:///v1\""), std::string::npos);
+  EXPECT_NE(url_refusal("https://:8080/v1").find("the URL has no host"), std::string::npos);
+  EXPECT_NE(url_refusal("http://h:99999/v1").find("the port must be 1..65535"), std::string::npos);
+  EXPECT_NE(url_refusal("http://h:x/v1").find("the port must be 1..65535"), std::string::npos);
+  EXPECT_NE(url_refusal("http://h/v1#frag").find("no user, password, query or fragment"), std::string::npos);
+  EXPECT_EQ(url_refusal("http://[::1]:8080/v1"), "accepted");
+  EXPECT_EQ(url_refusal("http://127.0.0.1:8080"), "accepted");
   ::setenv("LSRE_TEST_BAD_KEY", "sk-1\r\nX-Injected: 1", 1);
   lsre::label::VlmConfig injected = config;
   injected.api_key_env = "LSRE_TEST_BAD_KEY";

@@ -205,6 +205,9 @@ TEST_F(ModelFileTest, RefusesAnotherDtypeAndBrokenOffsets) {
       {R"({"__metadata__":{"k":3}})", 0, "__metadata__.k must be a string"},
       {R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]},"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]}})",
        4, "defines 'a' twice"},
+      {std::string(R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]}})") + '\0' + "{\"b\":1}", 4,
+       "header holds a NUL byte at offset 62"},
+      {"{\"__metadata__\":" + std::string(40, '[') + std::string(40, ']') + "}", 0, "header nests deeper than 32"},
   };
   for (const auto& [header, data_bytes, expected] : broken) {
     const std::string message = parse_error(file_with(header, data_bytes));
@@ -247,8 +250,9 @@ TEST_F(ModelFileTest, RefusesBadMetadataNamingTheKey) {
               m["hysteresis"]["state"]["window"] = 0;
             }).find("hysteresis.state.window must be in 1..16 ticks, got 0"),
             std::string::npos);
-  EXPECT_NE(message_for([](nlohmann::json& m) { m["hysteresis"].erase("warning"); }).find("hysteresis.warning is missing"),
-            std::string::npos);
+  EXPECT_NE(
+      message_for([](nlohmann::json& m) { m["hysteresis"].erase("warning"); }).find("hysteresis.warning is missing"),
+      std::string::npos);
   EXPECT_NE(message_for([](nlohmann::json& m) {
               m["rig"]["horizontal_fov_deg"] = {90, 90, 90};
             }).find("rig.horizontal_fov_deg must have 4 entries"),

@@ -2,6 +2,7 @@
 #include "inspect_command.hpp"
 
 #include "default_paths.hpp"
+#include "inspect_files.hpp"
 
 #include <cstdio>
 #include <filesystem>
@@ -9,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "lsre/daemon/config_error.hpp"
 #include "lsre/daemon/sha256.hpp"
 #include "lsre/dataset/clip_check.hpp"
 #include "lsre/hal/dbc.hpp"
@@ -119,19 +121,36 @@ void add_inspect_command(CLI::App& app, int& exit_code) {
   auto dbc = std::make_shared<std::string>(default_ego_dbc());
   CLI::App* command = app.add_subcommand(
       "inspect",
-      "Check a model file (metadata, tensors), a clip folder (meta.json, images, can.log, labels) or a DBC file");
-  command->add_option("path", *path, "A .safetensors model file, a clip folder, or a .dbc file")->required();
+      "Check a model file, a clip folder, a DBC file, a candump log, lsred.toml or a VLM config, meta.json, "
+      "labels.csv or splits.json: a summary and exit 0, or the problem and exit 1 (a broken file) or 2 (a bad "
+      "config)");
+  command
+      ->add_option("path", *path,
+                   "A .safetensors model, a clip folder, a .dbc, a candump .log, a .toml config, meta.json, "
+                   "labels.csv or splits.json")
+      ->required();
   command->add_flag("--json", *json_only, "Model: print only the metadata, as JSON");
   command->add_option("--dbc", *dbc, "Clip: the DBC of its can.log")->capture_default_str();
   command->callback([path, json_only, dbc, &exit_code] {
+    const std::filesystem::path file(*path);
+    const std::string name = file.filename().string();
     try {
-      if (std::filesystem::is_directory(*path)) {
+      if (std::filesystem::is_directory(file)) {
         exit_code = inspect_clip(*path, *dbc);
-      } else if (std::filesystem::path(*path).extension() == ".dbc") {
+      } else if (file.extension() == ".dbc") {
         exit_code = inspect_dbc(*path);
+      } else if (file.extension() == ".log") {
+        exit_code = inspect_candump_log(*path);
+      } else if (file.extension() == ".toml") {
+        exit_code = inspect_config(*path);
+      } else if (name == "meta.json" || name == "splits.json" || file.extension() == ".csv") {
+        exit_code = inspect_dataset_file(*path);
       } else {
         exit_code = inspect(*path, *json_only);
       }
+    } catch (const daemon::ConfigError& error) {
+      std::fprintf(stderr, "lsre inspect: %s\n", error.what());
+      exit_code = 2;
     } catch (const std::exception& error) {
       std::fprintf(stderr, "lsre inspect: %s\n", error.what());
       exit_code = 1;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
@@ -28,14 +29,45 @@ T required(const nlohmann::json& object, const char* key, const std::string& fil
   }
 }
 
-/// An integer key: a JSON float (40.7 frames) is refused, not truncated.
+/// Whether a JSON integer fits T. JSON's non-negative integers parse as
+/// unsigned, its negative ones as signed.
+template <typename T>
+bool fits_in(const nlohmann::json& item) {
+  constexpr auto largest = static_cast<std::uint64_t>(std::numeric_limits<T>::max());
+  if (item.is_number_unsigned()) return item.get<std::uint64_t>() <= largest;
+  const auto value = item.get<std::int64_t>();
+  if (value >= 0) return static_cast<std::uint64_t>(value) <= largest;
+  return std::numeric_limits<T>::is_signed && value >= static_cast<std::int64_t>(std::numeric_limits<T>::min());
+}
+
+/// An integer key: a JSON float (40.7 frames) is refused, not truncated, and
+/// one outside T's range (a negative seed, 2^32 frames) is refused, not wrapped.
 template <typename T>
 T required_integer(const nlohmann::json& object, const char* key, const std::string& file) {
   const auto item = object.find(key);
-  if (item != object.end() && !item->is_number_integer()) {
+  if (item == object.end()) throw std::runtime_error(file + ": missing key \"" + key + "\"");
+  if (!item->is_number_integer()) {
     throw std::runtime_error(file + ": key \"" + key + "\" must be a whole number (" + item->dump() + ")");
   }
-  return required<T>(object, key, file);
+  if (!fits_in<T>(*item)) {
+    throw std::runtime_error(file + ": key \"" + key + "\" is out of range (" + item->dump() + ")");
+  }
+  return item->get<T>();
+}
+
+/// A camera's name is a folder under cam/: one plain, unique name.
+void check_view_names(const std::vector<std::string>& views, const std::string& file) {
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    const std::string& view = views[i];
+    const std::string where = file + ": cameras[" + std::to_string(i) + "].name";
+    if (view.empty() || view == "." || view == ".." || view.find_first_of("/\\") != std::string::npos ||
+        view.find('\0') != std::string::npos) {
+      throw std::runtime_error(where + " \"" + view + "\" is not a folder name (cam/<name>/)");
+    }
+    for (std::size_t j = 0; j < i; ++j) {
+      if (views[j] == view) throw std::runtime_error(where + " \"" + view + "\" is given twice");
+    }
+  }
 }
 
 std::vector<ClipEvent> events_of(const nlohmann::json& meta, const std::string& file, double duration_s) {
@@ -83,6 +115,7 @@ ClipMeta load_clip_meta(const std::string& folder) {
                                           ? required<double>(camera, "horizontal_fov_deg", file + ": cameras[]")
                                           : 0.0);
   }
+  check_view_names(clip.views, file);
   clip.events = events_of(meta, file, clip.duration_s);
   return clip;
 }

@@ -12,6 +12,7 @@ namespace lsre::dataset {
 namespace {
 
 constexpr const char* kHeader = "frame,t_s,gt_unsafe,teacher_unsafe,teacher_conf,key_frame";
+constexpr double kLastFrame = 100'000'000;  // over 115 days at 10 fps: beyond any clip
 
 std::vector<std::string> split_fields(const std::string& line) {
   std::vector<std::string> fields;
@@ -44,7 +45,9 @@ FrameLabel parse_row(const std::vector<std::string>& fields, const std::string& 
   }
   FrameLabel label;
   const double frame = parse_number(fields[0], "frame", where);
-  if (frame < 0 || frame != std::floor(frame)) throw std::runtime_error(where + ": frame must be a whole number");
+  if (frame < 0 || frame != std::floor(frame) || frame > kLastFrame) {
+    throw std::runtime_error(where + ": frame must be a whole number in 0.." + std::to_string(kLastFrame));
+  }
   label.frame = static_cast<int>(frame);
   label.t_s = parse_number(fields[1], "t_s", where);
   label.gt_unsafe = parse_flag(fields[2], "gt_unsafe", where);
@@ -78,6 +81,11 @@ std::vector<FrameLabel> read_labels_csv(const std::string& path) {
     if (label.frame != static_cast<int>(labels.size())) {
       throw std::runtime_error(where + ": expected frame " + std::to_string(labels.size()) + ", got " +
                                std::to_string(label.frame));
+    }
+    if (label.t_s < 0.0 || (!labels.empty() && !(label.t_s > labels.back().t_s))) {
+      throw std::runtime_error(where + ": t_s " + std::to_string(label.t_s) + " must be after the frame before's (" +
+                               (labels.empty() ? std::string("0 at the least") : std::to_string(labels.back().t_s)) +
+                               ")");
     }
     labels.push_back(label);
   }

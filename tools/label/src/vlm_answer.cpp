@@ -1,6 +1,7 @@
 // Reading chat-completions answers (see vlm_answer.hpp).
 #include "lsre/label/vlm_answer.hpp"
 
+#include <cstdint>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -16,13 +17,35 @@ ChatAnswer rejected(std::string problem, std::string content = {}) {
   return answer;
 }
 
-TokenUsage usage_of(const json& body) {
+// No request of ours comes near a billion tokens; a count beyond is not one.
+constexpr std::uint64_t kMostTokens = 1'000'000'000;
+// Answers are a few levels deep; deeper text is refused while it is parsed.
+constexpr int kDeepestNesting = 32;
+
+/// `text` as JSON, or a discarded value when it is not JSON or nests too deep.
+json parse_json(const std::string& text) {
+  bool too_deep = false;
+  const auto limit_depth = [&too_deep](int depth, json::parse_event_t, json&) {
+    too_deep = too_deep || depth > kDeepestNesting;
+    return !too_deep;  // false drops the value: the parser stops building deeper
+  };
+  json value = json::parse(text, limit_depth, false);
+  return too_deep ? json(json::value_t::discarded) : value;
+}
+
+/// The token counts of `body`'s usage; `problem` says which count is not one.
+TokenUsage usage_of(const json& body, std::string& problem) {
   TokenUsage usage;
   const auto usage_field = body.find("usage");
   if (usage_field == body.end() || !usage_field->is_object()) return usage;
   const auto read = [&](const char* key, long& into) {
     const auto value = usage_field->find(key);
-    if (value != usage_field->end() && value->is_number_integer()) into = value->get<long>();
+    if (value == usage_field->end() || value->is_null()) return;
+    if (!value->is_number_unsigned() || value->get<std::uint64_t>() > kMostTokens) {
+      if (problem.empty()) problem = "usage." + std::string(key) + " is not a token count (" + value->dump() + ")";
+      return;
+    }
+    into = static_cast<long>(value->get<std::uint64_t>());
   };
   read("prompt_tokens", usage.prompt);
   read("completion_tokens", usage.completion);
@@ -34,8 +57,8 @@ TokenUsage usage_of(const json& body) {
 }  // namespace
 
 ChatAnswer parse_answer_content(const std::string& content) {
-  const json answer = json::parse(content, nullptr, false);
-  if (answer.is_discarded()) return rejected("the content is not JSON", content);
+  const json answer = parse_json(content);
+  if (answer.is_discarded()) return rejected("the content is not JSON (or nests too deep)", content);
   if (!answer.is_object()) return rejected("the content is not a JSON object", content);
   static const std::set<std::string> kKeys = {"unsafe", "confidence", "rule", "reason"};
   for (const auto& [key, value] : answer.items()) {
@@ -70,9 +93,11 @@ ChatAnswer parse_answer_content(const std::string& content) {
 }
 
 ChatAnswer parse_chat_completion(const std::string& body) {
-  const json response = json::parse(body, nullptr, false);
+  const json response = parse_json(body);
   if (response.is_discarded() || !response.is_object()) return rejected("the response is not a JSON object");
-  const TokenUsage usage = usage_of(response);
+  std::string usage_problem;
+  const TokenUsage usage = usage_of(response, usage_problem);
+  if (!usage_problem.empty()) return rejected(usage_problem);
   const auto with_usage = [&](ChatAnswer answer) {
     answer.usage = usage;
     return answer;

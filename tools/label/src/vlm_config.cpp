@@ -4,11 +4,10 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 
 #include "lsre/daemon/config_error.hpp"
+#include "lsre/daemon/toml_config_file.hpp"
 #include "lsre/daemon/toml_table_reader.hpp"
 
 namespace lsre::label {
@@ -22,29 +21,37 @@ std::string resolved(const std::string& path, const std::string& base_folder) {
 }
 
 void check_url(daemon::TomlTableReader& vlm, const std::string& url) {
-  if (url.rfind("http://", 0) != 0 && url.rfind("https://", 0) != 0) {
-    throw daemon::ConfigError(vlm.where("base_url") + ": expected an http:// or https:// URL, got \"" + url + "\"");
-  }
+  const auto refuse = [&](const std::string& problem) {
+    throw daemon::ConfigError(vlm.where("base_url") + ": " + problem + ", got \"" + url + "\"");
+  };
+  if (url.rfind("http://", 0) != 0 && url.rfind("https://", 0) != 0) refuse("expected an http:// or https:// URL");
+  const bool unprintable = std::any_of(url.begin(), url.end(), [](char c) {
+    return static_cast<unsigned char>(c) <= ' ' || static_cast<unsigned char>(c) == 0x7F;
+  });
+  if (unprintable) refuse("a URL has no spaces or control characters (write a space as %20)");
+  const std::size_t start = url.find("//") + 2;
+  const std::size_t end = url.find('/', start);
+  const std::string authority = url.substr(start, end == std::string::npos ? std::string::npos : end - start);
   // Credentials in the URL would be printed and written to teacher.json.
-  const std::string authority = url.substr(url.find("//") + 2, url.find('/', url.find("//") + 2));
-  if (authority.find('@') != std::string::npos || url.find('?') != std::string::npos) {
-    throw daemon::ConfigError(
-        vlm.where("base_url") +
-        ": no user, password or query in the URL; the key goes in the variable api_key_env names");
+  if (authority.find('@') != std::string::npos || url.find_first_of("?#") != std::string::npos) {
+    refuse("no user, password, query or fragment in the URL; the key goes in the variable api_key_env names");
+  }
+  const std::size_t closing = authority.rfind(']');  // an IPv6 host: [::1]:8080
+  const std::size_t colon = authority.find(':', closing == std::string::npos ? 0 : closing);
+  const std::string host = authority.substr(0, colon);
+  if (host.empty() || host == "[]") refuse("the URL has no host");
+  if (colon != std::string::npos) {
+    const std::string port = authority.substr(colon + 1);
+    const bool digits = !port.empty() && port.size() <= 5 &&
+                        std::all_of(port.begin(), port.end(), [](char c) { return c >= '0' && c <= '9'; });
+    if (!digits || std::stoi(port) == 0 || std::stoi(port) > 65535) refuse("the port must be 1..65535");
   }
 }
 
 }  // namespace
 
 VlmConfig parse_vlm_config(const std::string& text, const std::string& file, const std::string& base_folder) {
-  toml::table root;
-  try {
-    root = toml::parse(text, file);
-  } catch (const toml::parse_error& error) {
-    const auto& begin = error.source().begin;
-    throw daemon::ConfigError(file + ":" + std::to_string(begin.line) + ":" + std::to_string(begin.column) + ": " +
-                              std::string(error.description()));
-  }
+  const toml::table root = daemon::parse_toml_config(text, file);
   daemon::TomlTableReader top(root, "", file);
   if (!top.has("vlm")) throw daemon::ConfigError(file + ": no [vlm] section");
   daemon::TomlTableReader vlm = top.table("vlm");
@@ -72,11 +79,7 @@ VlmConfig parse_vlm_config(const std::string& text, const std::string& file, con
 }
 
 VlmConfig load_vlm_config(const std::string& path) {
-  std::ifstream file(path);
-  if (!file) throw daemon::ConfigError(path + ": cannot read the file");
-  std::stringstream text;
-  text << file.rdbuf();
-  return parse_vlm_config(text.str(), path, fs::path(path).parent_path().string());
+  return parse_vlm_config(daemon::read_config_file(path), path, fs::path(path).parent_path().string());
 }
 
 std::string api_key_from_environment(const VlmConfig& config) {

@@ -25,4 +25,14 @@ struct CanFrame {
   std::int64_t hardware_timestamp_ns = 0;  ///< the CAN controller's own clock; 0 when it gives none
 };
 
+/// Whether `bytes` is a length a CAN frame can carry: 0..8, or one of CAN
+/// FD's data lengths (12, 16, 20, 24, 32, 48, 64); a DLC codes no other.
+[[nodiscard]] constexpr bool is_can_data_length(int bytes) noexcept {
+  if (bytes >= 0 && bytes <= 8) return true;
+  for (const int fd_length : {12, 16, 20, 24, 32, 48, 64}) {
+    if (bytes == fd_length) return true;
+  }
+  return false;
+}
+
 }  // namespace lsre::hal
