@@ -3,6 +3,10 @@
 BUILD_DIR ?= build
 TSAN_BUILD_DIR ?= build-tsan
 RELEASE_BUILD_DIR ?= build-release
+FUZZ_BUILD_DIR ?= build-fuzz
+# Seconds each fuzz harness runs: `make fuzz` for a real run, CI a short one.
+FUZZ_SECONDS ?= 600
+CI_FUZZ_SECONDS ?= 10
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 # The Debian layout, as a package build configures it (cmake/LsreInstallLayout.cmake):
@@ -10,7 +14,7 @@ CMAKE_FLAGS ?=
 # configuration in /etc/lsre. A bare cmake configure installs under its prefix.
 INSTALL_LAYOUT = -DCMAKE_INSTALL_PREFIX=/usr -DCMAKE_INSTALL_SYSCONFDIR=/etc -DCMAKE_INSTALL_LOCALSTATEDIR=/var
 
-.PHONY: all deps configure build test test-tsan build-release run bench format clean
+.PHONY: all deps configure build test test-tsan build-release fuzz run bench format clean
 
 all: build
 
@@ -30,6 +34,7 @@ test: build
 	ctest --test-dir $(BUILD_DIR) --output-on-failure -j $(JOBS)
 	$(MAKE) --no-print-directory test-tsan
 	$(MAKE) --no-print-directory build-release
+	$(MAKE) --no-print-directory fuzz FUZZ_SECONDS=$(CI_FUZZ_SECONDS)
 
 test-tsan: deps
 	cmake -S . -B $(TSAN_BUILD_DIR) -G Ninja -DLSRE_SANITIZE=thread -DLSRE_WITH_TORCH=OFF -DLSRE_WITH_CUDA=OFF
@@ -42,6 +47,14 @@ test-tsan: deps
 build-release: deps
 	cmake -S . -B $(RELEASE_BUILD_DIR) -G Ninja -DCMAKE_BUILD_TYPE=Release -DLSRE_WITH_CUDA=OFF
 	cmake --build $(RELEASE_BUILD_DIR) -j $(JOBS) --target lsre_rt lsre_daemon_core lsre_train
+
+# The readers of what others write under libFuzzer (tests/fuzz/README.md):
+# every input ever found replayed from tests/fuzz/regressions/, then each
+# harness fuzzed for FUZZ_SECONDS from the project's own files.
+fuzz: deps
+	CXX=clang++-14 cmake -S tests/fuzz -B $(FUZZ_BUILD_DIR) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo
+	cmake --build $(FUZZ_BUILD_DIR) -j $(JOBS)
+	sh tests/fuzz/run-fuzzers.sh $(FUZZ_BUILD_DIR) $(FUZZ_SECONDS)
 
 # The main job: lsred with the committed reference model on a simulated drive
 # (a school bus stopped ahead, unsafe from 4.5 s to 6.4 s), replayed in real
@@ -62,4 +75,4 @@ format:
 	git ls-files '*.cpp' '*.hpp' | xargs clang-format -i
 
 clean:
-	rm -rf $(BUILD_DIR) $(TSAN_BUILD_DIR) $(RELEASE_BUILD_DIR)
+	rm -rf $(BUILD_DIR) $(TSAN_BUILD_DIR) $(RELEASE_BUILD_DIR) $(FUZZ_BUILD_DIR)

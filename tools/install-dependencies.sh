@@ -32,6 +32,8 @@ packages=(
   rosidl-tools python3-rosidl
   # the Debian package's check (cpack -G DEB, then lintian)
   lintian dpkg-dev
+  # the fuzz harnesses (tests/fuzz/): clang with libFuzzer and the sanitizers
+  clang-14 libclang-rt-14-dev
 )
 
 missing=()

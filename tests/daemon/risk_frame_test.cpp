@@ -116,6 +116,38 @@ TEST(RiskFrame, ACorruptedByteOrAnotherDataIdFailsTheCrc) {
   }
 }
 
+TEST(RiskFrame, AFrameTheSenderNeverSendsIsNotSoundWhateverItsCrc) {
+  RiskFrameEncoder encoder(kDefaultRiskFrameId, kDataId);
+  const hal::CanFrame sent = encoder.encode({models::RiskState::safe, false, 2.0F, 1.5F, 0.5F, 0, false, false});
+  EXPECT_TRUE(decode_risk_frame(sent, kDataId).sound());
+  // Each with a CRC recomputed over the changed bytes, as a faulty sender would.
+  const auto with_crc = [](hal::CanFrame frame) {
+    frame.data[0] = risk_frame_crc(frame.data.data(), kDataId);
+    return frame;
+  };
+  hal::CanFrame counter = sent;
+  counter.data[1] = static_cast<std::uint8_t>((counter.data[1] & 0xF0U) | 15U);
+  hal::CanFrame risk = sent;
+  risk.data[6] = 251;
+  hal::CanFrame fd = sent;
+  fd.fd = true;
+  hal::CanFrame short_frame = sent;
+  short_frame.length = 7;
+  const std::pair<hal::CanFrame, std::string> cases[] = {
+      {with_crc(counter), "alive counter 15, which profile 1 never sends"},
+      {with_crc(risk), "risk byte above 250 (1.0)"},
+      {fd, "not an 8-byte classic CAN data frame"},
+      {short_frame, "not an 8-byte classic CAN data frame"},
+  };
+  for (const auto& [frame, problem] : cases) {
+    const DecodedRiskFrame decoded = decode_risk_frame(frame, kDataId);
+    EXPECT_FALSE(decoded.sound()) << problem;
+    ASSERT_NE(decoded.problem, nullptr) << problem;
+    EXPECT_EQ(std::string(decoded.problem), problem);
+  }
+  EXPECT_TRUE(decode_risk_frame(with_crc(counter), kDataId).crc_ok) << "the CRC alone would have taken it";
+}
+
 TEST(RiskFrame, ValuesSaturateAndNonFiniteOnesAreNotAvailable) {
   RiskFrameEncoder encoder(kDefaultRiskFrameId, kDataId);
   DecodedRiskFrame decoded = decode_risk_frame(

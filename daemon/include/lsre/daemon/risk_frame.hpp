@@ -50,6 +50,11 @@ class RiskFrameEncoder {
 /// What a receiver reads back (tests, `lsre monitor`); NaN where not available.
 struct DecodedRiskFrame {
   bool crc_ok = false;
+  /// What makes the frame one lsred never sends, whatever its CRC: not 8
+  /// bytes of classic CAN, alive counter 15, a risk byte in 251..254; null: none.
+  const char* problem = nullptr;
+  /// The CRC holds and nothing is out of what the sender sends.
+  [[nodiscard]] bool sound() const noexcept { return crc_ok && problem == nullptr; }
   std::uint8_t counter = 0;
   models::RiskState state = models::RiskState::fault;
   bool warning = true;
