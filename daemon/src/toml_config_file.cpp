@@ -55,9 +55,13 @@ void refuse_non_ascii_outside_strings(std::string_view text, const std::string& 
         break;
       case Inside::basic:
       case Inside::multiline_basic:
-        if (c == '\\') {  // an escape: the next character cannot end the string
+        if (c == '\\' && i + 1 < text.size()) {  // an escape: the next character cannot end the string
           ++i;
           ++column;
+          if (text[i] == '\n') {  // a line-ending backslash of a multi-line string
+            ++line;
+            column = 0;
+          }
         } else if (inside == Inside::multiline_basic ? rest.starts_with("\"\"\"") : c == '"') {
           if (inside == Inside::multiline_basic) {
             i += 2;

@@ -183,6 +183,7 @@ TEST(DaemonConfig, EveryMistakeNamesItsPlaceAndWhatWasExpected) {
       {base + "[tick]\nperiod_ms\xC2\xA0= 100\n",
        "test.toml:11:10: a character outside ASCII outside a string or comment"},
       {base + "[tick]\n\xC2\xA1period_ms = 100\n", "test.toml:11:1: a character outside ASCII"},
+      {base + "[dds]\nrisk_topic = \"\"\"a\\\nb\"\"\"\nx\xC2\xA0= 1\n", "test.toml:13:2: a character outside ASCII"},
       {base + "[dds]\ndomain = 300\n", "dds.domain: must be in 0..232, got 300"},
       {base + "[hysteresis]\nstate_theta_low = 0.5\nstate_theta_high = 0.1\n",
        "hysteresis.state_theta_low: must be below hysteresis.state_theta_high"},

@@ -38,4 +38,7 @@ lsre_fuzzer(lsred_config daemon/src/daemon_config.cpp daemon/src/toml_config_fil
 lsre_fuzzer(safetensors models/src/safetensors.cpp)
 lsre_fuzzer(labels_csv tools/dataset/src/labels_csv.cpp)
 lsre_fuzzer(vlm_answer tools/label/src/vlm_answer.cpp)
+lsre_fuzzer(vlm_config tools/label/src/vlm_config.cpp daemon/src/toml_config_file.cpp daemon/src/toml_table_reader.cpp)
+lsre_fuzzer(meta_json tools/dataset/src/clip.cpp hal/src/ego_state.cpp hal/src/physical_unit.cpp
+  hal/src/dbc_parser.cpp hal/src/dbc_codec.cpp hal/src/candump_log.cpp)
 lsre_fuzzer(risk_frame daemon/src/risk_frame.cpp)

@@ -21,10 +21,12 @@ seed_files() {
     safetensors) echo "$root/tests/models/golden/golden_model.safetensors" ;;
     labels_csv) echo "$here"/seeds/labels_csv/* "$root/tests/inspect/labels.csv" ;;
     vlm_answer) echo "$here"/seeds/vlm_answer/* ;;
+    vlm_config) echo "$root/config/vlm.toml" ;;
+    meta_json) echo "$here"/seeds/meta_json/* ;;
     *) echo "" ;;
   esac
 }
-for harness in dbc lsred_config safetensors labels_csv vlm_answer risk_frame; do
+for harness in dbc lsred_config vlm_config safetensors labels_csv meta_json vlm_answer risk_frame; do
   rm -rf "$build/seeds/$harness"
   mkdir -p "$build/seeds/$harness"
   for file in $(seed_files $harness); do cp "$file" "$build/seeds/$harness/"; done
@@ -36,7 +38,7 @@ cat "$root/tests/hal/candump/sample.log" "$root/tests/inspect/ego.log" |
   awk -v dir="$build/seeds/candump" '{ print > (dir "/line" NR) }'
 
 status=0
-for harness in dbc candump lsred_config safetensors labels_csv vlm_answer risk_frame; do
+for harness in dbc candump lsred_config vlm_config safetensors labels_csv meta_json vlm_answer risk_frame; do
   binary=$build/fuzz_$harness
   corpus=$build/corpus/$harness
   artifacts=$build/artifacts/$harness/
