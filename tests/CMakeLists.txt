@@ -333,7 +333,7 @@ add_test(NAME lsre.inspect.bad_config_exits_2_naming_the_key
   COMMAND ${EXPECT_OUTPUT} 2 "typo.toml:10:13: tick.budjet_ms: unknown key"
           $<TARGET_FILE:lsre> inspect ${INSPECT_FILES}/typo.toml)
 add_test(NAME lsre.inspect.labels_whose_time_runs_back_are_broken
-  COMMAND ${EXPECT_OUTPUT} 1 "labels.csv:4: t_s 0.100000 must be after the frame before's \\(0.200000\\)"
+  COMMAND ${EXPECT_OUTPUT} 1 "labels.csv:4: t_s 0.100000 must be at least 1 ms after the frame before's \\(0.200000\\)"
           $<TARGET_FILE:lsre> inspect ${INSPECT_FILES}/labels.csv)
 set_tests_properties(lsre.inspect.candump_log_lists_its_ids lsre.inspect.candump_log_with_garbage_is_broken
   lsre.inspect.lsred_config_summary lsre.inspect.vlm_config_summary lsre.inspect.bad_config_exits_2_naming_the_key

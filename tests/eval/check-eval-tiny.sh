@@ -29,9 +29,9 @@ for scenario in emergency_vehicle construction_zone school_bus normal; do
   [ "$(head -c 8 "$png" | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a ] || fail "$png is not a PNG"
 done
 
-# An empty split is named.
-first_clip=$(ls data | grep _indist_ | head -1)
-printf '{"train": ["%s"], "val": [], "test": []}\n' "$first_clip" > data/splits.json
+# An empty split is named (every clip in train: a clip in no split is refused on its own).
+clips=$(for clip in data/*/meta.json; do printf '"%s", ' "$(basename "$(dirname "$clip")")"; done)
+printf '{"train": [%s], "val": [], "test": []}\n' "${clips%, }" > data/splits.json
 status=0
 "$lsre" eval --dataset data --split val --out report2 --no-plots 2> refused.txt || status=$?
 [ $status = 2 ] || fail "an empty split exits $status"

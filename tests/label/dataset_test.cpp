@@ -81,12 +81,19 @@ TEST(LabelsCsv, RefusesBadRowsNamingTheLine) {
   EXPECT_NE(error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find("expected 6 fields, got 3"),
             std::string::npos);
   write_text(path, header + "0,0.0,1,,,\n1,0.2,1,,,\n2,0.1,1,,,\n");
-  EXPECT_NE(error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find(":4: t_s 0.100000 must be after"),
+  EXPECT_NE(error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find(":4: t_s 0.100000 must be at least 1 ms after"),
             std::string::npos)
       << "time runs backwards";
   write_text(path, header + "0,-0.1,1,,,\n");
-  EXPECT_NE(error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find(":2: t_s -0.100000 must be after"),
+  EXPECT_NE(error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find(":2: t_s -0.100000 must be at least 1 ms after"),
             std::string::npos);
+  write_text(path, header + "0,0.0,1,,,\n1,1e110,1,,,\n");
+  EXPECT_NE(error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find(":3: t_s "), std::string::npos)
+      << "a time too large to write back (found by the labels_csv fuzzer)";
+  write_text(path, header + "0,0.0,1,,,\n1,0.0004,1,,,\n");
+  EXPECT_NE(error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find(":3: t_s 0.000400 must be at least 1 ms"),
+            std::string::npos)
+      << "times closer than a row's milliseconds would write back equal";
   write_text(path, header + "1e20,0.0,1,,,\n");
   EXPECT_NE(error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find(":2: frame must be a whole number in"),
             std::string::npos);
@@ -149,6 +156,24 @@ TEST(Splits, RefusesAClipThatIsNotThere) {
   write_text(folder / "splits.json", R"({"train": ["a"], "valid": []})");
   EXPECT_NE(error_of([&] { (void)lsre::dataset::load_splits(folder.string()); }).find("unknown key \"valid\""),
             std::string::npos);
+  write_text(folder / "splits.json", R"({"train": ["../splits"]})");
+  EXPECT_NE(error_of([&] {
+              (void)lsre::dataset::load_splits(folder.string());
+            }).find("train: \"../splits\" is not a clip folder name of the dataset"),
+            std::string::npos);
+  write_text(folder / "splits.json", R"({"train": ["a"], "by_category": {"normal/indist": {"val": ["a"]}}})");
+  EXPECT_NE(error_of([&] {
+              (void)lsre::dataset::load_splits(folder.string());
+            }).find("by_category.normal/indist.val: clip \"a\" is in train overall"),
+            std::string::npos);
+  fs::create_directories(folder / "forgotten");
+  write_text(folder / "forgotten" / "meta.json", "{}");
+  write_text(folder / "splits.json", R"({"train": ["a"]})");
+  EXPECT_NE(error_of([&] {
+              (void)lsre::dataset::load_splits(folder.string());
+            }).find("clip \"forgotten\" is in no split (add it to train, val or test"),
+            std::string::npos);
+  fs::remove_all(folder / "forgotten");
   write_text(folder / "splits.json", R"({"train": ["a"], "by_category": {"normal/indist": {"train": ["a"]}}})");
   const lsre::dataset::DatasetSplits splits = lsre::dataset::load_splits(folder.string());
   EXPECT_EQ(splits.all.train, std::vector<std::string>{"a"});

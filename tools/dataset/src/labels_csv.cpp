@@ -13,6 +13,8 @@ namespace {
 
 constexpr const char* kHeader = "frame,t_s,gt_unsafe,teacher_unsafe,teacher_conf,key_frame";
 constexpr double kLastFrame = 100'000'000;  // over 115 days at 10 fps: beyond any clip
+constexpr double kLatestTime = 1e9;         // seconds; and "%.3f" of it fits a row
+constexpr double kShortestFrameStep = 1e-3;  // seconds: clips run at most 1000 fps, and rows keep milliseconds
 
 std::vector<std::string> split_fields(const std::string& line) {
   std::vector<std::string> fields;
@@ -82,10 +84,12 @@ std::vector<FrameLabel> read_labels_csv(const std::string& path) {
       throw std::runtime_error(where + ": expected frame " + std::to_string(labels.size()) + ", got " +
                                std::to_string(label.frame));
     }
-    if (label.t_s < 0.0 || (!labels.empty() && !(label.t_s > labels.back().t_s))) {
-      throw std::runtime_error(where + ": t_s " + std::to_string(label.t_s) + " must be after the frame before's (" +
+    if (label.t_s < 0.0 || label.t_s > kLatestTime ||
+        (!labels.empty() && !(label.t_s >= labels.back().t_s + kShortestFrameStep - 1e-9))) {
+      throw std::runtime_error(where + ": t_s " + std::to_string(label.t_s) +
+                               " must be at least 1 ms after the frame before's (" +
                                (labels.empty() ? std::string("0 at the least") : std::to_string(labels.back().t_s)) +
-                               ")");
+                               ") and at most 1e9 s");
     }
     labels.push_back(label);
   }
@@ -104,8 +108,12 @@ void write_labels_csv(const std::string& path, const std::vector<FrameLabel>& la
       const auto flag = [](const std::optional<bool>& value) { return value ? (*value ? "1" : "0") : ""; };
       char confidence[16] = "";
       if (label.teacher_conf) std::snprintf(confidence, sizeof(confidence), "%.3f", *label.teacher_conf);
-      std::snprintf(line, sizeof(line), "%d,%.3f,%s,%s,%s,%s\n", label.frame, label.t_s, flag(label.gt_unsafe),
-                    flag(label.teacher_unsafe), confidence, label.key_frame ? "1" : "0");
+      const int written =
+          std::snprintf(line, sizeof(line), "%d,%.3f,%s,%s,%s,%s\n", label.frame, label.t_s, flag(label.gt_unsafe),
+                        flag(label.teacher_unsafe), confidence, label.key_frame ? "1" : "0");
+      if (written < 0 || static_cast<std::size_t>(written) >= sizeof(line)) {
+        throw std::runtime_error(temporary + ": frame " + std::to_string(label.frame) + " does not fit a row");
+      }
       stream << line;
     }
     stream.close();

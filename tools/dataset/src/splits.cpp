@@ -2,6 +2,7 @@
 #include "lsre/dataset/splits.hpp"
 
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
@@ -20,12 +21,30 @@ std::vector<std::string> clips_of(const nlohmann::json& split, const char* key, 
   for (const nlohmann::json& clip : split[key]) {
     if (!clip.is_string()) throw std::runtime_error(where + "." + key + ": expected clip names (strings)");
     const std::string name = clip.get<std::string>();
+    if (name.empty() || name == "." || name == ".." || name.find_first_of("/\\") != std::string::npos ||
+        name.find('\0') != std::string::npos) {
+      throw std::runtime_error(where + "." + key + ": \"" + name + "\" is not a clip folder name of the dataset");
+    }
     if (!fs::is_directory(fs::path(folder) / name)) {
       throw std::runtime_error(where + "." + key + ": clip \"" + name + "\" is not a folder of the dataset");
     }
     clips.push_back(name);
   }
   return clips;
+}
+
+/// A clip folder (one with a meta.json) that no split names would be left
+/// out of training and evaluation without a word.
+void refuse_clips_in_no_split(const std::string& folder, const std::map<std::string, std::string>& split_of_clip,
+                              const std::string& file) {
+  for (const fs::directory_entry& entry : fs::directory_iterator(folder)) {
+    if (!entry.is_directory() || !fs::exists(entry.path() / "meta.json")) continue;
+    const std::string name = entry.path().filename().string();
+    if (split_of_clip.count(name) == 0) {
+      throw std::runtime_error(file + ": clip \"" + name +
+                               "\" is in no split (add it to train, val or test, or move it out of the dataset)");
+    }
+  }
 }
 
 Split split_of(const nlohmann::json& split, const std::string& where, const std::string& folder) {
@@ -60,10 +79,24 @@ DatasetSplits load_splits(const std::string& folder) {
       }
     }
   }
+  refuse_clips_in_no_split(folder, split_of_clip, file);
   if (json.contains("by_category")) {
     if (!json["by_category"].is_object()) throw std::runtime_error(file + ": by_category must be an object");
     for (const auto& [category, split] : json["by_category"].items()) {
-      splits.by_category[category] = split_of(split, file + ": by_category." + category, folder);
+      const std::string where = file + ": by_category." + category;
+      splits.by_category[category] = split_of(split, where, folder);
+      const Split& of_category = splits.by_category[category];
+      for (const auto& [name, list] : {std::pair{"train", &of_category.train}, std::pair{"val", &of_category.val},
+                                       std::pair{"test", &of_category.test}}) {
+        for (const std::string& clip : *list) {
+          const auto place = split_of_clip.find(clip);
+          if (place == split_of_clip.end() || place->second != name) {
+            throw std::runtime_error(where + "." + name + ": clip \"" + clip + "\" is in " +
+                                     (place == split_of_clip.end() ? std::string("no split") : place->second) +
+                                     " overall");
+          }
+        }
+      }
     }
   }
   return splits;
