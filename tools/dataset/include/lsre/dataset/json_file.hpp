@@ -3,7 +3,7 @@
 // a syntax error and a number out of range are each an error naming the file.
 #pragma once
 
-#include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
