@@ -8,22 +8,16 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
-#include <cstdio>
 #include <fstream>
 #include <set>
 #include <sstream>
 
 #include "lsre/hal/can_frame.hpp"
 #include "lsre/hal/dbc.hpp"
+#include "number_text.hpp"
 
 namespace lsre::hal {
 namespace {
-
-std::string format_number(double value) {
-  char text[32];
-  std::snprintf(text, sizeof(text), "%g", value);
-  return text;
-}
 
 struct Token {
   enum class Kind { identifier, number, string, symbol, end };
@@ -379,8 +373,8 @@ class Parser {
     if (signal.factor == 0.0) lexer_.fail(at.line, at.column, "signal '" + signal.name + "' has factor 0");
     if (signal.minimum > signal.maximum) {
       lexer_.fail(at.line, at.column,
-                  "signal '" + signal.name + "': its minimum " + format_number(signal.minimum) +
-                      " is above its maximum " + format_number(signal.maximum));
+                  "signal '" + signal.name + "': its minimum " + number_text(signal.minimum) +
+                      " is above its maximum " + number_text(signal.maximum));
     }
     if (in_independent_signals_) return;
     DbcMessage& message = database_.messages.back();

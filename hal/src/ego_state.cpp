@@ -3,8 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <numbers>
+
+#include "number_text.hpp"
 
 namespace lsre::hal {
 
@@ -32,12 +33,6 @@ std::optional<std::pair<std::string, std::string>> split_message_signal(std::str
     return std::nullopt;
   }
   return std::pair{std::string(text.substr(0, dot)), std::string(text.substr(dot + 1))};
-}
-
-std::string format_number(double value) {
-  char text[32];
-  std::snprintf(text, sizeof(text), "%g", value);
-  return text;
 }
 
 std::string refusal_prefix(const EgoSignalMapping& entry) {
@@ -81,7 +76,7 @@ void check_road_wheel_range(const EgoSignalMapping& entry, const DbcSignal& sign
   if (!steering || entry.scale.has_value() || !is_bounded(signal)) return;
   const double widest = std::max(std::abs(signal.minimum), std::abs(signal.maximum)) * std::abs(factor);
   if (widest > kWidestRoadWheelAngle) {
-    throw DbcError(refusal_prefix(entry) + "its DBC range reaches " + format_number(widest) +
+    throw DbcError(refusal_prefix(entry) + "its DBC range reaches " + number_text(widest) +
                    " rad, more than a road wheel turns (pi/2): a steering-wheel angle? State scale = 1 / the "
                    "steering ratio (scale = 1 if it is a road-wheel angle)");
   }
@@ -192,9 +187,9 @@ EgoStateDecoder::Route EgoStateDecoder::resolve(const EgoSignalMapping& entry) {
   std::string note = std::string(ego_quantity_name(entry.quantity)) + " = " + entry.message + "." + entry.signal +
                      " in " + (entry.unit.empty() ? signal->unit : entry.unit);
   if (sign != nullptr) {
-    note += ", negative when " + entry.message + "." + entry.sign_signal + " = " + format_number(entry.negative_when);
+    note += ", negative when " + entry.message + "." + entry.sign_signal + " = " + number_text(entry.negative_when);
   }
-  note += ", x " + format_number(factor) + " to " + std::string(si_unit(ego_quantity_dimension(entry.quantity)));
+  note += ", x " + number_text(factor) + " to " + std::string(si_unit(ego_quantity_dimension(entry.quantity)));
   conversions_.push_back(std::move(note));
   return {message, signal, sign, entry.negative_when, factor, static_cast<std::size_t>(entry.quantity)};
 }
