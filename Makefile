@@ -7,6 +7,8 @@ FUZZ_BUILD_DIR ?= build-fuzz
 # Seconds each fuzz harness runs: `make fuzz` for a real run, CI a short one.
 FUZZ_SECONDS ?= 600
 CI_FUZZ_SECONDS ?= 10
+# Empty: every harness; else some of them by name (tests/fuzz/README.md).
+FUZZ_HARNESSES ?=
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 # The Debian layout, as a package build configures it (cmake/LsreInstallLayout.cmake):
@@ -54,7 +56,7 @@ build-release: deps
 fuzz: deps
 	CXX=clang++-14 cmake -S tests/fuzz -B $(FUZZ_BUILD_DIR) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo
 	cmake --build $(FUZZ_BUILD_DIR) -j $(JOBS)
-	sh tests/fuzz/run-fuzzers.sh $(FUZZ_BUILD_DIR) $(FUZZ_SECONDS)
+	sh tests/fuzz/run-fuzzers.sh $(FUZZ_BUILD_DIR) $(FUZZ_SECONDS) $(FUZZ_HARNESSES)
 
 # The main job: lsred with the committed reference model on a simulated drive
 # (a school bus stopped ahead, unsafe from 4.5 s to 6.4 s), replayed in real

@@ -5,6 +5,13 @@ find_package(tomlplusplus 3 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 
+# The risk CAN frame, both ends: lsred's encoder and the receiver's E2E
+# checks, on their own for a consumer on the bus (risk_frame_receiver.hpp).
+add_library(lsre_risk_frame src/risk_frame.cpp src/risk_frame_receiver.cpp)
+add_library(lsre::risk_frame ALIAS lsre_risk_frame)
+target_include_directories(lsre_risk_frame PUBLIC include)
+target_link_libraries(lsre_risk_frame PUBLIC lsre::hal_can lsre::models PRIVATE lsre::project_flags)
+
 add_library(lsre_daemon_core
   src/daemon_config.cpp
   src/log.cpp
@@ -13,14 +20,13 @@ add_library(lsre_daemon_core
   src/recording_spool.cpp
   src/recording_triggers.cpp
   src/recording_writer.cpp
-  src/risk_frame.cpp
   src/sensor_inputs.cpp
   src/sha256.cpp
   src/toml_config_file.cpp
   src/toml_table_reader.cpp)
 add_library(lsre::daemon_core ALIAS lsre_daemon_core)
 target_include_directories(lsre_daemon_core PUBLIC include)
-target_link_libraries(lsre_daemon_core PUBLIC lsre::rt lsre::hal lsre::models tomlplusplus::tomlplusplus
+target_link_libraries(lsre_daemon_core PUBLIC lsre::rt lsre::hal lsre::models lsre::risk_frame tomlplusplus::tomlplusplus
   PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs lsre::project_flags)
 target_include_directories(lsre_daemon_core SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 

@@ -57,8 +57,9 @@ lsre_sources_of(lsre_rt rt_sources)
 lsre_sources_of(lsre_hal_can hal_can_sources)
 # It also holds the daemon's CAN output (its frame code, not lsred: OpenCV and
 # Cyclone DDS would not fit the initramfs).
-add_executable(hal_socketcan_tests hal/socketcan_test.cpp daemon/can_output_vm_test.cpp
-  ${PROJECT_SOURCE_DIR}/daemon/src/risk_frame.cpp ${rt_sources} ${hal_can_sources})
+add_executable(hal_socketcan_tests hal/socketcan_test.cpp daemon/can_output_vm_test.cpp tools/can_monitor_vm_test.cpp
+  ${PROJECT_SOURCE_DIR}/daemon/src/risk_frame.cpp ${PROJECT_SOURCE_DIR}/daemon/src/risk_frame_receiver.cpp
+  ${PROJECT_SOURCE_DIR}/tools/lsre/can_monitor.cpp ${rt_sources} ${hal_can_sources})
 target_include_directories(hal_socketcan_tests PRIVATE
   $<TARGET_PROPERTY:lsre_rt,INTERFACE_INCLUDE_DIRECTORIES>
   $<TARGET_PROPERTY:lsre_hal_can,INTERFACE_INCLUDE_DIRECTORIES>
@@ -66,7 +67,7 @@ target_include_directories(hal_socketcan_tests PRIVATE
 target_include_directories(hal_socketcan_tests SYSTEM PRIVATE $<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>)
 target_compile_options(hal_socketcan_tests PRIVATE -march=x86-64 -mtune=generic)
 target_compile_definitions(hal_socketcan_tests PRIVATE LSRE_CONFIG_DIR="/config")
-target_include_directories(hal_socketcan_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/hal)
+target_include_directories(hal_socketcan_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/hal ${PROJECT_SOURCE_DIR}/tools/lsre)
 target_link_libraries(hal_socketcan_tests PRIVATE Threads::Threads GTest::gtest_main lsre::project_flags)
 set(LSRE_CAN_VM_DIR "/var/cache/lsre/can-vm" CACHE PATH
   "Kernel and CAN modules for the SocketCAN VM test (tests/hal/vm/prepare-kernel.sh fills it)")
@@ -155,7 +156,8 @@ add_test(NAME lsre.bench_model.prints_the_stage_table
 set_tests_properties(lsre.bench_model.prints_the_stage_table PROPERTIES LABELS tools)
 
 add_executable(daemon_tests daemon/daemon_config_test.cpp daemon/monitor_tick_test.cpp
-  daemon/recording_spool_test.cpp daemon/recording_triggers_test.cpp daemon/risk_frame_test.cpp daemon/sha256_test.cpp)
+  daemon/recording_spool_test.cpp daemon/recording_triggers_test.cpp daemon/risk_frame_test.cpp
+  daemon/risk_frame_receiver_test.cpp daemon/sha256_test.cpp)
 target_link_libraries(daemon_tests PRIVATE lsre::daemon_core lsre_allocation_counter lsre_known_value_model GTest::gtest_main
   lsre::project_flags)
 target_compile_definitions(daemon_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
@@ -338,6 +340,69 @@ add_test(NAME lsre.inspect.labels_whose_time_runs_back_are_broken
 set_tests_properties(lsre.inspect.candump_log_lists_its_ids lsre.inspect.candump_log_with_garbage_is_broken
   lsre.inspect.lsred_config_summary lsre.inspect.vlm_config_summary lsre.inspect.bad_config_exits_2_naming_the_key
   lsre.inspect.labels_whose_time_runs_back_are_broken PROPERTIES LABELS tools)
+
+# Each class of hostile file that fuzzing the readers found (tests/inspect/refused/,
+# named by what is wrong): lsre inspect refuses it naming the file, the place where
+# the format has one, and the problem; exit 1 for a broken file, 2 for a bad config.
+set(REFUSED_FILES ${INSPECT_FILES}/refused)
+function(lsre_inspect_refuses name file status pattern)
+  add_test(NAME lsre.inspect.refuses.${name}
+    COMMAND ${EXPECT_OUTPUT} ${status} "${pattern}" $<TARGET_FILE:lsre> inspect ${REFUSED_FILES}/${file})
+  set_tests_properties(lsre.inspect.refuses.${name} PROPERTIES LABELS tools)
+endfunction()
+lsre_inspect_refuses(dbc_message_of_9_bytes message_of_9_bytes.dbc 1
+  "message_of_9_bytes.dbc:9:15: message 'Wide': 9 bytes is not a CAN data length")
+lsre_inspect_refuses(dbc_minimum_above_maximum minimum_above_maximum.dbc 1
+  "minimum_above_maximum.dbc:10:6: signal 'Speed': its minimum 100 is above its maximum 0")
+lsre_inspect_refuses(dbc_multiplexor_value_too_large multiplexor_value_too_large.dbc 1
+  "multiplexor_value_too_large.dbc:11:12: multiplex value 'm99999999999999999999' is too large")
+lsre_inspect_refuses(candump_timestamp_after_2262 timestamp_too_large.log 1
+  "timestamp_too_large.log:1: timestamp '\\(9300000000.000000\\)' is after 2262")
+lsre_inspect_refuses(candump_fd_frame_of_14_bytes fd_frame_of_14_bytes.log 1
+  "fd_frame_of_14_bytes.log:1: CAN FD frame of 14 bytes")
+lsre_inspect_refuses(candump_junk_after_a_frame junk_after_a_frame.log 1
+  "junk_after_a_frame.log:1: unexpected text after the frame")
+lsre_inspect_refuses(candump_only_garbage only_garbage.log 1
+  "only_garbage.log:1: timestamp 'this' is not .*only_garbage.log: 2 line\\(s\\) are not frames \\(0 are\\)")
+lsre_inspect_refuses(candump_error_frame_of_3_bytes error_frame_of_3_bytes.log 1
+  "error_frame_of_3_bytes.log:1: error frame of 3 bytes \\(error frames carry 8\\)")
+lsre_inspect_refuses(toml_nul_in_a_string nul_in_a_string.toml 2
+  "nul_in_a_string.toml:2:20: .*unescaped control characters")
+lsre_inspect_refuses(toml_non_ascii_where_whitespace_belongs toml_whitespace_u00a1.toml 2
+  "toml_whitespace_u00a1.toml:2:5: a character outside ASCII outside a string or comment")
+lsre_inspect_refuses(vlm_base_url_with_a_space base_url_with_a_space.toml 2
+  "base_url_with_a_space.toml:8:12: vlm.base_url: a URL has no spaces or control characters")
+lsre_inspect_refuses(vlm_base_url_without_host base_url_without_host.toml 2
+  "base_url_without_host.toml:8:12: vlm.base_url: the URL has no host")
+lsre_inspect_refuses(safetensors_nul_in_header nul_in_header.safetensors 1
+  "nul_in_header.safetensors: header holds a NUL byte at offset 39")
+lsre_inspect_refuses(meta_json_nested_too_deep deep_nesting/meta.json 1
+  "deep_nesting/meta.json: nested deeper than 32 levels")
+lsre_inspect_refuses(meta_json_number_overflow number_overflow/meta.json 1
+  "number_overflow/meta.json: not JSON .*number overflow parsing '1e999'")
+lsre_inspect_refuses(meta_json_frame_count_that_wraps frame_count_wraps/meta.json 1
+  "frame_count_wraps/meta.json: key \"frames\" is out of range \\(9223372036854775808\\)")
+lsre_inspect_refuses(meta_json_seed_that_wraps seed_wraps/meta.json 1
+  "seed_wraps/meta.json: key \"seed\" is out of range \\(-1\\)")
+lsre_inspect_refuses(meta_json_camera_name_a_path camera_name_a_path/meta.json 1
+  "camera_name_a_path/meta.json: cameras\\[1\\].name \"../etc\" is not a folder name")
+lsre_inspect_refuses(meta_json_camera_name_repeated camera_name_repeated/meta.json 1
+  "camera_name_repeated/meta.json: cameras\\[1\\].name \"front\" is given twice")
+lsre_inspect_refuses(splits_json_misspelt_key misspelt_key/splits.json 1
+  "misspelt_key/splits.json: unknown key \"by_categroy\"")
+lsre_inspect_refuses(splits_json_number_overflow clip_name_a_number/splits.json 1
+  "clip_name_a_number/splits.json: not JSON .*number overflow")
+lsre_inspect_refuses(splits_json_clip_in_no_split clip_in_no_split/splits.json 1
+  "clip_in_no_split/splits.json: clip \"school_bus_indist_0000\" is in no split")
+# A 2 GiB config (sparse: no disk) is refused by its size, before it is read.
+add_test(NAME lsre.inspect.refuses.config_larger_than_1_mib
+  COMMAND sh -c "truncate -s 2G huge.toml && ${EXPECT_OUTPUT} 2 'huge.toml: 2147483648 bytes; a config file is at most 1048576 bytes' $<TARGET_FILE:lsre> inspect huge.toml; status=$?; rm -f huge.toml; exit $status")
+set_tests_properties(lsre.inspect.refuses.config_larger_than_1_mib PROPERTIES LABELS tools)
+# lsre monitor --can names the interface and the call when it cannot listen.
+add_test(NAME lsre.monitor.can_refuses_an_interface_it_cannot_open
+  COMMAND ${EXPECT_OUTPUT} 1 "lsre monitor: no_such_can9: .*failed: "
+          $<TARGET_FILE:lsre> monitor --can no_such_can9 --seconds 1)
+set_tests_properties(lsre.monitor.can_refuses_an_interface_it_cannot_open PROPERTIES LABELS tools)
 
 # The Debian package: cpack, lintian, its contents, lsred --check-config from
 # the unpacked tree. It needs the Debian layout that `make configure` gives.

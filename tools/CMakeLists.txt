@@ -14,6 +14,7 @@ add_executable(lsre
   lsre/bench_model.cpp
   lsre/bench_scheduler.cpp
   lsre/blas_tuning.cpp
+  lsre/can_monitor.cpp
   lsre/eval_command.cpp
   lsre/inspect_command.cpp
   lsre/inspect_files.cpp

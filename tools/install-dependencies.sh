@@ -28,8 +28,10 @@ packages=(
   libtorch-dev libopenblas0-pthread
   # lsre eval's plots (tools/eval/plot_risk.py)
   python3 python3-matplotlib
-  # the ROS 2 interface package's check (rosidl translate and its parser)
-  rosidl-tools python3-rosidl
+  # the ROS 2 interface package's check (rosidl translate and its parser;
+  # translate reads package.xml with catkin_pkg and writes with empy, which
+  # rosidl-tools does not pull in)
+  rosidl-tools python3-rosidl python3-catkin-pkg python3-empy
   # the Debian package's check (cpack -G DEB, then lintian)
   lintian dpkg-dev
   # the fuzz harnesses (tests/fuzz/): clang with libFuzzer and the sanitizers

@@ -11,10 +11,8 @@
 namespace lsre::daemon {
 namespace {
 
-constexpr std::uint8_t kCounterNeverSent = 15;  // profile 1 counts 0..14
-constexpr std::uint8_t kRiskLargest = 250;      // 250 x 0.004 = 1.0
-
-constexpr std::uint8_t kCounterLimit = 15;  // E2E profile 1: 0..14; 15 is never sent
+constexpr std::uint8_t kCounterLimit = 15;  // E2E profile 1 counts 0..14; 15 is never sent
+constexpr std::uint8_t kRiskLargest = 250;  // 250 x 0.004 = 1.0
 
 std::int16_t quantise_milli(float value) noexcept {
   if (!std::isfinite(value)) return kNotAvailable16;
@@ -85,7 +83,7 @@ hal::CanFrame RiskFrameEncoder::encode(const RiskFrameContent& content) noexcept
 
 DecodedRiskFrame decode_risk_frame(const hal::CanFrame& frame, std::uint16_t data_id) noexcept {
   DecodedRiskFrame decoded;
-  if (frame.length != 8 || frame.remote || frame.error || frame.fd) {
+  if (!has_risk_frame_shape(frame)) {
     decoded.problem = "not an 8-byte classic CAN data frame";
     return decoded;
   }
@@ -102,7 +100,8 @@ DecodedRiskFrame decode_risk_frame(const hal::CanFrame& frame, std::uint16_t dat
   decoded.risk =
       data[6] == kRiskNotAvailable ? std::numeric_limits<float>::quiet_NaN() : static_cast<float>(data[6]) * 0.004F;
   decoded.fault_summary = data[7];
-  if (decoded.counter == kCounterNeverSent) decoded.problem = "alive counter 15, which profile 1 never sends";
+  if ((decoded.fault_summary & ~kSummaryBitsSent) != 0) decoded.problem = "a fault summary bit lsred never sets";
+  if (decoded.counter == kCounterLimit) decoded.problem = "alive counter 15, which profile 1 never sends";
   if (data[6] > kRiskLargest && data[6] != kRiskNotAvailable) decoded.problem = "risk byte above 250 (1.0)";
   return decoded;
 }

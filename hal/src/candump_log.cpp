@@ -21,28 +21,36 @@ int hex_value(char c) {
   return -1;
 }
 
-/// "(seconds.fraction)" into nanoseconds, exactly (no floating point).
-bool parse_timestamp(std::string_view text, std::int64_t& nanoseconds) {
-  if (text.size() < 3 || text.front() != '(' || text.back() != ')') return false;
+constexpr const char* kNotATimestamp = "is not (seconds.fraction)";
+constexpr const char* kTimestampTooLate = "is after 2262 (the latest second whose nanoseconds an int64 holds)";
+
+/// "(seconds.fraction)" into nanoseconds, exactly (no floating point); null,
+/// or what is wrong with the text.
+const char* parse_timestamp(std::string_view text, std::int64_t& nanoseconds) {
+  if (text.size() < 3 || text.front() != '(' || text.back() != ')') return kNotATimestamp;
   text = text.substr(1, text.size() - 2);
   const std::size_t dot = text.find('.');
-  if (dot == std::string_view::npos || dot == 0 || dot + 1 == text.size() || text.size() - dot - 1 > 9) return false;
+  if (dot == std::string_view::npos || dot == 0 || dot + 1 == text.size() || text.size() - dot - 1 > 9) {
+    return kNotATimestamp;
+  }
   std::int64_t seconds = 0;
+  bool too_late = false;
   for (char c : text.substr(0, dot)) {
-    if (!std::isdigit(static_cast<unsigned char>(c))) return false;
-    seconds = seconds * 10 + (c - '0');
-    if (seconds > kLatestSecond) return false;
+    if (!std::isdigit(static_cast<unsigned char>(c))) return kNotATimestamp;
+    if (!too_late) seconds = seconds * 10 + (c - '0');
+    too_late = too_late || seconds > kLatestSecond;  // stop multiplying before it overflows
   }
   std::int64_t fraction = 0;
   int digits = 0;
   for (char c : text.substr(dot + 1)) {
-    if (!std::isdigit(static_cast<unsigned char>(c))) return false;
+    if (!std::isdigit(static_cast<unsigned char>(c))) return kNotATimestamp;
     fraction = fraction * 10 + (c - '0');
     ++digits;
   }
+  if (too_late) return kTimestampTooLate;
   for (; digits < 9; ++digits) fraction *= 10;
   nanoseconds = seconds * kNanosecondsPerSecond + fraction;
-  return true;
+  return nullptr;
 }
 
 /// Hex data bytes, optionally separated by '.', into frame.data.
@@ -143,8 +151,8 @@ std::optional<CandumpRecord> parse_candump_line(std::string_view line, std::stri
     return std::nullopt;
   }
   CandumpRecord record;
-  if (!parse_timestamp(line.substr(0, first_space), record.frame.timestamp_ns)) {
-    problem = "timestamp '" + std::string(line.substr(0, first_space)) + "' is not (seconds.fraction)";
+  if (const char* wrong = parse_timestamp(line.substr(0, first_space), record.frame.timestamp_ns)) {
+    problem = "timestamp '" + std::string(line.substr(0, first_space)) + "' " + wrong;
     return std::nullopt;
   }
   record.interface = std::string(line.substr(first_space + 1, second_space - first_space - 1));

@@ -129,6 +129,8 @@ TEST(RiskFrame, AFrameTheSenderNeverSendsIsNotSoundWhateverItsCrc) {
   counter.data[1] = static_cast<std::uint8_t>((counter.data[1] & 0xF0U) | 15U);
   hal::CanFrame risk = sent;
   risk.data[6] = 251;
+  hal::CanFrame summary = sent;
+  summary.data[7] = 1U << 6;  // no fault maps to bit 6
   hal::CanFrame fd = sent;
   fd.fd = true;
   hal::CanFrame short_frame = sent;
@@ -136,6 +138,7 @@ TEST(RiskFrame, AFrameTheSenderNeverSendsIsNotSoundWhateverItsCrc) {
   const std::pair<hal::CanFrame, std::string> cases[] = {
       {with_crc(counter), "alive counter 15, which profile 1 never sends"},
       {with_crc(risk), "risk byte above 250 (1.0)"},
+      {with_crc(summary), "a fault summary bit lsred never sets"},
       {fd, "not an 8-byte classic CAN data frame"},
       {short_frame, "not an 8-byte classic CAN data frame"},
   };

@@ -1,5 +1,6 @@
 # libFuzzer harnesses for the readers of what others write (DBC files, candump
-# logs, lsred.toml, model files, labels.csv, VLM answers, the CAN risk frame).
+# logs, lsred.toml and vlm.toml, model files, meta.json, labels.csv, splits.json,
+# VLM answers, the CAN risk frame and its receiver).
 # A project of its own, built with clang (libFuzzer, AddressSanitizer,
 # UndefinedBehaviorSanitizer) from the product's own sources: `make fuzz`
 # configures it in build-fuzz/ and runs each harness (tests/fuzz/README.md).
@@ -42,3 +43,7 @@ lsre_fuzzer(vlm_config tools/label/src/vlm_config.cpp daemon/src/toml_config_fil
 lsre_fuzzer(meta_json tools/dataset/src/clip.cpp hal/src/ego_state.cpp hal/src/physical_unit.cpp
   hal/src/dbc_parser.cpp hal/src/dbc_codec.cpp hal/src/candump_log.cpp)
 lsre_fuzzer(risk_frame daemon/src/risk_frame.cpp)
+lsre_fuzzer(risk_frame_receiver daemon/src/risk_frame.cpp daemon/src/risk_frame_receiver.cpp)
+lsre_fuzzer(splits_json tools/dataset/src/splits.cpp)
+lsre_fuzzer(load_model models/src/model_file.cpp models/src/safetensors.cpp models/src/model_metadata.cpp
+  models/src/architecture.cpp)

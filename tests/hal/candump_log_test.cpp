@@ -74,8 +74,9 @@ TEST(CandumpLog, ImpossibleFramesAndTimesAreRefusedNamingTheProblem) {
       {"(1.0) can0 123##0" + std::string(2 * 9, 'A'), "CAN FD frame of 9 bytes"},
       {"(1.0) can0 20000004#000800", "error frame of 3 bytes (error frames carry 8)"},
       {"(1.0) can0 123#11223344 junk", "unexpected text after the frame"},
-      {"(9223372036.0) can0 123#11", "timestamp '(9223372036.0)' is not"},
-      {"(99999999999999999999.0) can0 123#11", "timestamp"},
+      {"(9223372036.0) can0 123#11", "timestamp '(9223372036.0)' is after 2262"},
+      {"(99999999999999999999.0) can0 123#11", "timestamp '(99999999999999999999.0)' is after 2262"},
+      {"(99999999999999999999.x) can0 123#11", "is not (seconds.fraction)"},
   };
   for (const auto& [line, expected] : cases) {
     std::string problem;

@@ -27,18 +27,20 @@ void spin_for(std::int64_t duration_ns) noexcept {
 }
 
 TEST(PeriodicTask, CountsExactlyTheTicksThatExceedTheirBudget) {
-  PeriodicTask task({.period_ns = 50 * kMillisecond, .budget_ns = 10 * kMillisecond});
+  // A budget of 20 ms: a tick that does nothing is not preempted that long,
+  // even while ctest runs training beside it on both cores (10 ms once was).
+  PeriodicTask task({.period_ns = 100 * kMillisecond, .budget_ns = 20 * kMillisecond});
   const std::set<std::uint64_t> slow_ticks = {3, 7, 11};
   task.run([&](const Tick& tick) noexcept {
-    if (slow_ticks.count(tick.index) != 0) spin_for(25 * kMillisecond);
+    if (slow_ticks.count(tick.index) != 0) spin_for(45 * kMillisecond);
     if (tick.index == 14) task.request_stop();
   });
   const PeriodicTaskCounters counters = task.counters();
   EXPECT_EQ(counters.ticks, 15U);
   EXPECT_EQ(counters.overruns, slow_ticks.size());
-  EXPECT_EQ(counters.deadline_misses, 0U) << "25 ms fits in the 50 ms period";
+  EXPECT_EQ(counters.deadline_misses, 0U) << "45 ms fits in the 100 ms period";
   EXPECT_EQ(task.compute_time().count(), 15U);
-  EXPECT_GE(task.compute_time().max_ns(), 25 * kMillisecond);
+  EXPECT_GE(task.compute_time().max_ns(), 45 * kMillisecond);
 }
 
 TEST(PeriodicTask, ATickPastTheNextReleaseIsADeadlineMissAndSkipsReleases) {

@@ -3,11 +3,11 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <stdexcept>
 
 #include "lsre/daemon/daemon_config.hpp"
+#include "lsre/daemon/toml_config_file.hpp"
 #include "lsre/dataset/clip.hpp"
 #include "lsre/dataset/labels_csv.hpp"
 #include "lsre/dataset/splits.hpp"
@@ -26,13 +26,11 @@ std::string folder_of(const std::string& path) {
   return parent.empty() ? "." : parent.string();
 }
 
+/// Whether the config's text (read within the config size limit, so that a
+/// huge file is refused before it is read) has a [vlm] table.
 bool has_vlm_section(const std::string& path) {
-  std::ifstream stream(path);
-  std::string line;
-  while (std::getline(stream, line)) {
-    if (line.rfind("[vlm]", 0) == 0) return true;
-  }
-  return false;
+  const std::string text = daemon::read_config_file(path);
+  return text.rfind("[vlm]", 0) == 0 || text.find("\n[vlm]") != std::string::npos;
 }
 
 int inspect_meta(const std::string& path) {

@@ -12,6 +12,7 @@
 #include <memory>
 #include <string>
 
+#include "can_monitor.hpp"
 #include "lsre/daemon/dds_link.hpp"
 
 namespace lsre::tools {
@@ -28,6 +29,10 @@ struct MonitorOptions {
   int period_ms = 100;            // lsred.toml tick.period_ms: the QoS this reader asks for follows it
   std::string request_recording;  // non-empty: send this request to lsred's recorder and exit
   std::string request_topic = "rt/lsre/record_request";
+  std::string can_interface;  // non-empty: watch the risk frame on CAN instead of DDS
+  std::uint32_t can_id = daemon::kDefaultRiskFrameId;
+  std::uint16_t data_id = 0x1A0;
+  int max_counter_step = 2;
 };
 
 std::atomic<bool> interrupted{false};
@@ -162,6 +167,21 @@ int run_view(const MonitorOptions& options) {
   return reports > 0 ? 0 : 1;
 }
 
+/// --can: the CAN risk frame through the receiver's checks; a timeout is three periods.
+int run_can(const MonitorOptions& options) {
+  CanMonitorOptions can;
+  can.interface = options.can_interface;
+  can.checks.can_id = options.can_id;
+  can.checks.data_id = options.data_id;
+  can.checks.max_counter_step = static_cast<std::uint8_t>(options.max_counter_step);
+  can.checks.timeout_ns = static_cast<std::int64_t>(options.period_ms) * 3'000'000;
+  can.once = options.once;
+  can.wait_s = options.timeout_s;
+  can.seconds = options.seconds;
+  std::signal(SIGINT, on_interrupt);
+  return watch_risk_frames(can, interrupted, stdout);
+}
+
 }  // namespace
 
 void add_monitor_command(CLI::App& app, int& exit_code) {
@@ -184,9 +204,24 @@ void add_monitor_command(CLI::App& app, int& exit_code) {
                       "(waits --timeout for lsred)");
   command->add_option("--request-topic", options->request_topic, "lsred.toml [recorder] request_topic")
       ->capture_default_str();
+  command->add_option("--can", options->can_interface,
+                      "Watch lsred's risk frame on this CAN interface (can0, vcan0) instead of DDS, with the "
+                      "E2E checks of CRC, counter sequence, value ranges and a timeout of three periods");
+  command->add_option("--can-id", options->can_id, "With --can: lsred.toml [can_output] id")
+      ->check(CLI::Range(0U, 0x1FFFFFFFU))
+      ->capture_default_str();
+  command->add_option("--data-id", options->data_id, "With --can: lsred.toml [can_output] data_id (the E2E data id)")
+      ->capture_default_str();
+  command
+      ->add_option("--max-counter-step", options->max_counter_step,
+                   "With --can: the largest alive-counter step taken as frames lost, not a broken sequence")
+      ->check(CLI::Range(1, 14))
+      ->capture_default_str();
   command->callback([options, &exit_code] {
     try {
-      if (!options->request_recording.empty()) {
+      if (!options->can_interface.empty()) {
+        exit_code = run_can(*options);
+      } else if (!options->request_recording.empty()) {
         exit_code = request_recording(*options);
       } else {
         exit_code = options->once ? run_once(*options) : run_view(*options);

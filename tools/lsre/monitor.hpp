@@ -1,7 +1,8 @@
 // `lsre monitor`: watches a running lsred from another process over DDS. A
 // terminal view with the state, V_t as a moving sparkline, latency and
 // deadline misses, refreshed with every report; `--once` prints one report
-// as JSON and exits (for scripts and health checks).
+// as JSON and exits (for scripts and health checks). `--can IFACE` watches
+// the CAN risk frame instead, through the E2E checks (can_monitor.hpp).
 #pragma once
 
 #include <CLI/CLI.hpp>

@@ -42,6 +42,11 @@ enum FaultSummary : std::uint8_t {
   kSummaryOther = 1U << 7,
 };
 
+/// Every summary bit summarise_faults can set; a receiver refuses the others.
+inline constexpr std::uint8_t kSummaryBitsSent = kSummaryModel | kSummaryCamera | kSummaryEgoStale |
+                                                 kSummaryEgoOutOfRange | kSummaryCanBus | kSummaryTickStalled |
+                                                 kSummaryOther;
+
 [[nodiscard]] constexpr std::uint8_t summarise_faults(std::uint32_t faults) noexcept {
   std::uint8_t summary = 0;
   if ((faults & kMonitorFaultBits) != 0) summary |= kSummaryModel;

@@ -51,7 +51,8 @@ class RiskFrameEncoder {
 struct DecodedRiskFrame {
   bool crc_ok = false;
   /// What makes the frame one lsred never sends, whatever its CRC: not 8
-  /// bytes of classic CAN, alive counter 15, a risk byte in 251..254; null: none.
+  /// bytes of classic CAN, alive counter 15, a risk byte in 251..254, a fault
+  /// summary bit no fault maps to; null: none.
   const char* problem = nullptr;
   /// The CRC holds and nothing is out of what the sender sends.
   [[nodiscard]] bool sound() const noexcept { return crc_ok && problem == nullptr; }
@@ -65,6 +66,11 @@ struct DecodedRiskFrame {
   float risk = 0.0F;
   std::uint8_t fault_summary = 0;
 };
+
+/// An 8-byte classic CAN data frame, the only shape the risk frame has.
+[[nodiscard]] constexpr bool has_risk_frame_shape(const hal::CanFrame& frame) noexcept {
+  return frame.length == 8 && !frame.remote && !frame.error && !frame.fd;
+}
 
 [[nodiscard]] DecodedRiskFrame decode_risk_frame(const hal::CanFrame& frame, std::uint16_t data_id) noexcept;
 
