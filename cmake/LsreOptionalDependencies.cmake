@@ -1,4 +1,4 @@
-# Optional parts of lsre (DESIGN.md section 2): each option defaults to ON when
+# Optional parts of lsre (docs/architecture.md section 2): each option defaults to ON when
 # its dependency is found and OFF otherwise; asking for ON without the
 # dependency stops the configure step with the package to install.
 

@@ -1,9 +1,10 @@
-# daemon/: lsred, the on-vehicle service (DESIGN.md sections 1, 7, 8). The
-# core (config, the tick, the CAN frame) is a library free of DDS, so tests
-# and lsre replay drive it directly; DDS lives in the publisher only.
+# daemon/: lsred, the on-vehicle service (docs/architecture.md sections 1, 7, 8). The
+# core (config, the tick, the CAN frame) is a library free of DDS, so that tests
+# drive it without a DDS participant; DDS lives in the publisher only.
 find_package(tomlplusplus 3 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
 
 # The risk CAN frame, both ends: lsred's encoder and the receiver's E2E
 # checks, on their own for a consumer on the bus (risk_frame_receiver.hpp).
@@ -27,7 +28,7 @@ add_library(lsre_daemon_core
 add_library(lsre::daemon_core ALIAS lsre_daemon_core)
 target_include_directories(lsre_daemon_core PUBLIC include)
 target_link_libraries(lsre_daemon_core PUBLIC lsre::rt lsre::hal lsre::models lsre::risk_frame tomlplusplus::tomlplusplus
-  PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs lsre::project_flags)
+  PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs OpenSSL::Crypto lsre::project_flags)
 target_include_directories(lsre_daemon_core SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 # DDS: the generated C types (compiled without the project's C++ warnings) and

@@ -1,4 +1,4 @@
-# hal/: the vehicle as the daemon sees it (DESIGN.md section 2). Two libraries,
+# hal/: the vehicle as the daemon sees it (docs/architecture.md section 2). Two libraries,
 # so that the CAN side, which the SocketCAN VM test boots without OpenCV, has
 # no camera dependencies:
 #   lsre::hal_can     CAN frames, SocketCAN, candump logs, DBC, ego state

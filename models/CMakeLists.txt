@@ -1,4 +1,4 @@
-# models/: the LSRE model (DESIGN.md sections 4 and 5): architecture, model
+# models/: the LSRE model (docs/architecture.md sections 4 and 5): architecture, model
 # file, engines, rollout, hysteresis and Monitor. May use rt/ only.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)

@@ -1,4 +1,4 @@
-# rt/: real-time primitives (DESIGN.md section 2). std only.
+# rt/: real-time primitives (docs/architecture.md section 2). std only.
 add_library(lsre_rt
   src/fixed_arena.cpp
   src/interruptible_sleep.cpp

@@ -7,7 +7,7 @@ if(LSRE_WITH_TORCH)
 endif()
 find_package(nlohmann_json 3 REQUIRED)
 
-# tools/: the `lsre` command (DESIGN.md section 2). Each subcommand has its own
+# tools/: the `lsre` command (docs/architecture.md section 2). Each subcommand has its own
 # file; main.cpp only parses the command line and dispatches.
 add_executable(lsre
   lsre/main.cpp

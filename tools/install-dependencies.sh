@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package that lsre needs to build, test and run
-# (DESIGN.md section 3). Idempotent: when everything is present it changes
+# (docs/architecture.md section 3). Idempotent: when everything is present it changes
 # nothing and sends no request to the archive. Runs as root or through sudo.
 set -euo pipefail
 
@@ -15,7 +15,7 @@ packages=(
   libeigen3-dev libopencv-dev
   cyclonedds-dev cyclonedds-tools
   libsystemd-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
-  libcurl4-openssl-dev
+  libcurl4-openssl-dev libssl-dev
   # SocketCAN user-space tools (candump logs, cansend) for tests, and what
   # the SocketCAN VM test boots with (tests/hal/vm/)
   can-utils qemu-system-x86 busybox-static xz-utils

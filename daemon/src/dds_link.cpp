@@ -33,7 +33,7 @@ dds_entity_t create_participant(const DdsSettings& settings) {
                "dds_create_participant(domain " + std::to_string(settings.domain) + ")");
 }
 
-/// DESIGN.md section 7: reliable, keep-last 1, transient-local, a deadline, liveliness manual by topic.
+/// docs/architecture.md section 7: reliable, keep-last 1, transient-local, a deadline, liveliness manual by topic.
 dds_qos_t* topic_qos(std::int64_t deadline_ns, std::int64_t lease_ns) {
   dds_qos_t* qos = dds_create_qos();
   dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));

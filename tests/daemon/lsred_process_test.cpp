@@ -1,7 +1,7 @@
 // lsred as a process, watched from this one as a DDS subscriber would watch
 // it (Cyclone DDS on loopback, each test its own domain): reports every
 // period, SIGSTOP seen as a missed deadline and lost liveliness, a stalled
-// tick published as FAULT by the watchdog, a stalled camera and a tick over
+// tick seen by the watchdog and published as FAULT, a stalled camera and a tick over
 // budget, a clean SIGTERM with a final report, and start-up refusals.
 #include <fcntl.h>
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Test fixtures for the daemon: a clip folder in the format of DESIGN.md
+// Test fixtures for the daemon: a clip folder in the format of docs/architecture.md
 // section 6 (cam/<view>/NNNNNN.png, can.log encoded with config/ego.dbc), a
 // random model file, and an lsred.toml that replays them. Real files; only
 // the content is made up. (The simulator issue makes real scenario clips.)
@@ -18,8 +18,8 @@ struct TestClipOptions {
   double can_gap_from = -1.0;  ///< no CAN frames from this time ...
   double can_gap_to = -1.0;    ///< ... to this one (seconds; -1: no gap)
   double fps = 10.0;
-  int black_from = -1;                   ///< from this frame on, the front image is black (-1: never)
-  int small_front_frame = -1;            ///< this front frame is a quarter of the size (-1: none)
+  int black_from = -1;                    ///< from this frame on, the front image is black (-1: never)
+  int small_front_frame = -1;             ///< this front frame is a quarter of the size (-1: none)
   double speed_out_of_range_from = -1.0;  ///< from this time on, Speed is 150 m/s, beyond the DBC's [0, 100]
 };
 

@@ -1,4 +1,4 @@
-# tools/dataset: clips and datasets on disk (DESIGN.md section 6), shared by
+# tools/dataset: clips and datasets on disk (docs/architecture.md section 6), shared by
 # lsre label, train and eval.
 find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs)

@@ -192,7 +192,7 @@ int run_scenario(const SimOptions& options) {
   return 0;
 }
 
-/// The evaluation set of DESIGN.md section 9 (paper) or a small one for CI (tiny).
+/// The evaluation set of docs/architecture.md section 9 (paper) or a small one for CI (tiny).
 std::vector<Job> dataset_jobs(const SimOptions& options) {
   const bool paper = options.preset == "paper";
   const int indist_clips = paper ? 100 : 6;
@@ -240,7 +240,8 @@ std::vector<Job> dataset_jobs(const SimOptions& options) {
   return jobs;
 }
 
-/// splits.json: train / val / test over all clips, and the same per scenario and variant (DESIGN.md section 6).
+/// splits.json: train / val / test over all clips, and the same per scenario and variant (docs/architecture.md section
+/// 6).
 void write_splits(const std::vector<Job>& jobs, const SimOptions& options) {
   nlohmann::json splits = {{"train", nlohmann::json::array()},
                            {"val", nlohmann::json::array()},
@@ -285,7 +286,6 @@ int run_dataset(const SimOptions& options) {
   return 0;
 }
 
-
 void add_common_options(CLI::App* command, SimOptions& options) {
   command->add_option("--out", options.out, "Output folder (required)");
   command->add_option("--seed", options.seed, "First seed; the same arguments give the same bytes")
@@ -327,7 +327,8 @@ void add_sim_command(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   add_common_options(command, *options);
   CLI::App* dataset = command->add_subcommand("dataset", "The evaluation dataset with splits.json");
-  dataset->add_option("--preset", options->preset, "paper (DESIGN.md section 9) or tiny (CI)")->capture_default_str();
+  dataset->add_option("--preset", options->preset, "paper (docs/architecture.md section 9) or tiny (CI)")
+      ->capture_default_str();
   add_shard_options(dataset, options->shard, options->shards,
                     "make only this shard's clips (shard 0 writes splits.json)");
   add_common_options(dataset, *options);

@@ -1,4 +1,4 @@
-// `lsre sim`: simulated clips in the format of DESIGN.md section 6, one
+// `lsre sim`: simulated clips in the format of docs/architecture.md section 6, one
 // scenario at a time or the whole evaluation dataset (`lsre sim dataset`),
 // with a progress line and an optional preview image.
 #pragma once

@@ -1,4 +1,4 @@
-// Daemon: lsred's wiring (DESIGN.md sections 1 and 8). The constructor loads
+// Daemon: lsred's wiring (docs/architecture.md sections 1 and 8). The constructor loads
 // and checks everything the config names (model and its SHA-256, DBC and ego
 // mapping, cameras, CAN, DDS) so that a mistake stops start-up with a clear
 // message. run() then goes through the start-up order: warm the DDS writers,

@@ -1,5 +1,5 @@
 // DdsLink: lsred's side of DDS (Cyclone DDS C API): one participant, the risk
-// and health topics with the QoS of DESIGN.md section 7 (reliable, keep-last
+// and health topics with the QoS of docs/architecture.md section 7 (reliable, keep-last
 // 1, transient-local, a deadline, liveliness manual by topic), a writer for
 // each, and a reader for each for subscribers (tests, `lsre monitor`). It is
 // the only code in lsre that includes Cyclone's headers.

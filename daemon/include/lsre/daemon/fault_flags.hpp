@@ -23,7 +23,7 @@ enum DaemonFault : std::uint32_t {
   kFaultEgoOutOfRange = 1U << 14,  ///< a CAN quantity outside its DBC range
   kFaultCanBusOff = 1U << 15,
   kFaultCanDisconnected = 1U << 16,  ///< the CAN interface is down or gone
-  kFaultTickStalled = 1U << 17,      ///< published by the watchdog thread, not by the tick
+  kFaultTickStalled = 1U << 17,      ///< seen by the watchdog thread, published by the publisher, not by the tick
   kFaultSensorSnapshot = 1U << 18,   ///< the ego state could not be read consistently this tick
   kFaultNotRunning = 1U << 19,       ///< lsred is starting or stopping: no assessment
 };

@@ -1,4 +1,4 @@
-// The CAN frame lsred sends every tick (DESIGN.md section 7), protected as
+// The CAN frame lsred sends every tick (docs/architecture.md section 7), protected as
 // AUTOSAR E2E profile 1 protects a frame: a 4-bit alive counter (0..14, then
 // 0 again) and a CRC-8 SAE J1850 over the 16-bit data id (low byte, then
 // high byte) and data bytes 1..7. config/lsre_output.dbc describes it:

@@ -1,6 +1,6 @@
 // Camera health: what the tick checks about the newest frame of each camera
 // before trusting it. Each fault is its own flag; any of them makes the
-// report FAULT (DESIGN.md section 8), never SAFE.
+// report FAULT (docs/architecture.md section 8), never SAFE.
 #pragma once
 
 #include <cstdint>

@@ -3,7 +3,7 @@
 //   (1436509052.249713) can0 12345678#R           extended id, remote request
 //   (1436509052.249713) can0 123##3112233         CAN FD, flags nibble 3, then data
 //   (1436509052.249713) can0 20000080#0000000000000000   error frame (CAN_ERR_FLAG set)
-// Used for clips' can.log (DESIGN.md section 6), for replay and for recording.
+// Used for clips' can.log (docs/architecture.md section 6), for replay and for recording.
 // A line that cannot be parsed is counted and skipped with its line number,
 // never fatal, and never turned into a frame.
 #pragma once

@@ -1,5 +1,5 @@
 // ImageDirectorySource: a camera replayed from a clip's cam/<view>/ folder
-// (000000.png, 000001.png, ...; DESIGN.md section 6), two ways:
+// (000000.png, 000001.png, ...; docs/architecture.md section 6), two ways:
 //  - lockstep: each next() publishes the following image with the capture
 //    time the caller gives, for deterministic evaluation;
 //  - paced: capture(), on a CameraThread, publishes image i at the clip's

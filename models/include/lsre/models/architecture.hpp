@@ -1,4 +1,4 @@
-// ModelArchitecture: the sizes of the LSRE model (DESIGN.md section 4) and the
+// ModelArchitecture: the sizes of the LSRE model (docs/architecture.md section 4) and the
 // list of tensors, with their names and shapes, that a model file must hold.
 // The names are the libtorch parameter names of models/torch/, so a file
 // exported by training loads here without renaming.

@@ -1,4 +1,4 @@
-// The lsre model file (DESIGN.md section 5): a safetensors file whose tensors
+// The lsre model file (docs/architecture.md section 5): a safetensors file whose tensors
 // are exactly the architecture's (names, float32, shapes) and whose
 // __metadata__ holds the ModelMetadata JSON under "lsre". Loading checks all
 // of it and refuses the file with a message naming the tensor or key.

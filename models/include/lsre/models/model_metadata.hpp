@@ -1,4 +1,4 @@
-// ModelMetadata: everything in a model file besides the weights (DESIGN.md
+// ModelMetadata: everything in a model file besides the weights (docs/architecture.md
 // section 5): architecture, the camera rig it was trained for, input
 // normalisation, rollout horizon and discount, classifier margin, the two
 // hysteresis bands (the risk state on g_t, the early warning on V_t), and

@@ -1,5 +1,5 @@
 // Monitor: the one piece of code that turns an observation into a risk report
-// (DESIGN.md section 1). It owns the engine and everything that persists
+// (docs/architecture.md section 1). It owns the engine and everything that persists
 // between ticks (latent state h and z, hysteresis state); lsred drives it from
 // its 100 ms task and lsre eval from a log, with identical results for the
 // same inputs. step() allocates nothing, locks nothing, throws nothing and
@@ -55,8 +55,8 @@ struct RiskReport {
   float state_signal = 0.0F;   ///< what the risk state's hysteresis watched: g_t averaged over the state window
   float risk = 1.0F;           ///< in [0, 1]: 0 at state_signal >= margin delta, 1 at <= -delta
   RiskState state = RiskState::fault;
-  bool unsafe = true;   ///< the risk state: unsafe now (the state band's hysteresis on state_signal)
-  bool warning = true;  ///< the early warning: unsafe within the horizon (the warning band's hysteresis on V_t)
+  bool unsafe = true;        ///< the risk state: unsafe now (the state band's hysteresis on state_signal)
+  bool warning = true;       ///< the early warning: unsafe within the horizon (the warning band's hysteresis on V_t)
   std::uint32_t faults = 0;  ///< MonitorFault bits
   int steps = 0;             ///< rollout steps taken
   bool rollout_cut_short = false;

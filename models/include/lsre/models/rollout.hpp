@@ -1,7 +1,7 @@
 // Rollout: imagines the next K steps in the world model's latent space and
 // turns the classifier's margins along the way into the future value
 //   V = sum_{k=0..K} gamma^k g(f_{t+k}) / sum_{k=0..K} gamma^k
-// (DESIGN.md section 4; negative means unsafe). Column 0 is the vehicle's own
+// (docs/architecture.md section 4; negative means unsafe). Column 0 is the vehicle's own
 // plan (the current action held, or a supplied trajectory); further columns
 // are counterfactual plans rolled out in the same batched products, so a
 // planner learns which action lowers the semantic risk. Anytime: given a

@@ -1,4 +1,4 @@
-// A clip on disk (DESIGN.md section 6): its meta.json, where its images are,
+// A clip on disk (docs/architecture.md section 6): its meta.json, where its images are,
 // and its ego state and actions per frame, decoded from can.log through the
 // same DBC decoder the vehicle uses. Shared by `lsre label`, `lsre train` and
 // `lsre eval`; every problem is reported with the file (and line or key).

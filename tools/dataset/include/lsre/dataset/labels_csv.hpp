@@ -1,4 +1,4 @@
-// labels.csv of a clip (DESIGN.md section 6):
+// labels.csv of a clip (docs/architecture.md section 6):
 // frame,t_s,gt_unsafe,teacher_unsafe,teacher_conf,key_frame, an empty field
 // where a value is unknown. Read strictly (a wrong header, a bad value or a
 // missing frame names the file and line) and written atomically.

@@ -1,4 +1,4 @@
-// splits.json of a dataset (DESIGN.md section 6): the clips of train, val and
+// splits.json of a dataset (docs/architecture.md section 6): the clips of train, val and
 // test, overall and per category ("emergency_vehicle/indist", ...).
 #pragma once
 

@@ -1,4 +1,4 @@
-// Simulating one clip and writing it in the format of DESIGN.md section 6:
+// Simulating one clip and writing it in the format of docs/architecture.md section 6:
 // meta.json (source, category, variant, seed, fps, cameras with their
 // intrinsics and mounting, lighting, road, events), cam/<view>/NNNNNN.png,
 // can.log (candump -l, encoded with config/ego.dbc at 50 Hz) and labels.csv

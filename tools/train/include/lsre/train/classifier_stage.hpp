@@ -1,4 +1,4 @@
-// Stage 2 (DESIGN.md section 4): the margin classifier g(f) on the frozen
+// Stage 2 (docs/architecture.md section 4): the margin classifier g(f) on the frozen
 // world model's features of labelled frames: posterior features, and the
 // prior features V_t's rollout reaches k steps ahead against the label at t + k. Signed label y = +1
 // safe, -1 unsafe (the teacher's judgement); loss mean ReLU(delta - y g),

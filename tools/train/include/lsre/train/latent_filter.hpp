@@ -32,8 +32,8 @@ torch::Tensor clip_margins(models::torch_reference::WorldModel& world_model, con
 /// k >= 1), the prior-mean feature k steps ahead of every frame t < frames - k,
 /// a_t held, as [frames - k, deter + stoch], in the order of `steps`.
 std::vector<torch::Tensor> rollout_features(models::torch_reference::WorldModel& world_model,
-                                            const models::ModelArchitecture& architecture,
-                                            const ClipLatents& latents, const std::vector<int>& steps);
+                                            const models::ModelArchitecture& architecture, const ClipLatents& latents,
+                                            const std::vector<int>& steps);
 
 /// g of every frame's rollout, a_t held: [frames, horizon + 1], column k the
 /// margin k steps ahead (column 0 is g_t).
@@ -41,7 +41,7 @@ torch::Tensor clip_rollout_margins(models::torch_reference::WorldModel& world_mo
                                    const models::ModelArchitecture& architecture, const ClipLatents& latents,
                                    int horizon);
 
-/// V_t of every frame (DESIGN.md section 4) from clip_rollout_margins'
+/// V_t of every frame (docs/architecture.md section 4) from clip_rollout_margins'
 /// columns 0..horizon, discounted by gamma: [frames]. Throws
 /// std::invalid_argument when the margins reach fewer than `horizon` steps.
 torch::Tensor rollout_values(const torch::Tensor& margins, int horizon, float gamma);

@@ -1,4 +1,4 @@
-// Training labels as a VLM gives them (DESIGN.md section 4). The teacher
+// Training labels as a VLM gives them (docs/architecture.md section 4). The teacher
 // judges key frames only (one in ten); labels.csv holds its judgement held
 // over the nine frames after each. Holding invents labels right after every
 // change (about 0.45 s of lag at each onset), so training reads them this way

@@ -18,7 +18,7 @@
 
 namespace lsre::train {
 
-/// A rollout for V_t: K steps, discount gamma (DESIGN.md section 4).
+/// A rollout for V_t: K steps, discount gamma (docs/architecture.md section 4).
 struct RolloutShape {
   int horizon = 50;
   float gamma = 0.97F;

@@ -1,4 +1,4 @@
-// Stage 1 (DESIGN.md section 4, paper section IV.C): the world model learns
+// Stage 1 (docs/architecture.md section 4, paper section IV.C): the world model learns
 // the scenes' dynamics from sequences of all training clips, labelled or not.
 // Loss = reconstruction of the four views (each view weighted) + prediction
 // of the next ego state + KL between posterior and prior with balancing

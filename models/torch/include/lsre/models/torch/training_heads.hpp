@@ -1,4 +1,4 @@
-// The heads that only training needs (DESIGN.md section 4): a decoder
+// The heads that only training needs (docs/architecture.md section 4): a decoder
 // that reconstructs the four views from the feature f = [h, z], a head
 // that predicts the ego state, and the semantic head. They live outside WorldModel so that the
 // exported model file holds the inference tensors only.
@@ -39,7 +39,7 @@ class EgoHeadImpl : public torch::nn::Module {
 };
 TORCH_MODULE(EgoHead);
 
-/// The semantic head (DESIGN.md section 4, the analogue of Dreamer's reward
+/// The semantic head (docs/architecture.md section 4, the analogue of Dreamer's reward
 /// head): a logit of "unsafe" from the feature, trained with the world model
 /// so that its gradient shapes the latent. Training only: the shipped
 /// classifier is stage 2's margin classifier on the frozen features.

@@ -1,6 +1,6 @@
 // The LSRE model as libtorch modules: the encoder, the Dreamer-style RSSM
 // (GRU with LayerNorm, prior and posterior heads) and the margin classifier
-// (DESIGN.md section 4). Parameter names are the model file's tensor names.
+// (docs/architecture.md section 4). Parameter names are the model file's tensor names.
 // Training builds on these; the CPU and CUDA engines are tested against them.
 #pragma once
 
