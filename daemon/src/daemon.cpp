@@ -165,7 +165,6 @@ struct Daemon::Parts {
 
   std::uint64_t last_deadline_misses = 0;
   std::uint64_t last_tick = 0;
-  std::atomic<std::uint64_t> dropped_reports{0};
   std::atomic<std::uint64_t> rollouts_cut_short{0};
   std::int64_t lockstep_start_ns = 0;
   bool started = false;
@@ -484,7 +483,6 @@ void Daemon::tick(const rt::Tick& tick, std::int64_t sensor_now_ns) noexcept {
     parts.recorder->on_tick(kept);
   }
   if (!parts.publisher->ring().try_push(report)) {
-    parts.dropped_reports.fetch_add(1, std::memory_order_relaxed);
     parts.publisher->counters().ring_full.fetch_add(1, std::memory_order_relaxed);
   }
   parts.tick_heartbeat->beat();
@@ -623,7 +621,7 @@ std::uint64_t Daemon::reports_published() const noexcept {
   return parts_->publisher->counters().reports.load(std::memory_order_relaxed);
 }
 std::uint64_t Daemon::reports_dropped() const noexcept {
-  return parts_->dropped_reports.load(std::memory_order_relaxed);
+  return parts_->publisher->counters().ring_full.load(std::memory_order_relaxed);
 }
 std::uint64_t Daemon::recordings_written() const noexcept {
   return parts_->recorder ? parts_->recorder->counters().written.load(std::memory_order_relaxed) : 0;
