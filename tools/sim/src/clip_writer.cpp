@@ -107,88 +107,84 @@ ClipLabels simulate_labels(const ClipSpec& spec, double fps) {
   return labels;
 }
 
-ClipSummary write_clip(const ClipSpec& spec, const ClipOptions& options, const std::string& folder) {
-  namespace fs = std::filesystem;
-  const fs::path final_path(folder);
-  const fs::path partial = final_path.parent_path() / ("." + final_path.filename().string() + ".partial");
-  fs::remove_all(partial);
-  // Whatever goes wrong, no half-written clip stays behind.
-  struct RemoveUnlessDone {
-    fs::path path;
-    bool done = false;
-    ~RemoveUnlessDone() {
-      std::error_code ignored;
-      if (!done) fs::remove_all(path, ignored);
+namespace {
+
+/// The ego state as the vehicle's bus carries it: the three messages of
+/// config/ego.dbc at every simulation step, into the clip's can.log.
+class EgoCanLog {
+ public:
+  EgoCanLog(const std::string& dbc_path, const std::string& log_path)
+      : database_(hal::load_dbc(dbc_path)),
+        motion_(database_.message("EgoMotion")),
+        steering_(database_.message("EgoSteering")),
+        command_(database_.message("EgoCommand")),
+        log_(log_path) {
+    if (motion_ == nullptr || steering_ == nullptr || command_ == nullptr) {
+      throw std::runtime_error(dbc_path + ": needs EgoMotion, EgoSteering and EgoCommand (config/ego.dbc)");
     }
-  } cleanup{partial};
-  const std::vector<CameraMount> mounts = camera_mounts(options.horizontal_fov_deg);
-  for (const CameraMount& mount : mounts) fs::create_directories(partial / "cam" / mount.name);
-
-  const hal::DbcDatabase database = hal::load_dbc(options.dbc_path);
-  const hal::DbcMessage* motion = database.message("EgoMotion");
-  const hal::DbcMessage* steering = database.message("EgoSteering");
-  const hal::DbcMessage* command = database.message("EgoCommand");
-  if (motion == nullptr || steering == nullptr || command == nullptr) {
-    throw std::runtime_error(options.dbc_path + ": needs EgoMotion, EgoSteering and EgoCommand (config/ego.dbc)");
   }
-  hal::CandumpLogWriter can((partial / "can.log").string());
 
-  World world = build_world(spec);
-  const Renderer renderer(options.width, options.height);
-  std::vector<bool> unsafe;
-  std::vector<std::string> rules;
-  cv::Mat image;
-  int can_step = 0;
-  int motion_counter = 0;
-  run_world(
-      world, spec, options.fps,
-      [&](int frame) {
-        const Judgement judgement = judge(world);
-        unsafe.push_back(judgement.unsafe);
-        rules.push_back(judgement.rule);
-        char name[16];
-        std::snprintf(name, sizeof(name), "%06d.png", frame);
-        for (std::size_t view = 0; view < mounts.size(); ++view) {
-          const std::uint64_t noise_seed =
-              (spec.seed * 1'000'003ULL + static_cast<std::uint64_t>(frame) * 4 + view) * 16 +
-              static_cast<std::uint64_t>(spec.scenario) * 2 + static_cast<std::uint64_t>(spec.variant);
-          renderer.render(world, mounts[view], noise_seed, image);
-          const fs::path path = partial / "cam" / mounts[view].name / name;
-          if (!cv::imwrite(path.string(), image)) throw std::runtime_error(path.string() + ": cannot write the image");
-        }
-      },
-      [&] {
-        const std::int64_t time = kClipEpochNs + static_cast<std::int64_t>(can_step++) * 20'000'000;
-        const Ego& ego = world.ego;
-        can.write(encode_frame(*motion,
-                               {{"Speed", ego.speed},
-                                {"LongitudinalAcceleration", ego.acceleration},
-                                {"YawRate", ego.yaw_rate},
-                                {"MotionCounter", static_cast<double>(motion_counter++ % 16)}},
-                               time));
-        can.write(encode_frame(*steering, {{"SteeringAngle", ego.steering}}, time));
-        can.write(encode_frame(
-            *command, {{"AccelerationCommand", ego.acceleration_command}, {"SteeringCommand", ego.steering_command}},
-            time));
-      });
-  can.flush();
-
-  ClipSummary summary;
-  summary.frames = static_cast<int>(unsafe.size());
-  summary.events = events_from(unsafe, rules, options.fps);
-  {
-    std::ofstream labels(partial / "labels.csv");
-    labels << "frame,t_s,gt_unsafe,teacher_unsafe,teacher_conf,key_frame\n";
-    for (std::size_t frame = 0; frame < unsafe.size(); ++frame) {
-      char line[64];
-      std::snprintf(line, sizeof(line), "%zu,%.1f,%d,,,\n", frame, static_cast<double>(frame) / options.fps,
-                    unsafe[frame] ? 1 : 0);
-      labels << line;
-      summary.unsafe_frames += unsafe[frame] ? 1 : 0;
-    }
-    labels.close();
-    if (!labels) throw std::runtime_error((partial / "labels.csv").string() + ": write failed");
+  /// The next step's three frames, 20 ms after the last.
+  void write(const Ego& ego) {
+    const std::int64_t time = kClipEpochNs + static_cast<std::int64_t>(step_++) * 20'000'000;
+    log_.write(encode_frame(*motion_,
+                            {{"Speed", ego.speed},
+                             {"LongitudinalAcceleration", ego.acceleration},
+                             {"YawRate", ego.yaw_rate},
+                             {"MotionCounter", static_cast<double>(motion_counter_++ % 16)}},
+                            time));
+    log_.write(encode_frame(*steering_, {{"SteeringAngle", ego.steering}}, time));
+    log_.write(encode_frame(
+        *command_, {{"AccelerationCommand", ego.acceleration_command}, {"SteeringCommand", ego.steering_command}},
+        time));
   }
+  void flush() { log_.flush(); }
+
+ private:
+  hal::DbcDatabase database_;
+  const hal::DbcMessage* motion_;
+  const hal::DbcMessage* steering_;
+  const hal::DbcMessage* command_;
+  hal::CandumpLogWriter log_;
+  int step_ = 0;
+  int motion_counter_ = 0;
+};
+
+/// The views of one frame, as cam/<view>/<frame:06d>.png.
+void write_views(const World& world, const ClipSpec& spec, int frame, const std::vector<CameraMount>& mounts,
+                 const Renderer& renderer, const std::filesystem::path& clip, cv::Mat& image) {
+  char name[16];
+  std::snprintf(name, sizeof(name), "%06d.png", frame);
+  for (std::size_t view = 0; view < mounts.size(); ++view) {
+    const std::uint64_t noise_seed = (spec.seed * 1'000'003ULL + static_cast<std::uint64_t>(frame) * 4 + view) * 16 +
+                                     static_cast<std::uint64_t>(spec.scenario) * 2 +
+                                     static_cast<std::uint64_t>(spec.variant);
+    renderer.render(world, mounts[view], noise_seed, image);
+    const std::filesystem::path path = clip / "cam" / mounts[view].name / name;
+    if (!cv::imwrite(path.string(), image)) throw std::runtime_error(path.string() + ": cannot write the image");
+  }
+}
+
+/// labels.csv with the ground truth only (lsre label fills the teacher's
+/// columns); the number of unsafe frames.
+int write_ground_truth_labels(const std::vector<bool>& unsafe, double fps, const std::filesystem::path& path) {
+  std::ofstream labels(path);
+  labels << "frame,t_s,gt_unsafe,teacher_unsafe,teacher_conf,key_frame\n";
+  int unsafe_frames = 0;
+  for (std::size_t frame = 0; frame < unsafe.size(); ++frame) {
+    char line[64];
+    std::snprintf(line, sizeof(line), "%zu,%.1f,%d,,,\n", frame, static_cast<double>(frame) / fps,
+                  unsafe[frame] ? 1 : 0);
+    labels << line;
+    unsafe_frames += unsafe[frame] ? 1 : 0;
+  }
+  labels.close();
+  if (!labels) throw std::runtime_error(path.string() + ": write failed");
+  return unsafe_frames;
+}
+
+nlohmann::json clip_meta(const ClipSpec& spec, const ClipOptions& options, const std::vector<CameraMount>& mounts,
+                         const Renderer& renderer, const ClipSummary& summary) {
   nlohmann::json meta;
   meta["source"] = "lsre sim";
   meta["category"] = std::string(scenario_name(spec.scenario));
@@ -213,12 +209,57 @@ ClipSummary write_clip(const ClipSpec& spec, const ClipOptions& options, const s
   for (const HazardEvent& event : summary.events) {
     meta["events"].push_back({{"onset_s", event.onset_s}, {"end_s", event.end_s}, {"rule", event.rule}});
   }
-  {
-    std::ofstream file(partial / "meta.json");
-    file << meta.dump(2) << "\n";
-    file.close();
-    if (!file) throw std::runtime_error((partial / "meta.json").string() + ": write failed");
-  }
+  return meta;
+}
+
+void write_json(const nlohmann::json& json, const std::filesystem::path& path) {
+  std::ofstream file(path);
+  file << json.dump(2) << "\n";
+  file.close();
+  if (!file) throw std::runtime_error(path.string() + ": write failed");
+}
+
+}  // namespace
+
+ClipSummary write_clip(const ClipSpec& spec, const ClipOptions& options, const std::string& folder) {
+  namespace fs = std::filesystem;
+  const fs::path final_path(folder);
+  const fs::path partial = final_path.parent_path() / ("." + final_path.filename().string() + ".partial");
+  fs::remove_all(partial);
+  // Whatever goes wrong, no half-written clip stays behind.
+  struct RemoveUnlessDone {
+    fs::path path;
+    bool done = false;
+    ~RemoveUnlessDone() {
+      std::error_code ignored;
+      if (!done) fs::remove_all(path, ignored);
+    }
+  } cleanup{partial};
+  const std::vector<CameraMount> mounts = camera_mounts(options.horizontal_fov_deg);
+  for (const CameraMount& mount : mounts) fs::create_directories(partial / "cam" / mount.name);
+  EgoCanLog can(options.dbc_path, (partial / "can.log").string());
+
+  World world = build_world(spec);
+  const Renderer renderer(options.width, options.height);
+  std::vector<bool> unsafe;
+  std::vector<std::string> rules;
+  cv::Mat image;
+  run_world(
+      world, spec, options.fps,
+      [&](int frame) {
+        const Judgement judgement = judge(world);
+        unsafe.push_back(judgement.unsafe);
+        rules.push_back(judgement.rule);
+        write_views(world, spec, frame, mounts, renderer, partial, image);
+      },
+      [&] { can.write(world.ego); });
+  can.flush();
+
+  ClipSummary summary;
+  summary.frames = static_cast<int>(unsafe.size());
+  summary.events = events_from(unsafe, rules, options.fps);
+  summary.unsafe_frames = write_ground_truth_labels(unsafe, options.fps, partial / "labels.csv");
+  write_json(clip_meta(spec, options, mounts, renderer, summary), partial / "meta.json");
   fs::remove_all(final_path);  // a clip of the same name is replaced (--force)
   fs::rename(partial, final_path);
   cleanup.done = true;
