@@ -165,6 +165,71 @@ std::size_t arena_size(const Model& model, int max_batch) {
 
 }  // namespace
 
+namespace {
+
+/// Lays the model's weights and the engine's buffers out in the arena, in
+/// the order the constructor asks for them.
+class ArenaLayout {
+ public:
+  ArenaLayout(rt::FixedArena& arena, const Model& model) noexcept : arena_(arena), model_(model) {}
+
+  float* take(std::size_t floats) {
+    std::span<float> span = arena_.allocate_array<float>(floats, kAlignment);
+    if (span.size() != floats) throw std::logic_error("CpuEngine: arena_size() left too little room");
+    return span.data();
+  }
+  const float* copy(const std::string& name) {
+    const Tensor& tensor = model_.tensor(name);
+    float* target = take(tensor.values.size());
+    std::copy(tensor.values.begin(), tensor.values.end(), target);
+    return target;
+  }
+  Linear linear(const std::string& name, bool bias = true) {
+    const Tensor& weight = model_.tensor(name + ".weight");
+    return Linear{copy(name + ".weight"),
+                  bias ? copy(name + ".bias") : nullptr,
+                  static_cast<int>(weight.shape[0]),
+                  static_cast<int>(weight.shape[1]),
+                  {}};
+  }
+  /// A packed copy of `layer` for the batched products of the rollout.
+  void pack(Linear& layer) {
+    float* panels = take(static_cast<std::size_t>(packed_floats(layer.outputs, layer.inputs)));
+    pack_weight(layer.weight, layer.outputs, layer.inputs, panels);
+    layer.packed = {panels, layer.bias, layer.outputs, layer.inputs, (layer.outputs + kPanelRows - 1) / kPanelRows};
+  }
+  /// The encoder's conv layers, packed channel-last.
+  std::vector<ChannelLastConv> convs(const ModelArchitecture& a) {
+    std::vector<ChannelLastConv> convs;
+    int in_channels = 3;
+    int in_side = a.image_size;
+    for (std::size_t i = 0; i < a.channels.size(); ++i) {
+      const std::string name = "encoder.conv" + std::to_string(i + 1);
+      ChannelLastConv conv;
+      conv.in_channels = in_channels;
+      conv.out_channels = a.channels[i];
+      conv.in_side = in_side;
+      conv.out_side = a.conv_output_side(i);
+      conv.kernel = a.kernel;
+      conv.stride = a.stride;
+      float* packed = take(packed_conv_floats(a.channels[i], in_channels, a.kernel));
+      pack_conv(model_.tensor(name + ".weight").values.data(), model_.tensor(name + ".bias").values.data(),
+                conv.out_channels, in_channels, a.kernel, packed);
+      conv.packed = packed;
+      convs.push_back(conv);
+      in_channels = a.channels[i];
+      in_side = conv.out_side;
+    }
+    return convs;
+  }
+
+ private:
+  rt::FixedArena& arena_;
+  const Model& model_;
+};
+
+}  // namespace
+
 CpuEngine::CpuEngine(const Model& model, int max_batch)
     : metadata_(model.metadata),
       max_batch_(std::max(1, max_batch)),
@@ -176,83 +241,39 @@ CpuEngine::CpuEngine(const Model& model, int max_batch)
                                 std::to_string(kMaxPackedBatch) + " (1 own plan + 8 counterfactual plans)");
   }
   const ModelArchitecture& a = metadata_.architecture;
-  auto take = [this](std::size_t floats) {
-    std::span<float> span = arena_.allocate_array<float>(floats, kAlignment);
-    if (span.size() != floats) throw std::logic_error("CpuEngine: arena_size() left too little room");
-    return span.data();
-  };
-  auto copy = [&](const std::string& name) -> const float* {
-    const Tensor& tensor = model.tensor(name);
-    float* target = take(tensor.values.size());
-    std::copy(tensor.values.begin(), tensor.values.end(), target);
-    return target;
-  };
-  auto linear = [&](const std::string& name, bool bias = true) {
-    const Tensor& weight = model.tensor(name + ".weight");
-    return Linear{copy(name + ".weight"),
-                  bias ? copy(name + ".bias") : nullptr,
-                  static_cast<int>(weight.shape[0]),
-                  static_cast<int>(weight.shape[1]),
-                  {}};
-  };
-  auto pack = [&](Linear& layer) {
-    float* panels = take(static_cast<std::size_t>(packed_floats(layer.outputs, layer.inputs)));
-    pack_weight(layer.weight, layer.outputs, layer.inputs, panels);
-    layer.packed = {panels, layer.bias, layer.outputs, layer.inputs, (layer.outputs + kPanelRows - 1) / kPanelRows};
-  };
-
+  ArenaLayout layout(arena_, model);
   // The rollout's weights first and side by side: every rollout step reads all
   // of them, and together they only just fit the L2 cache (see FixedArena).
   Weights& w = *weights_;
-  w.input = linear("rssm.input");
-  w.gru = linear("rssm.gru", /*bias=*/false);
-  w.gru_norm_weight = copy("rssm.gru_norm.weight");
-  w.gru_norm_bias = copy("rssm.gru_norm.bias");
-  w.prior_hidden = linear("rssm.prior_hidden");
-  w.prior_out = linear("rssm.prior_out");
+  w.input = layout.linear("rssm.input");
+  w.gru = layout.linear("rssm.gru", /*bias=*/false);
+  w.gru_norm_weight = layout.copy("rssm.gru_norm.weight");
+  w.gru_norm_bias = layout.copy("rssm.gru_norm.bias");
+  w.prior_hidden = layout.linear("rssm.prior_hidden");
+  w.prior_out = layout.linear("rssm.prior_out");
   for (std::size_t i = 0; i <= a.classifier_hidden.size(); ++i) {
-    w.classifier.push_back(linear("classifier.layer" + std::to_string(i + 1)));
+    w.classifier.push_back(layout.linear("classifier.layer" + std::to_string(i + 1)));
   }
   if (max_batch_ > 1) {  // the rollout runs these layers on batches
-    for (Linear* layer : {&w.input, &w.gru, &w.prior_hidden, &w.prior_out}) pack(*layer);
-    for (Linear& layer : w.classifier) pack(layer);
+    for (Linear* layer : {&w.input, &w.gru, &w.prior_hidden, &w.prior_out}) layout.pack(*layer);
+    for (Linear& layer : w.classifier) layout.pack(layer);
   }
-
-  int in_channels = 3;
-  int in_side = a.image_size;
-  for (std::size_t i = 0; i < a.channels.size(); ++i) {
-    const std::string name = "encoder.conv" + std::to_string(i + 1);
-    ChannelLastConv conv;
-    conv.in_channels = in_channels;
-    conv.out_channels = a.channels[i];
-    conv.in_side = in_side;
-    conv.out_side = a.conv_output_side(i);
-    conv.kernel = a.kernel;
-    conv.stride = a.stride;
-    float* packed = take(packed_conv_floats(a.channels[i], in_channels, a.kernel));
-    pack_conv(model.tensor(name + ".weight").values.data(), model.tensor(name + ".bias").values.data(),
-              conv.out_channels, in_channels, a.kernel, packed);
-    conv.packed = packed;
-    w.convs.push_back(conv);
-    in_channels = a.channels[i];
-    in_side = conv.out_side;
-  }
-  w.embed = linear("encoder.embed");
-  w.posterior_hidden = linear("rssm.posterior_hidden");
-  w.posterior_out = linear("rssm.posterior_out");
-
+  w.convs = layout.convs(a);
+  w.embed = layout.linear("encoder.embed");
+  w.posterior_hidden = layout.linear("rssm.posterior_hidden");
+  w.posterior_out = layout.linear("rssm.posterior_out");
   const BufferSizes s = buffer_sizes(a, max_batch_);
   Buffers& b = *buffers_;
-  b.image = take(s.image);
-  b.activation_a = take(s.activation);
-  b.activation_b = take(s.activation);
-  b.encoder_input = take(s.encoder_input);
-  b.concat = take(s.concat);
-  b.hidden = take(s.hidden);
-  b.gates = take(s.gates);
-  b.head = take(s.head);
-  b.classifier_a = take(s.classifier);
-  b.classifier_b = take(s.classifier);
+  b.image = layout.take(s.image);
+  b.activation_a = layout.take(s.activation);
+  b.activation_b = layout.take(s.activation);
+  b.encoder_input = layout.take(s.encoder_input);
+  b.concat = layout.take(s.concat);
+  b.hidden = layout.take(s.hidden);
+  b.gates = layout.take(s.gates);
+  b.head = layout.take(s.head);
+  b.classifier_a = layout.take(s.classifier);
+  b.classifier_b = layout.take(s.classifier);
   if (arena_.capacity() - arena_.used() >= kAlignment) {
     throw std::logic_error("CpuEngine: arena_size() counted " + std::to_string(arena_.capacity()) +
                            " bytes, the engine took " + std::to_string(arena_.used()));
