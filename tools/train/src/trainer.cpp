@@ -335,6 +335,186 @@ TrainingOptions preset_options(const std::string& preset) {
   return options;
 }
 
+namespace {
+
+/// The clips training reads, as the frame cache indexes them: the train split
+/// (the dataset's, then the extra ones by absolute path: the cache joins each
+/// name to the dataset folder), then the val split.
+struct TrainingClips {
+  std::vector<std::string> names;
+  std::vector<std::size_t> train, val;  ///< indices into names
+};
+
+TrainingClips training_clips(const TrainingOptions& options) {
+  const dataset::DatasetSplits splits = dataset::load_splits(options.dataset);
+  if (splits.all.train.empty()) throw std::runtime_error(options.dataset + "/splits.json: the train split is empty");
+  if (splits.all.val.empty()) throw std::runtime_error(options.dataset + "/splits.json: the val split is empty");
+  TrainingClips clips;
+  clips.names = splits.all.train;
+  for (const std::string& extra : options.extra_train_clips) clips.names.push_back(fs::absolute(extra).string());
+  const std::size_t train_count = clips.names.size();
+  clips.names.insert(clips.names.end(), splits.all.val.begin(), splits.all.val.end());
+  for (std::size_t i = 0; i < clips.names.size(); ++i) (i < train_count ? clips.train : clips.val).push_back(i);
+  return clips;
+}
+
+/// What calibration reads of the val clips: each clip's margins and labels,
+/// its rollout margins up to the longest horizon tried, and the clips of each
+/// category/variant.
+struct ValSignals {
+  std::vector<ClipSignals> clips;
+  std::vector<torch::Tensor> rollout_margins;  ///< per clip, [frames, longest_horizon + 1]
+  std::map<std::string, std::vector<std::size_t>> by_category;
+};
+
+ValSignals val_signals(WorldModel& model, const TrainingOptions& options, const FrameCache& cache,
+                       const std::vector<std::size_t>& val_clips, const ClipResults& val) {
+  int longest_horizon = 0;
+  for (const RolloutShape& shape : options.rollout_shapes) longest_horizon = std::max(longest_horizon, shape.horizon);
+  ValSignals signals;
+  for (std::size_t i = 0; i < val_clips.size(); ++i) {
+    const CachedClip& clip = cache.clips()[val_clips[i]];
+    ClipSignals s;
+    s.name = clip.name;
+    const torch::Tensor g = clip_margins(model, val.latents[i]);
+    s.margin.assign(g.data_ptr<float>(), g.data_ptr<float>() + g.numel());
+    signals.rollout_margins.push_back(
+        clip_rollout_margins(model, options.architecture, val.latents[i], longest_horizon));
+    s.fps = clip.meta.fps;
+    s.normal_drive = clip.meta.category == "normal";
+    for (const dataset::FrameLabel& label : clip.labels) {
+      const std::optional<bool> truth = label.gt_unsafe ? label.gt_unsafe : label.teacher_unsafe;
+      s.unsafe.push_back(truth.value_or(false));
+      s.known.push_back(truth.has_value());
+    }
+    for (const dataset::ClipEvent& event : clip.meta.events) {
+      s.events.push_back({static_cast<int>(std::lround(event.onset_s * clip.meta.fps)),
+                          static_cast<int>(std::lround(event.end_s * clip.meta.fps))});
+    }
+    signals.clips.push_back(std::move(s));
+    signals.by_category[clip.meta.category + "/" + clip.meta.variant].push_back(i);
+  }
+  return signals;
+}
+
+models::ModelMetadata exported_metadata(const TrainingOptions& options, const models::Normalisation& normalisation,
+                                        const RolloutShape& rollout, const Calibration& calibration,
+                                        const FrameCache& cache) {
+  models::ModelMetadata metadata = models::ModelMetadata::with_identity_normalisation(options.architecture);
+  metadata.name = options.model_name;
+  metadata.normalisation = normalisation;
+  metadata.horizon = rollout.horizon;
+  metadata.gamma = rollout.gamma;
+  metadata.margin = options.classifier.margin;
+  metadata.horizontal_fov_deg = rig_of(cache, options.architecture);
+  metadata.state_band = calibration.state_band;
+  metadata.state_window = calibration.state_window;
+  metadata.warning_band = calibration.warning_band;
+  metadata.data_hash = cache.data_hash();
+  metadata.source_revision = options.source_revision;
+  return metadata;
+}
+
+/// The calibrated outputs' scores on each category's val clips.
+nlohmann::json val_by_category_json(const ValSignals& signals, const Calibration& calibration,
+                                    const CalibrationOptions& calibration_options) {
+  nlohmann::json per_category = nlohmann::json::object();
+  for (const auto& [category, indices] : signals.by_category) {
+    std::vector<float> margins, labels;
+    std::vector<ClipSignals> subset;
+    std::vector<std::vector<bool>> state, warning;
+    for (const std::size_t i : indices) {
+      const ClipSignals& clip = signals.clips[i];
+      margins.insert(margins.end(), clip.margin.begin(), clip.margin.end());
+      for (const bool unsafe : clip.unsafe) labels.push_back(unsafe ? -1.0F : 1.0F);
+      subset.push_back(clip);
+      state.push_back(hysteresis_flags(state_signal(clip.margin, calibration.state_window), calibration.state_band));
+      warning.push_back(hysteresis_flags(clip.value, calibration.warning_band));
+    }
+    per_category[category] = {
+        {"margin", scores_json(detection_scores(torch::tensor(margins), torch::tensor(labels)))},
+        {"state", outputs_json(score_outputs(subset, state, {}, calibration_options))},
+        {"state_or_warning", outputs_json(score_outputs(subset, state, warning, calibration_options))}};
+  }
+  return per_category;
+}
+
+nlohmann::json stage1_json(const TrainingOptions& options, const Stage1Result& stage1) {
+  const std::vector<WorldModelLosses>& history = stage1.history;
+  const auto mean_of = [&](std::size_t first, std::size_t count, double WorldModelLosses::*field) {
+    double sum = 0.0;
+    for (std::size_t i = first; i < first + count; ++i) sum += history[i].*field;
+    return count > 0 ? sum / static_cast<double>(count) : 0.0;
+  };
+  const std::size_t window = std::min<std::size_t>(10, history.size());
+  const std::size_t last = history.size() - window;
+  return {{"steps", options.steps},
+          {"steps_this_run", history.size()},
+          {"batch", options.batch},
+          {"length", options.length},
+          {"frames_per_second", stage1.frames_per_second},
+          {"seconds", stage1.seconds},
+          {"first_loss", mean_of(0, window, &WorldModelLosses::total)},
+          {"last_loss", mean_of(last, window, &WorldModelLosses::total)},
+          {"last_reconstruction", mean_of(last, window, &WorldModelLosses::reconstruction)},
+          {"last_ego", mean_of(last, window, &WorldModelLosses::ego)},
+          {"last_kl", mean_of(last, window, &WorldModelLosses::kl)},
+          {"last_semantic", mean_of(last, window, &WorldModelLosses::semantic)},
+          {"last_overshoot", mean_of(last, window, &WorldModelLosses::overshoot)},
+          {"semantic_weight", options.world_model.semantic_weight},
+          {"overshoot", options.world_model.overshoot},
+          {"overshoot_stride", options.world_model.overshoot_stride},
+          {"labels", options.labels == LabelReading::held ? "held" : "observed"},
+          {"view_weights", options.world_model.view_weights},
+          {"image_size", options.architecture.image_size}};
+}
+
+nlohmann::json stage2_json(const ClassifierEpoch& best, double seconds, const ClipResults& val) {
+  const auto always_safe = [](const torch::Tensor& labels) {
+    return detection_scores(torch::ones_like(labels), labels).accuracy;
+  };
+  return {{"best_epoch", best.epoch},
+          {"seconds", seconds},
+          {"val_against_teacher", scores_json(best.against_teacher)},
+          {"val_against_truth", scores_json(best.against_truth)},
+          {"val_always_safe_accuracy_against_truth", always_safe(val.features.truth)},
+          {"val_always_safe_accuracy_against_teacher", always_safe(val.features.teacher)}};
+}
+
+nlohmann::json calibration_json(const RolloutChoice& rollout, const Calibration& calibration,
+                                const CalibrationOptions& calibration_options, float centre, double seconds) {
+  return {{"state",
+           {{"signal", "g_t averaged over " + std::to_string(calibration.state_window) + " ticks"},
+            {"window", calibration.state_window},
+            {"theta_low", calibration.state_band.theta_low},
+            {"theta_high", calibration.state_band.theta_high},
+            {"target_false_alarm_rate", calibration_options.state_false_alarm_rate},
+            {"target_met", calibration.state_target_met},
+            {"scores", outputs_json(calibration.state)}}},
+          {"warning",
+           {{"signal", "V_t"},
+            {"horizon", rollout.shape.horizon},
+            {"gamma", rollout.shape.gamma},
+            {"rollouts_tried", rollout.tried},
+            {"theta_low", calibration.warning_band.theta_low},
+            {"theta_high", calibration.warning_band.theta_high},
+            {"target_false_alarm_rate", calibration_options.warning_false_alarm_rate},
+            {"target_met", calibration.warning_target_met},
+            {"scores_with_state", outputs_json(calibration.combined)}}},
+          {"false_alarm_standard_errors", calibration_options.false_alarm_standard_errors},
+          {"classifier_output_shifted_by", -centre},
+          {"seconds", seconds}};
+}
+
+void write_report(const nlohmann::json& report, const std::string& path) {
+  std::ofstream file(path);
+  file << report.dump(2) << "\n";
+  file.close();
+  if (!file) throw std::runtime_error(path + ": write failed (disk full?)");
+}
+
+}  // namespace
+
 nlohmann::json run_training(const TrainingOptions& options, const TrainingObserver& observer) {
   const auto started = Clock::now();
   if (!fs::path(options.out).parent_path().empty()) fs::create_directories(fs::path(options.out).parent_path());
@@ -347,20 +527,9 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
         "architecture has " +
         std::to_string(a.ego_dim) + " and " + std::to_string(a.action_dim));
   }
-  const dataset::DatasetSplits splits = dataset::load_splits(options.dataset);
-  if (splits.all.train.empty()) throw std::runtime_error(options.dataset + "/splits.json: the train split is empty");
-  if (splits.all.val.empty()) throw std::runtime_error(options.dataset + "/splits.json: the val split is empty");
-  // Train clips first (the dataset's, then the extra ones, by absolute path:
-  // the frame cache joins each name to the dataset folder), then val.
-  std::vector<std::string> names = splits.all.train;
-  for (const std::string& extra : options.extra_train_clips) names.push_back(fs::absolute(extra).string());
-  const std::size_t train_count = names.size();
-  names.insert(names.end(), splits.all.val.begin(), splits.all.val.end());
-  std::vector<std::size_t> train_clips, val_clips;
-  for (std::size_t i = 0; i < names.size(); ++i) (i < train_count ? train_clips : val_clips).push_back(i);
-
+  const TrainingClips clips = training_clips(options);
   const FrameCache cache(
-      options.dataset, names,
+      options.dataset, clips.names,
       frame_cache_options(a.views, a.image_size, options.dbc_path, options.threads, observer.on_cache));
   const double cache_seconds = seconds_since(started);
   observer.on_message(std::string(cache.rebuilt() ? "frame cache built: " : "frame cache reused: ") + cache.path() +
@@ -372,16 +541,16 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
     normalisation = reuse_world_model(model, options);
     observer.on_message("stage 1 skipped: world model of " + options.world_model_file);
   } else {
-    normalisation = normalisation_of(cache, train_clips);
-    stage1 = run_stage1(model, options, cache, train_clips, normalisation, observer);
+    normalisation = normalisation_of(cache, clips.train);
+    stage1 = run_stage1(model, options, cache, clips.train, normalisation, observer);
   }
   model->eval();
 
   // Stage 2, on features filtered over whole clips as the daemon computes them.
   const auto stage2_started = Clock::now();
   const ClipResults train =
-      filter_clips(model, options, cache, train_clips, normalisation, options.classifier.rollout_steps);
-  const ClipResults val = filter_clips(model, options, cache, val_clips, normalisation, {});
+      filter_clips(model, options, cache, clips.train, normalisation, options.classifier.rollout_steps);
+  const ClipResults val = filter_clips(model, options, cache, clips.val, normalisation, {});
   ClassifierOptions classifier_options = options.classifier;
   classifier_options.seed = options.seed;
   const ClassifierEpoch best =
@@ -390,84 +559,22 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
 
   // Calibration on the val clips.
   const auto calibration_started = Clock::now();
-  std::vector<ClipSignals> signals;
-  std::vector<torch::Tensor> rollout_margins;  // per val clip, [frames, longest_horizon + 1]
-  int longest_horizon = 0;
-  for (const RolloutShape& shape : options.rollout_shapes) longest_horizon = std::max(longest_horizon, shape.horizon);
-  std::map<std::string, std::vector<std::size_t>> val_by_category;
-  for (std::size_t i = 0; i < val_clips.size(); ++i) {
-    const CachedClip& clip = cache.clips()[val_clips[i]];
-    ClipSignals s;
-    s.name = clip.name;
-    const torch::Tensor g = clip_margins(model, val.latents[i]);
-    s.margin.assign(g.data_ptr<float>(), g.data_ptr<float>() + g.numel());
-    rollout_margins.push_back(clip_rollout_margins(model, a, val.latents[i], longest_horizon));
-    s.fps = clip.meta.fps;
-    s.normal_drive = clip.meta.category == "normal";
-    for (const dataset::FrameLabel& label : clip.labels) {
-      const std::optional<bool> truth = label.gt_unsafe ? label.gt_unsafe : label.teacher_unsafe;
-      s.unsafe.push_back(truth.value_or(false));
-      s.known.push_back(truth.has_value());
-    }
-    for (const dataset::ClipEvent& event : clip.meta.events) {
-      s.events.push_back({static_cast<int>(std::lround(event.onset_s * clip.meta.fps)),
-                          static_cast<int>(std::lround(event.end_s * clip.meta.fps))});
-    }
-    signals.push_back(std::move(s));
-    val_by_category[clip.meta.category + "/" + clip.meta.variant].push_back(i);
-  }
+  ValSignals signals = val_signals(model, options, cache, clips.val, val);
   CalibrationOptions calibration_options = options.calibration;
   calibration_options.margin = options.classifier.margin;
-  const RolloutChoice rollout = choose_rollout(signals, rollout_margins, options.rollout_shapes, calibration_options);
+  const RolloutChoice rollout =
+      choose_rollout(signals.clips, signals.rollout_margins, options.rollout_shapes, calibration_options);
   Calibration calibration = rollout.calibration;
-  const float centre = recentre(model, options.architecture, calibration, signals);
+  const float centre = recentre(model, options.architecture, calibration, signals.clips);
   const double calibration_seconds = seconds_since(calibration_started);
 
   // Export, and read back through the loader the daemon uses.
-  models::ModelMetadata metadata = models::ModelMetadata::with_identity_normalisation(a);
-  metadata.name = options.model_name;
-  metadata.normalisation = normalisation;
-  metadata.horizon = rollout.shape.horizon;
-  metadata.gamma = rollout.shape.gamma;
-  metadata.margin = options.classifier.margin;
-  metadata.horizontal_fov_deg = rig_of(cache, a);
-  metadata.state_band = calibration.state_band;
-  metadata.state_window = calibration.state_window;
-  metadata.warning_band = calibration.warning_band;
-  metadata.data_hash = cache.data_hash();
-  metadata.source_revision = options.source_revision;
-  models::save_model(options.out, models::torch_reference::export_weights(model, metadata));
+  models::save_model(options.out,
+                     models::torch_reference::export_weights(
+                         model, exported_metadata(options, normalisation, rollout.shape, calibration, cache)));
   (void)models::load_model(options.out);
 
-  nlohmann::json per_category = nlohmann::json::object();
-  for (const auto& [category, indices] : val_by_category) {
-    std::vector<float> margins, labels;
-    std::vector<ClipSignals> subset;
-    std::vector<std::vector<bool>> state, warning;
-    for (const std::size_t i : indices) {
-      margins.insert(margins.end(), signals[i].margin.begin(), signals[i].margin.end());
-      for (const bool unsafe : signals[i].unsafe) labels.push_back(unsafe ? -1.0F : 1.0F);
-      subset.push_back(signals[i]);
-      state.push_back(
-          hysteresis_flags(state_signal(signals[i].margin, calibration.state_window), calibration.state_band));
-      warning.push_back(hysteresis_flags(signals[i].value, calibration.warning_band));
-    }
-    per_category[category] = {
-        {"margin", scores_json(detection_scores(torch::tensor(margins), torch::tensor(labels)))},
-        {"state", outputs_json(score_outputs(subset, state, {}, calibration_options))},
-        {"state_or_warning", outputs_json(score_outputs(subset, state, warning, calibration_options))}};
-  }
-  const auto always_safe = [](const torch::Tensor& labels) {
-    return detection_scores(torch::ones_like(labels), labels).accuracy;
-  };
-  const std::vector<WorldModelLosses>& history = stage1.history;
-  const auto mean_of = [&](std::size_t first, std::size_t count, double WorldModelLosses::*field) {
-    double sum = 0.0;
-    for (std::size_t i = first; i < first + count; ++i) sum += history[i].*field;
-    return count > 0 ? sum / static_cast<double>(count) : 0.0;
-  };
-  const std::size_t window = std::min<std::size_t>(10, history.size());
-  nlohmann::json report = {
+  const nlohmann::json report = {
       {"model", options.out},
       {"preset", options.preset},
       {"dataset", options.dataset},
@@ -477,63 +584,14 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
       {"threads", options.threads},
       {"world_model_from",
        options.world_model_file.empty() ? nlohmann::json(nullptr) : nlohmann::json(options.world_model_file)},
-      {"clips", {{"train", train_clips.size()}, {"val", val_clips.size()}}},
+      {"clips", {{"train", clips.train.size()}, {"val", clips.val.size()}}},
       {"frame_cache", {{"rebuilt", cache.rebuilt()}, {"frames", cache.frame_count()}, {"seconds", cache_seconds}}},
-      {"stage1",
-       {{"steps", options.steps},
-        {"steps_this_run", history.size()},
-        {"batch", options.batch},
-        {"length", options.length},
-        {"frames_per_second", stage1.frames_per_second},
-        {"seconds", stage1.seconds},
-        {"first_loss", mean_of(0, window, &WorldModelLosses::total)},
-        {"last_loss", mean_of(history.size() - window, window, &WorldModelLosses::total)},
-        {"last_reconstruction", mean_of(history.size() - window, window, &WorldModelLosses::reconstruction)},
-        {"last_ego", mean_of(history.size() - window, window, &WorldModelLosses::ego)},
-        {"last_kl", mean_of(history.size() - window, window, &WorldModelLosses::kl)},
-        {"last_semantic", mean_of(history.size() - window, window, &WorldModelLosses::semantic)},
-        {"last_overshoot", mean_of(history.size() - window, window, &WorldModelLosses::overshoot)},
-        {"semantic_weight", options.world_model.semantic_weight},
-        {"overshoot", options.world_model.overshoot},
-        {"overshoot_stride", options.world_model.overshoot_stride},
-        {"labels", options.labels == LabelReading::held ? "held" : "observed"},
-        {"view_weights", options.world_model.view_weights},
-        {"image_size", a.image_size}}},
-      {"stage2",
-       {{"best_epoch", best.epoch},
-        {"seconds", stage2_seconds},
-        {"val_against_teacher", scores_json(best.against_teacher)},
-        {"val_against_truth", scores_json(best.against_truth)},
-        {"val_always_safe_accuracy_against_truth", always_safe(val.features.truth)},
-        {"val_always_safe_accuracy_against_teacher", always_safe(val.features.teacher)}}},
-      {"calibration",
-       {{"state",
-         {{"signal", "g_t averaged over " + std::to_string(calibration.state_window) + " ticks"},
-          {"window", calibration.state_window},
-          {"theta_low", calibration.state_band.theta_low},
-          {"theta_high", calibration.state_band.theta_high},
-          {"target_false_alarm_rate", calibration_options.state_false_alarm_rate},
-          {"target_met", calibration.state_target_met},
-          {"scores", outputs_json(calibration.state)}}},
-        {"warning",
-         {{"signal", "V_t"},
-          {"horizon", rollout.shape.horizon},
-          {"gamma", rollout.shape.gamma},
-          {"rollouts_tried", rollout.tried},
-          {"theta_low", calibration.warning_band.theta_low},
-          {"theta_high", calibration.warning_band.theta_high},
-          {"target_false_alarm_rate", calibration_options.warning_false_alarm_rate},
-          {"target_met", calibration.warning_target_met},
-          {"scores_with_state", outputs_json(calibration.combined)}}},
-        {"false_alarm_standard_errors", calibration_options.false_alarm_standard_errors},
-        {"classifier_output_shifted_by", -centre},
-        {"seconds", calibration_seconds}}},
-      {"val_by_category", per_category},
+      {"stage1", stage1_json(options, stage1)},
+      {"stage2", stage2_json(best, stage2_seconds, val)},
+      {"calibration", calibration_json(rollout, calibration, calibration_options, centre, calibration_seconds)},
+      {"val_by_category", val_by_category_json(signals, calibration, calibration_options)},
       {"total_seconds", seconds_since(started)}};
-  std::ofstream file(options.report_path());
-  file << report.dump(2) << "\n";
-  file.close();
-  if (!file) throw std::runtime_error(options.report_path() + ": write failed (disk full?)");
+  write_report(report, options.report_path());
   return report;
 }
 
