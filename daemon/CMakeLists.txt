@@ -51,7 +51,7 @@ target_link_libraries(lsre_daemon_dds PUBLIC lsre::models PRIVATE lsre_dds_messa
 # The node: the publisher thread and the wiring, on top of the core and DDS.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
-add_library(lsre_daemon src/daemon.cpp src/engine_choice.cpp src/report_publisher.cpp)
+add_library(lsre_daemon src/daemon.cpp src/daemon_parts.cpp src/engine_choice.cpp src/report_publisher.cpp)
 add_library(lsre::daemon ALIAS lsre_daemon)
 target_link_libraries(lsre_daemon PUBLIC lsre::daemon_core lsre::daemon_dds PRIVATE PkgConfig::SYSTEMD lsre::project_flags)
 # model.engine = "cuda" | "auto" reaches the CUDA engine only in a CUDA build.
