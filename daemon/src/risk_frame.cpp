@@ -11,7 +11,6 @@
 namespace lsre::daemon {
 namespace {
 
-constexpr std::uint8_t kCounterLimit = 15;  // E2E profile 1 counts 0..14; 15 is never sent
 constexpr std::uint8_t kRiskLargest = 250;  // 250 x 0.004 = 1.0
 
 std::int16_t quantise_milli(float value) noexcept {
@@ -77,7 +76,7 @@ hal::CanFrame RiskFrameEncoder::encode(const RiskFrameContent& content) noexcept
   data[6] = quantise_risk(content.risk);
   data[7] = summarise_faults(content.faults);
   data[0] = risk_frame_crc(data.data(), data_id_);
-  counter_ = static_cast<std::uint8_t>((counter_ + 1) % kCounterLimit);
+  counter_ = static_cast<std::uint8_t>((counter_ + 1) % kAliveCounterValues);
   return frame;
 }
 
@@ -101,7 +100,7 @@ DecodedRiskFrame decode_risk_frame(const hal::CanFrame& frame, std::uint16_t dat
       data[6] == kRiskNotAvailable ? std::numeric_limits<float>::quiet_NaN() : static_cast<float>(data[6]) * 0.004F;
   decoded.fault_summary = data[7];
   if ((decoded.fault_summary & ~kSummaryBitsSent) != 0) decoded.problem = "a fault summary bit lsred never sets";
-  if (decoded.counter == kCounterLimit) decoded.problem = "alive counter 15, which profile 1 never sends";
+  if (decoded.counter == kAliveCounterValues) decoded.problem = "alive counter 15, which profile 1 never sends";
   if (data[6] > kRiskLargest && data[6] != kRiskNotAvailable) decoded.problem = "risk byte above 250 (1.0)";
   return decoded;
 }

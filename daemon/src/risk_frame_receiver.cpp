@@ -2,11 +2,6 @@
 #include "lsre/daemon/risk_frame_receiver.hpp"
 
 namespace lsre::daemon {
-namespace {
-
-constexpr std::uint8_t kCounterValues = 15;  // profile 1 counts 0..14, then 0 again
-
-}  // namespace
 
 const char* risk_frame_status_name(RiskFrameStatus status) noexcept {
   switch (status) {
@@ -62,7 +57,8 @@ RiskFrameCheck RiskFrameReceiver::receive(const hal::CanFrame& frame, std::int64
 
 RiskFrameStatus RiskFrameReceiver::follow_sequence(std::uint8_t counter, std::uint8_t& lost) noexcept {
   const bool had_counter = have_counter_;
-  const std::uint8_t step = static_cast<std::uint8_t>((counter + kCounterValues - last_counter_) % kCounterValues);
+  const std::uint8_t step =
+      static_cast<std::uint8_t>((counter + kAliveCounterValues - last_counter_) % kAliveCounterValues);
   last_counter_ = counter;
   have_counter_ = true;
   if (!had_counter) return RiskFrameStatus::initial;

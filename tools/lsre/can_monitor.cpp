@@ -100,7 +100,8 @@ int watch_risk_frames(const CanMonitorOptions& options, const std::atomic<bool>&
       }
       std::fprintf(out, "%s\n", frame_line(check).c_str());
     } else if (received == hal::CanReceiveStatus::interface_down && !reported_down) {
-      std::fprintf(out, "%s is down\n", options.interface.c_str());
+      std::fprintf(out, "%s is down; waiting for it to come up (ip link set %s up)\n", options.interface.c_str(),
+                   options.interface.c_str());
       reported_down = true;
     } else if (received == hal::CanReceiveStatus::failed) {
       std::fprintf(out, "receiving on %s failed: %s\n", options.interface.c_str(),
@@ -114,8 +115,10 @@ int watch_risk_frames(const CanMonitorOptions& options, const std::atomic<bool>&
     std::fflush(out);
   }
   if (options.once) {
-    std::fprintf(stderr, "lsre monitor: no usable risk frame 0x%X on %s within %.1f s (%s)\n", id,
-                 options.interface.c_str(), options.wait_s, risk_frame_counts_line(receiver.counts()).c_str());
+    std::fprintf(stderr,
+                 "lsre monitor: no usable risk frame 0x%X on %s within %.1f s (%s); is lsred running with "
+                 "[can_output] on this interface, and are --can-id and --data-id its id and data_id?\n",
+                 id, options.interface.c_str(), options.wait_s, risk_frame_counts_line(receiver.counts()).c_str());
     return 1;
   }
   const daemon::RiskFrameCounts& counts = receiver.counts();

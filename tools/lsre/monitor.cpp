@@ -31,7 +31,7 @@ struct MonitorOptions {
   std::string request_topic = "rt/lsre/record_request";
   std::string can_interface;  // non-empty: watch the risk frame on CAN instead of DDS
   std::uint32_t can_id = daemon::kDefaultRiskFrameId;
-  std::uint16_t data_id = 0x1A0;
+  std::uint16_t data_id = daemon::kDefaultRiskFrameDataId;
   int max_counter_step = 2;
 };
 

@@ -33,7 +33,7 @@ struct PublisherOutputs {
   DdsPublisher* dds = nullptr;    ///< null: no DDS (lockstep replay to a file)
   hal::SocketCan* can = nullptr;  ///< null: no CAN output
   std::uint32_t can_id = kDefaultRiskFrameId;
-  std::uint16_t can_data_id = 0x1A0;
+  std::uint16_t can_data_id = kDefaultRiskFrameDataId;
   std::int64_t can_send_timeout_ns = 2'000'000;
   std::function<void(const TickReport&)> on_report;  ///< optional: every published report (tests, replay output)
 };

@@ -19,6 +19,9 @@
 namespace lsre::daemon {
 
 inline constexpr std::uint32_t kDefaultRiskFrameId = 0x3A0;
+inline constexpr std::uint16_t kDefaultRiskFrameDataId = 0x1A0;  ///< the E2E data id in its CRC
+/// E2E profile 1 counts 0..14 and then 0 again; 15 is never sent.
+inline constexpr std::uint8_t kAliveCounterValues = 15;
 inline constexpr std::int16_t kNotAvailable16 = -32768;
 inline constexpr std::int16_t kNotAvailable15 = -16384;  ///< the margin's 15 bits
 inline constexpr std::uint8_t kRiskNotAvailable = 255;

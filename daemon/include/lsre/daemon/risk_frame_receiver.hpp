@@ -22,7 +22,7 @@ namespace lsre::daemon {
 
 struct RiskFrameReceiverSettings {
   std::uint32_t can_id = kDefaultRiskFrameId;
-  std::uint16_t data_id = 0x1A0;  ///< lsred.toml [can_output] data_id
+  std::uint16_t data_id = kDefaultRiskFrameDataId;  ///< lsred.toml [can_output] data_id
   /// The largest counter step still taken as "frames lost" rather than a
   /// broken sequence (E2E profile 1's MaxDeltaCounter); 1 accepts no loss.
   std::uint8_t max_counter_step = 2;
@@ -30,8 +30,8 @@ struct RiskFrameReceiverSettings {
   std::int64_t timeout_ns = 300'000'000;
 };
 
-/// What one frame (or one timeout check) found. The first four name a frame
-/// whose content the receiver trusts or will once the sequence is known.
+/// What one frame (or one timeout check) found. Only ok and ok_some_lost
+/// make the frame's content usable.
 enum class RiskFrameStatus : std::uint8_t {
   ok,              ///< the next counter after the last frame: usable
   ok_some_lost,    ///< the counter advanced 2..max_counter_step: usable, `lost` frames missed
