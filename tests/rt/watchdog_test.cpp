@@ -72,7 +72,10 @@ TEST(Watchdog, ReportsStallOnceAndRecoveryOnceWhenDrivenByHand) {
 TEST(Watchdog, SupervisorThreadCatchesATaskThatStopsBeating) {
   Recorder recorder;
   Watchdog watchdog({.check_period_ns = 5 * kMillisecond}, recorder.fault_callback(), recorder.keep_alive_hook());
-  constexpr std::int64_t kTimeout = 50 * kMillisecond;
+  // The timeout is far above the 5 ms beat period so that a beater thread
+  // descheduled on a loaded two-core machine (CI runs this under TSAN beside
+  // other tests) is not taken for a stalled one.
+  constexpr std::int64_t kTimeout = 250 * kMillisecond;
   Heartbeat& heartbeat = watchdog.register_task("tick", kTimeout);
   watchdog.start();
 
@@ -100,7 +103,7 @@ TEST(Watchdog, SupervisorThreadCatchesATaskThatStopsBeating) {
   ASSERT_EQ(recorder.snapshot(), std::vector<std::string>{"tick stalled"});
   // Detection needs the timeout plus at most one check period; allow
   // generous scheduling slack on a loaded two-core machine.
-  EXPECT_LT(detected_after, kTimeout + 200 * kMillisecond);
+  EXPECT_LT(detected_after, kTimeout + 250 * kMillisecond);
   EXPECT_GE(detected_after, kTimeout);
 
   const int keep_alives_while_stalled = recorder.keep_alives.load();
