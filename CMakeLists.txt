@@ -29,6 +29,7 @@ endif()
 enable_testing()
 
 add_subdirectory(rt)
+add_subdirectory(config)
 add_subdirectory(hal)
 add_subdirectory(models)
 add_subdirectory(daemon)

@@ -1,35 +1,25 @@
-# daemon/: lsred, the on-vehicle service (docs/architecture.md sections 1, 7, 8). The
-# core (config, the tick, the CAN frame) is a library free of DDS, so that tests
-# drive it without a DDS participant; DDS lives in the publisher only.
-find_package(tomlplusplus 3 REQUIRED)
+# daemon/: lsred, the on-vehicle service (docs/architecture.md sections 1, 7, 8).
+# DDS lives in the DDS link and the publisher only.
 find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
-find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
 
+# interface/: what lsred shows the world, and the one part of daemon/ that
+# tools/ may use (docs/architecture.md section 3): the config file it reads,
+# the CAN frame it writes, the DDS topics it publishes. The rest of daemon/
+# (include/, src/) is lsred's own.
+#
 # The risk CAN frame, both ends: lsred's encoder and the receiver's E2E
 # checks, on their own for a consumer on the bus (risk_frame_receiver.hpp).
-add_library(lsre_risk_frame src/risk_frame.cpp src/risk_frame_receiver.cpp)
+add_library(lsre_risk_frame interface/src/risk_frame.cpp interface/src/risk_frame_receiver.cpp)
 add_library(lsre::risk_frame ALIAS lsre_risk_frame)
-target_include_directories(lsre_risk_frame PUBLIC include)
+target_include_directories(lsre_risk_frame PUBLIC interface/include)
 target_link_libraries(lsre_risk_frame PUBLIC lsre::hal_can lsre::models PRIVATE lsre::project_flags)
 
-add_library(lsre_daemon_core
-  src/daemon_config.cpp
-  src/log.cpp
-  src/monitor_tick.cpp
-  src/recorder.cpp
-  src/recording_spool.cpp
-  src/recording_triggers.cpp
-  src/recording_writer.cpp
-  src/sensor_inputs.cpp
-  src/sha256.cpp
-  src/toml_config_file.cpp
-  src/toml_table_reader.cpp)
-add_library(lsre::daemon_core ALIAS lsre_daemon_core)
-target_include_directories(lsre_daemon_core PUBLIC include)
-target_link_libraries(lsre_daemon_core PUBLIC lsre::rt lsre::hal lsre::models lsre::risk_frame tomlplusplus::tomlplusplus
-  PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs OpenSSL::Crypto lsre::project_flags)
-target_include_directories(lsre_daemon_core SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+# lsred.toml, read strictly (lsred at start-up, lsre inspect, the fuzz harness).
+add_library(lsre_daemon_config interface/src/daemon_config.cpp)
+add_library(lsre::daemon_config ALIAS lsre_daemon_config)
+target_include_directories(lsre_daemon_config PUBLIC interface/include)
+target_link_libraries(lsre_daemon_config PUBLIC lsre::hal lsre::config PRIVATE lsre::models lsre::project_flags)
 
 # DDS: the generated C types (compiled without the project's C++ warnings) and
 # the publisher/subscriber on Cyclone DDS's C API.
@@ -43,10 +33,26 @@ add_library(lsre_dds_messages STATIC)
 target_link_libraries(lsre_dds_messages PRIVATE lsre_dds_idl PUBLIC CycloneDDS::ddsc)
 target_include_directories(lsre_dds_messages PUBLIC $<TARGET_PROPERTY:lsre_dds_idl,INTERFACE_INCLUDE_DIRECTORIES>)
 
-add_library(lsre_daemon_dds src/dds_link.cpp)
+add_library(lsre_daemon_dds interface/src/dds_link.cpp)
 add_library(lsre::daemon_dds ALIAS lsre_daemon_dds)
-target_include_directories(lsre_daemon_dds PUBLIC include)
+target_include_directories(lsre_daemon_dds PUBLIC interface/include)
 target_link_libraries(lsre_daemon_dds PUBLIC lsre::models PRIVATE lsre_dds_messages lsre::project_flags)
+
+# lsred's own parts. The core (sensor checks, the tick, the recorder) is free
+# of DDS, so that tests drive it without a DDS participant.
+add_library(lsre_daemon_core
+  src/log.cpp
+  src/monitor_tick.cpp
+  src/recorder.cpp
+  src/recording_spool.cpp
+  src/recording_triggers.cpp
+  src/recording_writer.cpp
+  src/sensor_inputs.cpp)
+add_library(lsre::daemon_core ALIAS lsre_daemon_core)
+target_include_directories(lsre_daemon_core PUBLIC include)
+target_link_libraries(lsre_daemon_core PUBLIC lsre::rt lsre::hal lsre::models lsre::risk_frame lsre::daemon_config
+  PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs lsre::project_flags)
+target_include_directories(lsre_daemon_core SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 # The node: the publisher thread and the wiring, on top of the core and DDS.
 find_package(PkgConfig REQUIRED)

@@ -2,6 +2,7 @@
 # file, engines, rollout, hysteresis and Monitor. May use rt/ only.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
 
 add_library(lsre_models
   src/architecture.cpp
@@ -13,12 +14,13 @@ add_library(lsre_models
   src/packed_linear.cpp
   src/rollout.cpp
   src/safetensors.cpp
+  src/sha256.cpp
   src/view_resizer.cpp)
 add_library(lsre::models ALIAS lsre_models)
 target_include_directories(lsre_models PUBLIC include)
 target_link_libraries(lsre_models
   PUBLIC lsre::rt Eigen3::Eigen
-  PRIVATE nlohmann_json::nlohmann_json lsre::project_flags)
+  PRIVATE nlohmann_json::nlohmann_json OpenSSL::Crypto lsre::project_flags)
 
 if(LSRE_WITH_TORCH)
   add_subdirectory(torch)

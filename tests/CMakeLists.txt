@@ -58,12 +58,12 @@ lsre_sources_of(lsre_hal_can hal_can_sources)
 # It also holds the daemon's CAN output (its frame code, not lsred: OpenCV and
 # Cyclone DDS would not fit the initramfs).
 add_executable(hal_socketcan_tests hal/socketcan_test.cpp daemon/can_output_vm_test.cpp tools/can_monitor_vm_test.cpp
-  ${PROJECT_SOURCE_DIR}/daemon/src/risk_frame.cpp ${PROJECT_SOURCE_DIR}/daemon/src/risk_frame_receiver.cpp
+  ${PROJECT_SOURCE_DIR}/daemon/interface/src/risk_frame.cpp ${PROJECT_SOURCE_DIR}/daemon/interface/src/risk_frame_receiver.cpp
   ${PROJECT_SOURCE_DIR}/tools/lsre/can_monitor.cpp ${rt_sources} ${hal_can_sources})
 target_include_directories(hal_socketcan_tests PRIVATE
   $<TARGET_PROPERTY:lsre_rt,INTERFACE_INCLUDE_DIRECTORIES>
   $<TARGET_PROPERTY:lsre_hal_can,INTERFACE_INCLUDE_DIRECTORIES>
-  ${PROJECT_SOURCE_DIR}/daemon/include ${PROJECT_SOURCE_DIR}/models/include)
+  ${PROJECT_SOURCE_DIR}/daemon/interface/include ${PROJECT_SOURCE_DIR}/models/include)
 target_include_directories(hal_socketcan_tests SYSTEM PRIVATE $<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>)
 target_compile_options(hal_socketcan_tests PRIVATE -march=x86-64 -mtune=generic)
 target_compile_definitions(hal_socketcan_tests PRIVATE LSRE_CONFIG_DIR="/config")
@@ -83,6 +83,7 @@ add_executable(models_tests
   models/golden_parity_test.cpp
   models/model_file_test.cpp
   models/monitor_test.cpp
+  models/sha256_test.cpp
   models/view_resizer_test.cpp)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc)
 target_link_libraries(models_tests PRIVATE opencv_core opencv_imgproc)
@@ -157,7 +158,7 @@ set_tests_properties(lsre.bench_model.prints_the_stage_table PROPERTIES LABELS t
 
 add_executable(daemon_tests daemon/daemon_config_test.cpp daemon/monitor_tick_test.cpp
   daemon/recording_spool_test.cpp daemon/recording_triggers_test.cpp daemon/risk_frame_test.cpp
-  daemon/risk_frame_receiver_test.cpp daemon/sha256_test.cpp)
+  daemon/risk_frame_receiver_test.cpp)
 target_link_libraries(daemon_tests PRIVATE lsre::daemon_core lsre_allocation_counter lsre_known_value_model GTest::gtest_main
   lsre::project_flags)
 target_compile_definitions(daemon_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
@@ -211,7 +212,7 @@ gtest_discover_tests(sim_tests PROPERTIES LABELS sim DISCOVERY_TIMEOUT 60)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 add_executable(label_tests label/dataset_test.cpp label/label_test.cpp label/vlm_client_test.cpp)
-target_link_libraries(label_tests PRIVATE lsre::dataset lsre::label lsre::sim lsre::daemon_core PkgConfig::HTTPLIB
+target_link_libraries(label_tests PRIVATE lsre::dataset lsre::label lsre::sim lsre::config PkgConfig::HTTPLIB
   opencv_core opencv_imgcodecs GTest::gtest_main lsre::project_flags)
 target_include_directories(label_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(label_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
@@ -414,3 +415,8 @@ else()
   message(WARNING "the Debian package test needs -DCMAKE_INSTALL_PREFIX=/usr -DCMAKE_INSTALL_SYSCONFDIR=/etc "
     "(make configure passes them): not run in this build folder")
 endif()
+
+# The arrows of docs/architecture.md section 2 in the code: includes and links.
+add_test(NAME architecture.includes_follow_the_arrows
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check-arrows.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(architecture.includes_follow_the_arrows PROPERTIES LABELS architecture)

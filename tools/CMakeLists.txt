@@ -26,7 +26,7 @@ add_executable(lsre
   lsre/sim_command.cpp)
 target_include_directories(lsre PRIVATE lsre)
 # lsre monitor subscribes through the daemon's DDS link: only daemon/ code knows Cyclone DDS.
-target_link_libraries(lsre PRIVATE lsre::rt lsre::models lsre::daemon_core lsre::daemon_dds lsre::sim lsre::dataset lsre::label lsre::eval nlohmann_json::nlohmann_json
+target_link_libraries(lsre PRIVATE lsre::rt lsre::config lsre::models lsre::risk_frame lsre::daemon_config lsre::daemon_dds lsre::sim lsre::dataset lsre::label lsre::eval nlohmann_json::nlohmann_json
   CLI11::CLI11 lsre::project_flags)
 target_compile_definitions(lsre PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config"
   LSRE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models" LSRE_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools")

@@ -10,7 +10,7 @@
 #include <limits>
 
 #include "daemon_parts.hpp"
-#include "lsre/daemon/config_error.hpp"
+#include "lsre/config/config_error.hpp"
 #include "lsre/daemon/fault_flags.hpp"
 #include "lsre/daemon/log.hpp"
 #include "lsre/rt/monotonic_clock.hpp"
@@ -31,7 +31,7 @@ Daemon::Daemon(const DaemonConfig& config, DaemonOptions options) : parts_(std::
   parts.model = load_checked_model(config, parts.model_id);
   const models::ModelArchitecture& architecture = parts.model.metadata.architecture;
   if (architecture.ego_dim != 4 || architecture.action_dim != 2) {
-    throw ConfigError(config.model.path + ": the model takes " + std::to_string(architecture.ego_dim) +
+    throw config::ConfigError(config.model.path + ": the model takes " + std::to_string(architecture.ego_dim) +
                       " ego values and " + std::to_string(architecture.action_dim) +
                       " action values; lsred supplies 4 (speed, acceleration, yaw rate, steering) and 2 (commands)");
   }

@@ -6,10 +6,10 @@
 #include <cstdio>
 #include <optional>
 
-#include "lsre/daemon/config_error.hpp"
+#include "lsre/config/config_error.hpp"
 #include "lsre/daemon/engine_choice.hpp"
 #include "lsre/daemon/log.hpp"
-#include "lsre/daemon/sha256.hpp"
+#include "lsre/models/sha256.hpp"
 #include "lsre/hal/dbc.hpp"
 #include "lsre/hal/video_capture_source.hpp"
 
@@ -29,12 +29,12 @@ std::vector<CameraConfig> cameras_in_model_order(const DaemonConfig& config, con
     const auto camera = std::find_if(config.cameras.begin(), config.cameras.end(),
                                      [&](const CameraConfig& entry) { return entry.view == view; });
     if (camera == config.cameras.end()) {
-      throw ConfigError(config.file + ": cameras." + view + ": missing, and the model " + config.model.path +
+      throw config::ConfigError(config.file + ": cameras." + view + ": missing, and the model " + config.model.path +
                         " needs this view");
     }
     const double model_fov = model.metadata.horizontal_fov_deg[ordered.size()];
     if (camera->horizontal_fov_deg > 0.0 && std::abs(camera->horizontal_fov_deg - model_fov) > 0.5) {
-      throw ConfigError(config.file + ": cameras." + view + ".horizontal_fov_deg: " +
+      throw config::ConfigError(config.file + ": cameras." + view + ".horizontal_fov_deg: " +
                         std::to_string(camera->horizontal_fov_deg) + " degrees, but the model " + config.model.path +
                         " was trained for a " + std::to_string(model_fov) + "-degree " + view + " camera");
     }
@@ -42,11 +42,11 @@ std::vector<CameraConfig> cameras_in_model_order(const DaemonConfig& config, con
   }
   for (const CameraConfig& camera : config.cameras) {
     if (std::find(views.begin(), views.end(), camera.view) == views.end()) {
-      throw ConfigError(config.file + ": cameras." + camera.view + ": the model " + config.model.path +
+      throw config::ConfigError(config.file + ": cameras." + camera.view + ": the model " + config.model.path +
                         " has no such view");
     }
   }
-  if (ordered.size() > kViewCount) throw ConfigError(config.model.path + ": more than four views");
+  if (ordered.size() > kViewCount) throw config::ConfigError(config.model.path + ": more than four views");
   return ordered;
 }
 
@@ -61,7 +61,7 @@ std::vector<CameraConfig> cameras_in_model_order(const DaemonConfig& config, con
     why = std::to_string(skipped.size()) + " line(s), none a CAN frame; line " +
           std::to_string(skipped.front().line_number) + ": " + skipped.front().problem;
   }
-  throw ConfigError(config.file + ": can.interface: " + replay_path(config.can.interface) + " has no CAN frame (" +
+  throw config::ConfigError(config.file + ": can.interface: " + replay_path(config.can.interface) + " has no CAN frame (" +
                     why + ")");
 }
 
@@ -69,7 +69,7 @@ std::vector<CameraConfig> cameras_in_model_order(const DaemonConfig& config, con
 
 /// Loads the model, checks its SHA-256 when the config gives one, applies the hysteresis overrides.
 models::Model load_checked_model(const DaemonConfig& config, std::string& model_id) {
-  const std::string hash = sha256_of_file(config.model.path);
+  const std::string hash = models::sha256_of_file(config.model.path);
   if (!config.model.sha256.empty() && hash != config.model.sha256) {
     throw std::runtime_error(config.model.path + ": SHA-256 is " + hash + ", but model.sha256 in " + config.file +
                              " is " + config.model.sha256);
@@ -82,7 +82,7 @@ models::Model load_checked_model(const DaemonConfig& config, std::string& model_
     if (low) band.theta_low = *low;
     if (high) band.theta_high = *high;
     if (band.theta_low >= band.theta_high) {
-      throw ConfigError(config.file + ": hysteresis: " + name + "_theta_low " + std::to_string(band.theta_low) +
+      throw config::ConfigError(config.file + ": hysteresis: " + name + "_theta_low " + std::to_string(band.theta_low) +
                         " is not below " + name + "_theta_high " + std::to_string(band.theta_high) +
                         " (with the model's values)");
     }
@@ -119,7 +119,7 @@ void Daemon::Parts::open_cameras() {
       cameras.push_back(std::move(source));
     } else {
       if (options.lockstep) {
-        throw ConfigError(config.file + ": cameras." + camera.view + ": lockstep replay needs \"replay:<folder>\"");
+        throw config::ConfigError(config.file + ": cameras." + camera.view + ": lockstep replay needs \"replay:<folder>\"");
       }
       hal::VideoCaptureOptions capture;
       capture.device = camera.source;
@@ -149,7 +149,7 @@ void Daemon::Parts::open_can() {
   try {
     ego = std::make_unique<hal::EgoStateDecoder>(database, config.can.ego);
   } catch (const hal::DbcError& error) {
-    throw ConfigError(config.file + ": can.ego (with " + config.can.dbc + "): " + error.what());
+    throw config::ConfigError(config.file + ": can.ego (with " + config.can.dbc + "): " + error.what());
   }
   for (const std::string& conversion : ego->conversions()) log(LogLevel::info, "ego " + conversion);
   if (is_replay(config.can.interface)) {
@@ -157,7 +157,7 @@ void Daemon::Parts::open_can() {
                                                       [this](const hal::CanFrame& frame) { on_can_frame(frame); });
     if (can_replay->finished()) refuse_frameless_log(config, can_replay->skipped());
   } else {
-    if (options.lockstep) throw ConfigError(config.file + ": can.interface: lockstep replay needs \"replay:<log>\"");
+    if (options.lockstep) throw config::ConfigError(config.file + ": can.interface: lockstep replay needs \"replay:<log>\"");
     hal::CanReceiverOptions receiver;
     receiver.socket = {config.can.interface, ego->filters(), true, true};
     can_receiver =
@@ -229,7 +229,7 @@ void Daemon::Parts::open_recorder() {
   try {
     recorder = std::make_unique<Recorder>(std::move(settings));
   } catch (const std::runtime_error& error) {
-    throw ConfigError(config.file + ": recorder.spool: " + error.what());
+    throw config::ConfigError(config.file + ": recorder.spool: " + error.what());
   }
   for (std::size_t view = 0; view < cameras.size(); ++view)
     cameras[view]->keep_frames_in(&recorder->frame_history(view));

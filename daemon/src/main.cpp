@@ -12,7 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "lsre/daemon/config_error.hpp"
+#include "lsre/config/config_error.hpp"
 #include "lsre/daemon/daemon.hpp"
 #include "lsre/daemon/daemon_config.hpp"
 #include "lsre/daemon/log.hpp"
@@ -152,7 +152,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     return daemon.run();
-  } catch (const lsre::daemon::ConfigError& error) {
+  } catch (const lsre::config::ConfigError& error) {
     lsre::daemon::log(lsre::daemon::LogLevel::error, error.what());
     return kExitBadConfig;
   } catch (const std::exception& error) {

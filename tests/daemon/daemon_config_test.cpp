@@ -10,7 +10,7 @@
 #include <fstream>
 #include <string>
 
-#include "lsre/daemon/config_error.hpp"
+#include "lsre/config/config_error.hpp"
 
 namespace lsre::daemon {
 namespace {
@@ -29,7 +29,7 @@ dbc = "ego.dbc"
 std::string refusal(const std::string& text) {
   try {
     (void)parse_daemon_config(text, "test.toml");
-  } catch (const ConfigError& error) {
+  } catch (const config::ConfigError& error) {
     return error.what();
   }
   return "(accepted)";
@@ -147,7 +147,7 @@ TEST(DaemonConfig, AFileTooLargeForAConfigIsRefusedBeforeItIsRead) {
   std::string message = "(accepted)";
   try {
     (void)load_daemon_config(path);
-  } catch (const ConfigError& error) {
+  } catch (const config::ConfigError& error) {
     message = error.what();
   }
   std::filesystem::remove(path);

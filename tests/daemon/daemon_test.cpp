@@ -20,7 +20,7 @@
 
 #include "allocation_counter.hpp"
 #include "known_value_model.hpp"
-#include "lsre/daemon/config_error.hpp"
+#include "lsre/config/config_error.hpp"
 #include "lsre/daemon/daemon_config.hpp"
 #include "lsre/daemon/fault_flags.hpp"
 #include "lsre/daemon/monitor_tick.hpp"
@@ -449,7 +449,7 @@ TEST_F(DaemonLockstep, EveryModelViewNeedsACamera) {
   try {
     Daemon daemon(config_, options_);
     FAIL();
-  } catch (const ConfigError& error) {
+  } catch (const config::ConfigError& error) {
     EXPECT_NE(std::string(error.what()).find("cameras.rear: missing"), std::string::npos) << error.what();
   }
 }

@@ -26,24 +26,24 @@ function(lsre_fuzzer name)
   list(TRANSFORM ARGN PREPEND ${LSRE_ROOT}/)
   add_executable(fuzz_${name} ${name}_fuzzer.cpp ${ARGN})
   target_include_directories(fuzz_${name} PRIVATE ${LSRE_ROOT}/rt/include ${LSRE_ROOT}/hal/include
-    ${LSRE_ROOT}/models/include ${LSRE_ROOT}/daemon/include ${LSRE_ROOT}/tools/dataset/include
+    ${LSRE_ROOT}/models/include ${LSRE_ROOT}/daemon/interface/include ${LSRE_ROOT}/config/include ${LSRE_ROOT}/tools/dataset/include
     ${LSRE_ROOT}/tools/label/include)
   target_link_libraries(fuzz_${name} PRIVATE nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus Eigen3::Eigen)
 endfunction()
 
 lsre_fuzzer(dbc hal/src/dbc_parser.cpp hal/src/dbc_codec.cpp)
 lsre_fuzzer(candump hal/src/candump_log.cpp)
-lsre_fuzzer(lsred_config daemon/src/daemon_config.cpp daemon/src/toml_config_file.cpp
-  daemon/src/toml_table_reader.cpp hal/src/ego_state.cpp hal/src/physical_unit.cpp hal/src/dbc_parser.cpp
+lsre_fuzzer(lsred_config daemon/interface/src/daemon_config.cpp config/src/toml_config_file.cpp
+  config/src/toml_table_reader.cpp hal/src/ego_state.cpp hal/src/physical_unit.cpp hal/src/dbc_parser.cpp
   hal/src/dbc_codec.cpp models/src/model_metadata.cpp models/src/architecture.cpp)
 lsre_fuzzer(safetensors models/src/safetensors.cpp)
 lsre_fuzzer(labels_csv tools/dataset/src/labels_csv.cpp)
 lsre_fuzzer(vlm_answer tools/label/src/vlm_answer.cpp)
-lsre_fuzzer(vlm_config tools/label/src/vlm_config.cpp daemon/src/toml_config_file.cpp daemon/src/toml_table_reader.cpp)
+lsre_fuzzer(vlm_config tools/label/src/vlm_config.cpp config/src/toml_config_file.cpp config/src/toml_table_reader.cpp)
 lsre_fuzzer(meta_json tools/dataset/src/clip.cpp hal/src/ego_state.cpp hal/src/physical_unit.cpp
   hal/src/dbc_parser.cpp hal/src/dbc_codec.cpp hal/src/candump_log.cpp)
-lsre_fuzzer(risk_frame daemon/src/risk_frame.cpp)
-lsre_fuzzer(risk_frame_receiver daemon/src/risk_frame.cpp daemon/src/risk_frame_receiver.cpp)
+lsre_fuzzer(risk_frame daemon/interface/src/risk_frame.cpp)
+lsre_fuzzer(risk_frame_receiver daemon/interface/src/risk_frame.cpp daemon/interface/src/risk_frame_receiver.cpp)
 lsre_fuzzer(splits_json tools/dataset/src/splits.cpp)
 lsre_fuzzer(load_model models/src/model_file.cpp models/src/safetensors.cpp models/src/model_metadata.cpp
   models/src/architecture.cpp)

@@ -4,7 +4,7 @@
 #include <cstdlib>
 #include <string_view>
 
-#include "lsre/daemon/config_error.hpp"
+#include "lsre/config/config_error.hpp"
 #include "lsre/daemon/daemon_config.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -15,7 +15,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     for (const auto& camera : config.cameras) {
       if (camera.width < 1 || camera.height < 1 || camera.source.find('\0') != std::string::npos) std::abort();
     }
-  } catch (const lsre::daemon::ConfigError&) {
+  } catch (const lsre::config::ConfigError&) {
   }
   return 0;
 }

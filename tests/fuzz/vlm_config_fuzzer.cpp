@@ -4,7 +4,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "lsre/daemon/config_error.hpp"
+#include "lsre/config/config_error.hpp"
 #include "lsre/label/vlm_config.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -14,7 +14,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const std::string& url = config.base_url;
     if (url.rfind("http://", 0) != 0 && url.rfind("https://", 0) != 0) std::abort();
     if (url.find_first_of(" \t\r\n") != std::string::npos || config.max_in_flight < 1) std::abort();
-  } catch (const lsre::daemon::ConfigError&) {
+  } catch (const lsre::config::ConfigError&) {
   }
   return 0;
 }

@@ -16,7 +16,7 @@
 #include <fstream>
 #include <thread>
 
-#include "lsre/daemon/config_error.hpp"
+#include "lsre/config/config_error.hpp"
 #include "lsre/dataset/clip.hpp"
 #include "lsre/label/key_frames.hpp"
 #include "lsre/label/prompt_template.hpp"
@@ -391,7 +391,7 @@ TEST(VlmConfig, ReadsTheSectionAndNamesWhatIsWrong) {
   const auto refused = [](const std::string& text) {
     try {
       (void)lsre::label::parse_vlm_config(text, "vlm.toml", ".");
-    } catch (const lsre::daemon::ConfigError& error) {
+    } catch (const lsre::config::ConfigError& error) {
       return std::string(error.what());
     }
     return std::string("accepted");

@@ -21,7 +21,7 @@
 #include <mutex>
 #include <thread>
 
-#include "lsre/daemon/sha256.hpp"
+#include "lsre/models/sha256.hpp"
 #include "lsre/dataset/json_file.hpp"
 #include "lsre/dataset/recordings.hpp"
 #include "lsre/dataset/shard.hpp"
@@ -196,7 +196,7 @@ std::vector<eval::PlotCandidate> plot_candidates(const std::vector<eval::ClipRes
 /// report.json, report.md, plots.json and the plots in `out`, from the merged run.
 void write_report(const eval::EvaluationShard& run, const fs::path& out, bool plots) {
   const models::Model model = models::load_model(run.model_path);
-  const std::string sha256 = daemon::sha256_of_file(run.model_path);
+  const std::string sha256 = models::sha256_of_file(run.model_path);
   if (sha256 != run.model_sha256) {
     throw std::runtime_error(run.model_path + ": SHA-256 is " + sha256 + ", but the shards were evaluated with " +
                              run.model_sha256);
@@ -275,7 +275,7 @@ int run_eval(EvalOptions options) {
   run.preset = preset_used;
   run.split = options.split;
   run.model_path = options.model;
-  run.model_sha256 = daemon::sha256_of_file(options.model);
+  run.model_sha256 = models::sha256_of_file(options.model);
   run.lead_window_s = options.lead_window_s;
   run.threads = options.threads;
   const eval::TeacherBaseline teacher = teacher_baseline(options.dataset, run.teacher);

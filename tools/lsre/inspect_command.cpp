@@ -10,8 +10,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "lsre/daemon/config_error.hpp"
-#include "lsre/daemon/sha256.hpp"
+#include "lsre/config/config_error.hpp"
+#include "lsre/models/sha256.hpp"
 #include "lsre/dataset/clip_check.hpp"
 #include "lsre/hal/dbc.hpp"
 #include "lsre/models/model_file.hpp"
@@ -31,7 +31,7 @@ int inspect(const std::string& path, bool json_only) {
     return 0;
   }
   std::printf("%s\n", path.c_str());
-  std::printf("  sha256     %s   (lsred.toml [model] sha256)\n", daemon::sha256_of_file(path).c_str());
+  std::printf("  sha256     %s   (lsred.toml [model] sha256)\n", models::sha256_of_file(path).c_str());
   std::printf("  metadata\n%s\n", nlohmann::json::parse(metadata_text).dump(4).c_str());
   std::printf("  tensors\n");
   std::size_t parameters = 0;
@@ -148,7 +148,7 @@ void add_inspect_command(CLI::App& app, int& exit_code) {
       } else {
         exit_code = inspect(*path, *json_only);
       }
-    } catch (const daemon::ConfigError& error) {
+    } catch (const config::ConfigError& error) {
       std::fprintf(stderr, "lsre inspect: %s\n", error.what());
       exit_code = 2;
     } catch (const std::exception& error) {

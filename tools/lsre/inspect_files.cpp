@@ -7,7 +7,7 @@
 #include <stdexcept>
 
 #include "lsre/daemon/daemon_config.hpp"
-#include "lsre/daemon/toml_config_file.hpp"
+#include "lsre/config/toml_config_file.hpp"
 #include "lsre/dataset/clip.hpp"
 #include "lsre/dataset/labels_csv.hpp"
 #include "lsre/dataset/splits.hpp"
@@ -29,7 +29,7 @@ std::string folder_of(const std::string& path) {
 /// Whether the config's text (read within the config size limit, so that a
 /// huge file is refused before it is read) has a [vlm] table.
 bool has_vlm_section(const std::string& path) {
-  const std::string text = daemon::read_config_file(path);
+  const std::string text = config::read_config_file(path);
   return text.rfind("[vlm]", 0) == 0 || text.find("\n[vlm]") != std::string::npos;
 }
 

@@ -13,7 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
-#include "lsre/daemon/sha256.hpp"
+#include "lsre/models/sha256.hpp"
 #include "lsre/label/key_frames.hpp"
 #include "lsre/label/vlm_teacher.hpp"
 #include "progress_line.hpp"
@@ -174,7 +174,7 @@ void write_teacher_json(const VlmLabellingOptions& run, const label::VlmConfig& 
                                   {"base_url", config.base_url},
                                   {"model", config.model},
                                   {"prompt", config.prompt_path},
-                                  {"prompt_sha256", daemon::sha256_of_file(config.prompt_path)},
+                                  {"prompt_sha256", models::sha256_of_file(config.prompt_path)},
                                   {"image_size", config.image_size},
                                   {"jpeg_quality", config.jpeg_quality},
                                   {"temperature", config.temperature},

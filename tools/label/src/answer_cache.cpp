@@ -9,7 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "lsre/daemon/sha256.hpp"
+#include "lsre/models/sha256.hpp"
 
 namespace lsre::label {
 namespace {
@@ -25,7 +25,7 @@ AnswerCache::AnswerCache(std::string folder) : folder_(std::move(folder)) {
 }
 
 std::string AnswerCache::key_of(const std::string& request_body) {
-  return daemon::sha256_hex({reinterpret_cast<const std::uint8_t*>(request_body.data()), request_body.size()});
+  return models::sha256_hex({reinterpret_cast<const std::uint8_t*>(request_body.data()), request_body.size()});
 }
 
 std::string AnswerCache::path_of(const std::string& key) const {

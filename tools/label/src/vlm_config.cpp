@@ -6,9 +6,9 @@
 #include <filesystem>
 #include <stdexcept>
 
-#include "lsre/daemon/config_error.hpp"
-#include "lsre/daemon/toml_config_file.hpp"
-#include "lsre/daemon/toml_table_reader.hpp"
+#include "lsre/config/config_error.hpp"
+#include "lsre/config/toml_config_file.hpp"
+#include "lsre/config/toml_table_reader.hpp"
 
 namespace lsre::label {
 namespace {
@@ -20,9 +20,9 @@ std::string resolved(const std::string& path, const std::string& base_folder) {
   return (fs::path(base_folder) / path).lexically_normal().string();
 }
 
-void check_url(daemon::TomlTableReader& vlm, const std::string& url) {
+void check_url(config::TomlTableReader& vlm, const std::string& url) {
   const auto refuse = [&](const std::string& problem) {
-    throw daemon::ConfigError(vlm.where("base_url") + ": " + problem + ", got \"" + url + "\"");
+    throw config::ConfigError(vlm.where("base_url") + ": " + problem + ", got \"" + url + "\"");
   };
   if (url.rfind("http://", 0) != 0 && url.rfind("https://", 0) != 0) refuse("expected an http:// or https:// URL");
   const bool unprintable = std::any_of(url.begin(), url.end(), [](char c) {
@@ -51,10 +51,10 @@ void check_url(daemon::TomlTableReader& vlm, const std::string& url) {
 }  // namespace
 
 VlmConfig parse_vlm_config(const std::string& text, const std::string& file, const std::string& base_folder) {
-  const toml::table root = daemon::parse_toml_config(text, file);
-  daemon::TomlTableReader top(root, "", file);
-  if (!top.has("vlm")) throw daemon::ConfigError(file + ": no [vlm] section");
-  daemon::TomlTableReader vlm = top.table("vlm");
+  const toml::table root = config::parse_toml_config(text, file);
+  config::TomlTableReader top(root, "", file);
+  if (!top.has("vlm")) throw config::ConfigError(file + ": no [vlm] section");
+  config::TomlTableReader vlm = top.table("vlm");
   VlmConfig config;
   config.base_url = vlm.required_string("base_url");
   check_url(vlm, config.base_url);
@@ -79,7 +79,7 @@ VlmConfig parse_vlm_config(const std::string& text, const std::string& file, con
 }
 
 VlmConfig load_vlm_config(const std::string& path) {
-  return parse_vlm_config(daemon::read_config_file(path), path, fs::path(path).parent_path().string());
+  return parse_vlm_config(config::read_config_file(path), path, fs::path(path).parent_path().string());
 }
 
 std::string api_key_from_environment(const VlmConfig& config) {

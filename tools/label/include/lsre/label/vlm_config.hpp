@@ -26,7 +26,7 @@ struct VlmConfig {
   double backoff_max_s = 60.0;
 };
 
-/// Reads the [vlm] section of `path`. Throws daemon::ConfigError naming the
+/// Reads the [vlm] section of `path`. Throws config::ConfigError naming the
 /// file, line and key of a missing, mistyped, out-of-range or unknown setting.
 [[nodiscard]] VlmConfig load_vlm_config(const std::string& path);
 

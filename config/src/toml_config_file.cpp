@@ -1,14 +1,14 @@
 // Reading a TOML config file (see toml_config_file.hpp).
-#include "lsre/daemon/toml_config_file.hpp"
+#include "lsre/config/toml_config_file.hpp"
 
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <system_error>
 
-#include "lsre/daemon/config_error.hpp"
+#include "lsre/config/config_error.hpp"
 
-namespace lsre::daemon {
+namespace lsre::config {
 namespace {
 
 std::string place(const std::string& file, int line, int column) {
@@ -118,4 +118,4 @@ toml::table parse_toml_config(std::string_view text, const std::string& file) {
   }
 }
 
-}  // namespace lsre::daemon
+}  // namespace lsre::config

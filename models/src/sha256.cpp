@@ -1,5 +1,5 @@
 // SHA-256 through libcrypto's EVP digest interface (see sha256.hpp).
-#include "lsre/daemon/sha256.hpp"
+#include "lsre/models/sha256.hpp"
 
 #include <openssl/evp.h>
 
@@ -9,7 +9,7 @@
 #include <stdexcept>
 #include <vector>
 
-namespace lsre::daemon {
+namespace lsre::models {
 namespace {
 
 /// One SHA-256 computation; throws when libcrypto cannot run it (out of memory).
@@ -64,4 +64,4 @@ std::string sha256_of_file(const std::string& path) {
   return digest.finish_hex();
 }
 
-}  // namespace lsre::daemon
+}  // namespace lsre::models

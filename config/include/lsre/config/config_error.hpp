@@ -5,11 +5,11 @@
 #include <stdexcept>
 #include <string>
 
-namespace lsre::daemon {
+namespace lsre::config {
 
 class ConfigError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
 
-}  // namespace lsre::daemon
+}  // namespace lsre::config

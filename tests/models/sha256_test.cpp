@@ -1,5 +1,5 @@
 // SHA-256 against the FIPS 180-4 examples and against sha256sum on a real file.
-#include "lsre/daemon/sha256.hpp"
+#include "lsre/models/sha256.hpp"
 
 #include <gtest/gtest.h>
 
@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-namespace lsre::daemon {
+namespace lsre::models {
 namespace {
 
 std::string hash_of(const std::string& text) {
@@ -40,4 +40,4 @@ TEST(Sha256, AgreesWithSha256sumOnAFile) {
 }
 
 }  // namespace
-}  // namespace lsre::daemon
+}  // namespace lsre::models

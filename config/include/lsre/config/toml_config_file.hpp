@@ -9,7 +9,7 @@
 #include <string>
 #include <string_view>
 
-namespace lsre::daemon {
+namespace lsre::config {
 
 /// A config is a page of settings; anything larger is not one.
 inline constexpr std::size_t kLargestConfigBytes = 1 << 20;
@@ -25,4 +25,4 @@ inline constexpr std::size_t kLargestConfigBytes = 1 << 20;
 /// whitespace, and no key or value of ours needs one there.
 [[nodiscard]] toml::table parse_toml_config(std::string_view text, const std::string& file);
 
-}  // namespace lsre::daemon
+}  // namespace lsre::config

@@ -1,13 +1,13 @@
 // TomlTableReader (see toml_table_reader.hpp).
-#include "lsre/daemon/toml_table_reader.hpp"
+#include "lsre/config/toml_table_reader.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 
-#include "lsre/daemon/config_error.hpp"
+#include "lsre/config/config_error.hpp"
 
-namespace lsre::daemon {
+namespace lsre::config {
 namespace {
 
 const toml::table& empty_table() {
@@ -169,4 +169,4 @@ void TomlTableReader::finish() const {
   }
 }
 
-}  // namespace lsre::daemon
+}  // namespace lsre::config

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-namespace lsre::daemon {
+namespace lsre::config {
 
 class TomlTableReader {
  public:
@@ -52,4 +52,4 @@ class TomlTableReader {
   std::set<std::string> read_;
 };
 
-}  // namespace lsre::daemon
+}  // namespace lsre::config

@@ -6,7 +6,7 @@
 #include <span>
 #include <string>
 
-namespace lsre::daemon {
+namespace lsre::models {
 
 /// Lower-case hex of the SHA-256 of `bytes`.
 [[nodiscard]] std::string sha256_hex(std::span<const std::uint8_t> bytes);
@@ -14,4 +14,4 @@ namespace lsre::daemon {
 /// Lower-case hex of the SHA-256 of the file at `path`; throws std::runtime_error naming it when unreadable.
 [[nodiscard]] std::string sha256_of_file(const std::string& path);
 
-}  // namespace lsre::daemon
+}  // namespace lsre::models

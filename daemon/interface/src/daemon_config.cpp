@@ -5,12 +5,16 @@
 #include <cctype>
 #include <filesystem>
 
-#include "lsre/daemon/config_error.hpp"
-#include "lsre/daemon/toml_config_file.hpp"
-#include "lsre/daemon/toml_table_reader.hpp"
+#include "lsre/config/config_error.hpp"
+#include "lsre/config/toml_config_file.hpp"
+#include "lsre/config/toml_table_reader.hpp"
 #include "lsre/models/model_metadata.hpp"
 
 namespace lsre::daemon {
+
+using config::ConfigError;
+using config::TomlTableReader;
+
 namespace {
 
 constexpr std::int64_t kMillisecond = 1'000'000;
@@ -229,7 +233,7 @@ void resolve(std::string& path, const std::filesystem::path& base) {
 }  // namespace
 
 DaemonConfig parse_daemon_config(std::string_view text, const std::string& file) {
-  const toml::table root = parse_toml_config(text, file);
+  const toml::table root = config::parse_toml_config(text, file);
   DaemonConfig config;
   config.file = file;
   TomlTableReader reader(root, "", file);
@@ -252,7 +256,7 @@ DaemonConfig parse_daemon_config(std::string_view text, const std::string& file)
 }
 
 DaemonConfig load_daemon_config(const std::string& path) {
-  DaemonConfig config = parse_daemon_config(read_config_file(path), path);
+  DaemonConfig config = parse_daemon_config(config::read_config_file(path), path);
   const std::filesystem::path base = std::filesystem::path(path).parent_path();
   resolve(config.model.path, base);
   resolve(config.can.dbc, base);
