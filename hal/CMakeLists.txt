@@ -24,6 +24,7 @@ add_library(lsre_hal_camera
   src/camera_health.cpp
   src/camera_thread.cpp
   src/frame_history.cpp
+  src/image_decoding.cpp
   src/image_directory_source.cpp
   src/publish_image.cpp
   src/video_capture_source.cpp)

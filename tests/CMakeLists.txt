@@ -183,6 +183,14 @@ target_link_libraries(daemon_wiring_tests PRIVATE lsre::daemon lsre_daemon_test_
 target_compile_definitions(daemon_wiring_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 gtest_discover_tests(daemon_wiring_tests PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
 
+# lsred's lockstep replay against what lsre eval scores, on a simulated clip.
+add_executable(daemon_eval_parity_tests daemon/lockstep_matches_eval_test.cpp)
+target_link_libraries(daemon_eval_parity_tests PRIVATE lsre::daemon lsre::eval lsre::sim lsre_daemon_test_clip
+  GTest::gtest_main lsre::project_flags)
+target_compile_definitions(daemon_eval_parity_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config"
+  LSRE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+gtest_discover_tests(daemon_eval_parity_tests PROPERTIES LABELS "daemon;eval" DISCOVERY_TIMEOUT 60)
+
 add_executable(lsred_process_tests daemon/lsred_process_test.cpp)
 target_link_libraries(lsred_process_tests PRIVATE lsre::daemon_dds lsre_daemon_test_clip GTest::gtest_main
   lsre::project_flags)
@@ -211,7 +219,7 @@ gtest_discover_tests(sim_tests PROPERTIES LABELS sim DISCOVERY_TIMEOUT 60)
 # The local HTTP server the VLM client is tested against.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-add_executable(label_tests label/dataset_test.cpp label/label_test.cpp label/vlm_client_test.cpp)
+add_executable(label_tests label/dataset_test.cpp label/label_test.cpp label/parallel_run_test.cpp label/vlm_client_test.cpp)
 target_link_libraries(label_tests PRIVATE lsre::dataset lsre::label lsre::sim lsre::config PkgConfig::HTTPLIB
   opencv_core opencv_imgcodecs GTest::gtest_main lsre::project_flags)
 target_include_directories(label_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
@@ -248,7 +256,7 @@ if(LSRE_WITH_CUDA)
 endif()
 
 add_executable(eval_tests eval/eval_test.cpp eval/recording_score_test.cpp)
-target_link_libraries(eval_tests PRIVATE lsre::eval lsre::sim GTest::gtest_main lsre::project_flags)
+target_link_libraries(eval_tests PRIVATE lsre::eval lsre::sim lsre::hal_camera GTest::gtest_main lsre::project_flags)
 target_compile_definitions(eval_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config"
   LSRE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models" LSRE_LSRE="$<TARGET_FILE:lsre>")
 add_dependencies(eval_tests lsre)

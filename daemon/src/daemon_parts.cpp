@@ -9,9 +9,9 @@
 #include "lsre/config/config_error.hpp"
 #include "lsre/daemon/engine_choice.hpp"
 #include "lsre/daemon/log.hpp"
-#include "lsre/models/sha256.hpp"
 #include "lsre/hal/dbc.hpp"
 #include "lsre/hal/video_capture_source.hpp"
+#include "lsre/models/sha256.hpp"
 
 namespace lsre::daemon {
 namespace {

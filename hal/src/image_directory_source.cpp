@@ -3,11 +3,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 
 #include "lsre/rt/interruptible_sleep.hpp"
 #include "lsre/rt/monotonic_clock.hpp"
+#include "image_decoding.hpp"
 #include "publish_image.hpp"
 
 namespace lsre::hal {
@@ -27,7 +27,7 @@ ImageDirectorySource::ImageDirectorySource(const std::filesystem::path& director
 
 bool ImageDirectorySource::next(std::int64_t capture_ns) {
   if (position_ == images_.size()) return false;
-  const cv::Mat image = cv::imread(images_[position_++].string(), cv::IMREAD_COLOR);
+  const cv::Mat image = decode_image_file(images_[position_++]);
   if (image.empty()) unreadable_.fetch_add(1, std::memory_order_relaxed);
   publish_image(image, capture_ns, ++sequence_, frames_, history_);
   return true;

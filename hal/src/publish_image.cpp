@@ -5,26 +5,10 @@
 #include <stdexcept>
 #include <string>
 
+#include "image_decoding.hpp"
 #include "lsre/hal/camera_source.hpp"
 
 namespace lsre::hal {
-namespace {
-
-int conversion_to_rgb(const cv::Mat& image) {
-  if (image.depth() != CV_8U) return -1;
-  switch (image.channels()) {
-    case 1:
-      return cv::COLOR_GRAY2RGB;
-    case 3:
-      return cv::COLOR_BGR2RGB;
-    case 4:
-      return cv::COLOR_BGRA2RGB;
-    default:
-      return -1;
-  }
-}
-
-}  // namespace
 
 int checked_frame_width(int width, int height, const char* what) {
   if (width < 1 || height < 1 || width > kMaxFrameSide || height > kMaxFrameSide) {

@@ -15,8 +15,6 @@
 #include <fstream>
 #include <limits>
 #include <mutex>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "allocation_counter.hpp"
 #include "known_value_model.hpp"
@@ -27,6 +25,7 @@
 #include "lsre/hal/candump_replay.hpp"
 #include "lsre/hal/dbc.hpp"
 #include "lsre/hal/ego_state.hpp"
+#include "lsre/hal/rgb_image.hpp"
 #include "lsre/models/model_file.hpp"
 #include "lsre/models/monitor.hpp"
 #include "test_clip.hpp"
@@ -63,16 +62,14 @@ class HandFedMonitor {
 
   models::RiskReport step(int frame) {
     can_.advance_to(can_.first_log_time_ns() + frame * 100'000'000LL);
-    std::vector<cv::Mat> images;
+    std::vector<hal::RgbImage> images;
     std::vector<const std::uint8_t*> pointers;
     for (const char* view : {"front", "left", "right", "rear"}) {
       char name[16];
       std::snprintf(name, sizeof(name), "%06d.png", frame);
-      cv::Mat rgb;
-      cv::cvtColor(cv::imread(clip_ + "/cam/" + view + "/" + name), rgb, cv::COLOR_BGR2RGB);
-      images.push_back(rgb);
+      images.push_back(hal::read_rgb_image(clip_ + "/cam/" + view + "/" + name));
     }
-    for (const cv::Mat& image : images) pointers.push_back(image.data);
+    for (const hal::RgbImage& image : images) pointers.push_back(image.pixels.data());
     const hal::EgoState state = ego_.state().load();
     const float ego_values[4] = {static_cast<float>(state.values[0]), static_cast<float>(state.values[1]),
                                  static_cast<float>(state.values[2]), static_cast<float>(state.values[3])};

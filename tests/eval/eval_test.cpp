@@ -11,8 +11,6 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "lsre/eval/clip_evaluation.hpp"
 #include "lsre/eval/evaluation_shard.hpp"
@@ -20,6 +18,7 @@
 #include "lsre/eval/metrics.hpp"
 #include "lsre/eval/report.hpp"
 #include "lsre/dataset/labels_csv.hpp"
+#include "lsre/hal/rgb_image.hpp"
 #include "lsre/label/dataset_teacher.hpp"
 #include "lsre/models/model_file.hpp"
 #include "lsre/sim/clip_writer.hpp"
@@ -373,14 +372,12 @@ TEST(ClipEvaluator, ItsTraceIsMonitorOnTheClipAndItsBaselinesFollowTheirRules) {
   int unsafe_frames = 0;
   for (int frame = 0; frame < 80; ++frame) {
     SCOPED_TRACE(frame);
-    std::vector<cv::Mat> images;
+    std::vector<lsre::hal::RgbImage> images;
     std::vector<const std::uint8_t*> views;
     for (const std::string& view : result.meta.views) {
-      cv::Mat rgb;
-      cv::cvtColor(cv::imread(lsre::dataset::view_image_path(clip, view, frame)), rgb, cv::COLOR_BGR2RGB);
-      images.push_back(rgb);
+      images.push_back(lsre::hal::read_rgb_image(lsre::dataset::view_image_path(clip, view, frame)));
     }
-    for (const cv::Mat& image : images) views.push_back(image.ptr<std::uint8_t>());
+    for (const lsre::hal::RgbImage& image : images) views.push_back(image.pixels.data());
     const auto& sample = ego[static_cast<std::size_t>(frame)];
     const lsre::models::Observation observation{views, sample.ego, sample.action, {}, 0};
     const lsre::models::RiskReport expected = shipped.step(observation);

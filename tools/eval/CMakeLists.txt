@@ -1,8 +1,7 @@
-# tools/eval: `lsre eval` (issue 9): the paper's metrics, one clip through the
+# tools/eval: `lsre eval`: the paper's metrics, one clip through the
 # model, its ablations and the baselines, the report as JSON and Markdown, and
 # the data of the Fig. 3-style plots (drawn by plot_risk.py with matplotlib).
 find_package(nlohmann_json 3 REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 add_library(lsre_eval
   src/clip_evaluation.cpp
   src/evaluation_shard.cpp
@@ -15,6 +14,5 @@ add_library(lsre_eval
   src/risk_trace.cpp)
 add_library(lsre::eval ALIAS lsre_eval)
 target_include_directories(lsre_eval PUBLIC include)
-target_include_directories(lsre_eval SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(lsre_eval PUBLIC lsre::dataset lsre::label lsre::models nlohmann_json::nlohmann_json
-  PRIVATE lsre::sim opencv_core opencv_imgproc opencv_imgcodecs lsre::project_flags)
+  PRIVATE lsre::sim lsre::hal_camera lsre::project_flags)

@@ -21,4 +21,4 @@ add_library(lsre::label ALIAS lsre_label)
 target_include_directories(lsre_label PUBLIC include)
 target_include_directories(lsre_label SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(lsre_label PUBLIC lsre::dataset lsre::sim nlohmann_json::nlohmann_json CURL::libcurl
-  PRIVATE lsre::config lsre::models opencv_core opencv_imgproc opencv_imgcodecs lsre::project_flags)
+  PRIVATE lsre::config lsre::models lsre::hal_camera opencv_core opencv_imgproc opencv_imgcodecs lsre::project_flags)

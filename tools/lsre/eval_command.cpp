@@ -9,20 +9,16 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cstdio>
-#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <map>
 #include <memory>
-#include <mutex>
-#include <thread>
 
-#include "lsre/models/sha256.hpp"
 #include "lsre/dataset/json_file.hpp"
+#include "lsre/dataset/parallel_run.hpp"
 #include "lsre/dataset/recordings.hpp"
 #include "lsre/dataset/shard.hpp"
 #include "lsre/dataset/splits.hpp"
@@ -34,6 +30,7 @@
 #include "lsre/eval/risk_trace.hpp"
 #include "lsre/label/dataset_teacher.hpp"
 #include "lsre/models/model_file.hpp"
+#include "lsre/models/sha256.hpp"
 #include "progress_line.hpp"
 #include "shard_options.hpp"
 #include "sim_command.hpp"
@@ -108,33 +105,16 @@ eval::TeacherBaseline teacher_baseline(const std::string& dataset, std::string& 
 std::vector<eval::ClipResult> evaluate_clips(const std::vector<SplitClip>& clips, const models::Model& model,
                                              const eval::TeacherBaseline& teacher, const EvalOptions& options) {
   std::vector<eval::ClipResult> results(clips.size());
-  std::atomic<std::size_t> next{0};
-  std::atomic<long> done{0};
-  std::mutex error_mutex;
-  std::exception_ptr error;  // read only after the workers are joined
-  std::atomic<bool> failed{false};
-  const auto work = [&] {
-    try {
-      eval::ClipEvaluator evaluator(model, models::default_counterfactual_plans(), kVariants, options.dbc, teacher);
-      for (std::size_t i = next++; i < clips.size() && !failed; i = next++) {
-        results[i] = evaluator.evaluate(clips[i].folder);
-        ++done;
-      }
-    } catch (...) {
-      const std::lock_guard lock(error_mutex);
-      if (!error) error = std::current_exception();
-      failed = true;
-    }
-  };
-  std::vector<std::thread> threads;
-  for (int i = 0; i < options.threads; ++i) threads.emplace_back(work);
   ProgressLine progress("lsre eval", static_cast<double>(clips.size()), "clips");
-  while (done < static_cast<long>(clips.size()) && !failed) {
-    progress.update(static_cast<double>(done), "");
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  }
-  for (std::thread& thread : threads) thread.join();
-  if (error) std::rethrow_exception(error);
+  dataset::ParallelRun run;
+  run.threads = options.threads;
+  run.on_progress = [&](std::size_t done) { progress.update(static_cast<double>(done), ""); };
+  dataset::run_in_parallel(clips.size(), run, [&](std::size_t) -> dataset::ParallelItem {
+    // Monitor is not movable: the evaluator lives on the heap, one per thread.
+    auto evaluator = std::make_shared<eval::ClipEvaluator>(model, models::default_counterfactual_plans(), kVariants,
+                                                           options.dbc, teacher);
+    return [&, evaluator](std::size_t i) { results[i] = evaluator->evaluate(clips[i].folder); };
+  });
   progress.finish(std::to_string(clips.size()) + " clips");
   return results;
 }

@@ -11,12 +11,12 @@
 #include <string>
 
 #include "lsre/config/config_error.hpp"
-#include "lsre/models/sha256.hpp"
 #include "lsre/dataset/clip_check.hpp"
 #include "lsre/hal/dbc.hpp"
 #include "lsre/models/model_file.hpp"
 #include "lsre/models/model_metadata.hpp"
 #include "lsre/models/safetensors.hpp"
+#include "lsre/models/sha256.hpp"
 
 namespace lsre::tools {
 namespace {

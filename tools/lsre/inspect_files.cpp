@@ -6,8 +6,8 @@
 #include <map>
 #include <stdexcept>
 
-#include "lsre/daemon/daemon_config.hpp"
 #include "lsre/config/toml_config_file.hpp"
+#include "lsre/daemon/daemon_config.hpp"
 #include "lsre/dataset/clip.hpp"
 #include "lsre/dataset/labels_csv.hpp"
 #include "lsre/dataset/splits.hpp"

@@ -14,13 +14,12 @@
 #include <iterator>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
-#include <thread>
 #include <vector>
 
+#include "lsre/dataset/parallel_run.hpp"
 #include "lsre/dataset/shard.hpp"
 #include "lsre/sim/clip_writer.hpp"
 #include "lsre/sim/preview.hpp"
@@ -115,30 +114,20 @@ std::vector<sim::ClipSummary> run_jobs(const std::vector<Job>& jobs, const SimOp
   clip_options.dbc_path = options.dbc;
   clip_options.horizontal_fov_deg = parse_fields_of_view(options.fov);
   std::vector<sim::ClipSummary> summaries(jobs.size());
-  std::atomic<std::size_t> next{0};
-  std::atomic<std::size_t> done{0};
-  std::mutex progress_mutex;
   ProgressLine progress("lsre sim", static_cast<double>(jobs.size()), "clips");
-  std::exception_ptr failure;
-  auto worker = [&] {
-    for (std::size_t index; (index = next.fetch_add(1)) < jobs.size();) {
-      try {
-        summaries[index] =
-            sim::write_clip(jobs[index].spec, clip_options, (fs::path(options.out) / jobs[index].name).string());
-      } catch (...) {
-        const std::lock_guard<std::mutex> lock(progress_mutex);
-        if (!failure) failure = std::current_exception();
-        next.store(jobs.size());
-        return;
-      }
-      const std::lock_guard<std::mutex> lock(progress_mutex);
-      progress.update(static_cast<double>(done.fetch_add(1) + 1), jobs[index].name);
-    }
+  std::atomic<std::size_t> last_written{0};
+  dataset::ParallelRun run;
+  run.threads = options.threads;
+  run.on_progress = [&](std::size_t done) {
+    progress.update(static_cast<double>(done), done > 0 ? jobs[last_written.load()].name : "");
   };
-  std::vector<std::thread> threads;
-  for (int i = 0; i < std::max(1, options.threads); ++i) threads.emplace_back(worker);
-  for (std::thread& thread : threads) thread.join();
-  if (failure) std::rethrow_exception(failure);
+  dataset::run_in_parallel(jobs.size(), run, [&](std::size_t) -> dataset::ParallelItem {
+    return [&](std::size_t index) {
+      summaries[index] =
+          sim::write_clip(jobs[index].spec, clip_options, (fs::path(options.out) / jobs[index].name).string());
+      last_written = index;
+    };
+  });
   progress.finish(std::to_string(jobs.size()) + " clips in " + options.out);
   return summaries;
 }

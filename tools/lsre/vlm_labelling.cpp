@@ -3,19 +3,19 @@
 
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <memory>
 #include <nlohmann/json.hpp>
-#include <thread>
 
-#include "lsre/models/sha256.hpp"
+#include "lsre/dataset/parallel_run.hpp"
 #include "lsre/label/key_frames.hpp"
 #include "lsre/label/vlm_teacher.hpp"
+#include "lsre/models/sha256.hpp"
 #include "progress_line.hpp"
 
 namespace lsre::tools {
@@ -60,8 +60,6 @@ struct SharedRun {
   std::mutex mutex;
   label::VlmRunStats stats;
   std::vector<label::KeyFrameFailure> failures;
-  std::exception_ptr error;
-  std::atomic<std::size_t> next_clip{0};
   std::atomic<long> clips_done{0};
   std::atomic<long> key_frames_done{0};
 };
@@ -103,28 +101,6 @@ label::ClipJudgements label_one_clip(const std::string& folder, const VlmLabelli
   labelled(meta, labels);
   ++shared.clips_done;
   return judged;
-}
-
-/// A worker: clips one after another until none is left or the run stops.
-void label_clips(const std::vector<std::string>& clips, const VlmLabellingOptions& run,
-                 const label::VlmTeacher& teacher, const std::string& api_key, const ReadClipLabels& read_labels,
-                 const ClipLabelled& labelled, SharedRun& shared) {
-  label::VlmRunStats stats;
-  try {
-    label::ChatCompletionsClient client(teacher.config(), api_key, g_stop_requested);
-    for (std::size_t i = shared.next_clip++; i < clips.size() && !g_stop_requested; i = shared.next_clip++) {
-      const label::ClipJudgements judged =
-          label_one_clip(clips[i], run, teacher, client, read_labels, labelled, shared, stats);
-      const std::lock_guard lock(shared.mutex);
-      shared.failures.insert(shared.failures.end(), judged.failures.begin(), judged.failures.end());
-    }
-  } catch (...) {
-    const std::lock_guard lock(shared.mutex);
-    if (!shared.error) shared.error = std::current_exception();
-    g_stop_requested = true;
-  }
-  const std::lock_guard lock(shared.mutex);
-  shared.stats.add(stats);
 }
 
 double percentile(std::vector<double> values, double share) {
@@ -222,25 +198,43 @@ int run_vlm_labelling(const std::vector<std::string>& clips, const VlmLabellingO
 
   const StopOnSignal stop_on_signal;
   SharedRun shared;
-  std::vector<std::thread> workers;
   const auto threads = std::min<std::size_t>(static_cast<std::size_t>(config.max_in_flight), clips.size());
-  for (std::size_t i = 0; i < threads; ++i) {
-    workers.emplace_back([&] { label_clips(clips, run, teacher, api_key, read_labels, labelled, shared); });
-  }
+  std::vector<label::VlmRunStats> stats(threads);  // one per worker, summed at the end
   ProgressLine progress("lsre label", static_cast<double>(total_key_frames), "key frames");
-  while (shared.clips_done < static_cast<long>(clips.size()) && !g_stop_requested) {
+  dataset::ParallelRun parallel;
+  parallel.threads = static_cast<int>(threads);
+  parallel.stop_requested = &g_stop_requested;
+  parallel.on_progress = [&](std::size_t) {
     progress.update(static_cast<double>(shared.key_frames_done),
                     std::to_string(shared.clips_done) + "/" + std::to_string(clips.size()) + " clips");
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  };
+  std::exception_ptr error;
+  try {
+    dataset::run_in_parallel(clips.size(), parallel, [&](std::size_t worker) -> dataset::ParallelItem {
+      auto client = std::make_shared<label::ChatCompletionsClient>(teacher.config(), api_key, g_stop_requested);
+      return [&, client, worker](std::size_t i) {
+        try {
+          const label::ClipJudgements judged =
+              label_one_clip(clips[i], run, teacher, *client, read_labels, labelled, shared, stats[worker]);
+          const std::lock_guard lock(shared.mutex);
+          shared.failures.insert(shared.failures.end(), judged.failures.begin(), judged.failures.end());
+        } catch (...) {
+          g_stop_requested = true;  // the other workers' requests in flight end now, not when answered
+          throw;
+        }
+      };
+    });
+  } catch (...) {
+    error = std::current_exception();
   }
-  for (std::thread& worker : workers) worker.join();
+  for (const label::VlmRunStats& worker_stats : stats) shared.stats.add(worker_stats);
   const bool stopped = shared.clips_done < static_cast<long>(clips.size());
   progress.finish_at(
       static_cast<double>(shared.key_frames_done),
       std::to_string(shared.clips_done) + "/" + std::to_string(clips.size()) + " clips" + (stopped ? ", stopped" : ""));
   print_summary(shared.stats);
   print_failures(shared.failures);
-  if (shared.error) std::rethrow_exception(shared.error);
+  if (error) std::rethrow_exception(error);
   if (stopped) {
     std::fprintf(stderr,
                  "lsre label: stopped after %ld of %zu clips; the answers received are cached, and the same command "

@@ -3,11 +3,10 @@
 
 #include <cmath>
 #include <filesystem>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
 #include "lsre/dataset/labels_csv.hpp"
+#include "lsre/hal/rgb_image.hpp"
 #include "lsre/label/emulated_teacher.hpp"
 #include "lsre/sim/clip_writer.hpp"
 #include "lsre/sim/rules.hpp"
@@ -98,17 +97,17 @@ void check_rig(const dataset::ClipMeta& meta, const models::ModelMetadata& model
   }
 }
 
-/// The frame's views as RGB images of the model's size, in `images`.
-void load_views(const dataset::ClipMeta& meta, int frame, int image_size, std::vector<cv::Mat>& images) {
+/// The frame's views as RGB images of the model's size, in `images`, decoded
+/// as lsred's replay camera decodes them.
+void load_views(const dataset::ClipMeta& meta, int frame, int image_size, std::vector<hal::RgbImage>& images) {
   for (std::size_t view = 0; view < meta.views.size(); ++view) {
     const std::string path = dataset::view_image_path(meta.folder, meta.views[view], frame);
-    const cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR);
-    if (bgr.empty()) throw std::runtime_error(path + ": cannot read the image");
-    if (bgr.cols != image_size || bgr.rows != image_size) {
-      throw std::runtime_error(path + ": " + std::to_string(bgr.cols) + "x" + std::to_string(bgr.rows) +
-                               ", the model takes " + std::to_string(image_size) + "x" + std::to_string(image_size));
+    images[view] = hal::read_rgb_image(path);
+    if (images[view].width != image_size || images[view].height != image_size) {
+      throw std::runtime_error(path + ": " + std::to_string(images[view].width) + "x" +
+                               std::to_string(images[view].height) + ", the model takes " +
+                               std::to_string(image_size) + "x" + std::to_string(image_size));
     }
-    cv::cvtColor(bgr, images[view], cv::COLOR_BGR2RGB);
   }
 }
 
@@ -174,12 +173,12 @@ ClipResult ClipEvaluator::evaluate(const std::string& clip_folder) {
   shipped_.reset();
   for (auto& monitor : variant_monitors_) monitor->reset();
   result.variant_values.assign(variant_monitors_.size(), {});
-  std::vector<cv::Mat> images(meta.views.size());
+  std::vector<hal::RgbImage> images(meta.views.size());
   std::vector<const std::uint8_t*> views(meta.views.size());
   MonitorTrace& trace = result.shipped;
   for (int frame = 0; frame < meta.frames; ++frame) {
     load_views(meta, frame, architecture.image_size, images);
-    for (std::size_t view = 0; view < images.size(); ++view) views[view] = images[view].ptr<std::uint8_t>();
+    for (std::size_t view = 0; view < images.size(); ++view) views[view] = images[view].pixels.data();
     const dataset::EgoSample& sample = ego[static_cast<std::size_t>(frame)];
     models::Observation observation;
     observation.views = views;

@@ -6,6 +6,8 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
+#include "lsre/hal/rgb_image.hpp"
+
 namespace lsre::label {
 
 void VlmRunStats::add(const VlmRunStats& other) {
@@ -23,16 +25,18 @@ void VlmRunStats::add(const VlmRunStats& other) {
 }
 
 std::string view_as_jpeg(const std::string& path, int size, int quality) {
-  const cv::Mat image = cv::imread(path, cv::IMREAD_COLOR);
-  if (image.empty()) throw std::runtime_error(path + ": cannot read the image");
-  const double scale = static_cast<double>(size) / std::max(image.cols, image.rows);
+  hal::RgbImage image = hal::read_rgb_image(path);  // the frame as the model would see it
+  const cv::Mat rgb(image.height, image.width, CV_8UC3, image.pixels.data());
+  const double scale = static_cast<double>(size) / std::max(image.width, image.height);
   cv::Mat scaled;
-  cv::resize(image, scaled,
-             cv::Size(std::max(1, static_cast<int>(image.cols * scale + 0.5)),
-                      std::max(1, static_cast<int>(image.rows * scale + 0.5))),
+  cv::resize(rgb, scaled,
+             cv::Size(std::max(1, static_cast<int>(image.width * scale + 0.5)),
+                      std::max(1, static_cast<int>(image.height * scale + 0.5))),
              0, 0, scale < 1.0 ? cv::INTER_AREA : cv::INTER_CUBIC);
+  cv::Mat bgr;
+  cv::cvtColor(scaled, bgr, cv::COLOR_RGB2BGR);  // imencode takes OpenCV's channel order
   std::vector<unsigned char> jpeg;
-  if (!cv::imencode(".jpg", scaled, jpeg, {cv::IMWRITE_JPEG_QUALITY, quality})) {
+  if (!cv::imencode(".jpg", bgr, jpeg, {cv::IMWRITE_JPEG_QUALITY, quality})) {
     throw std::runtime_error(path + ": cannot encode the image as JPEG");
   }
   return {jpeg.begin(), jpeg.end()};

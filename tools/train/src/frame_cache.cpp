@@ -9,18 +9,16 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
-#include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <mutex>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <stdexcept>
-#include <thread>
 
+#include "lsre/dataset/parallel_run.hpp"
 #include "lsre/dataset/stable_hash.hpp"
+#include "lsre/hal/rgb_image.hpp"
 
 namespace lsre::train {
 namespace {
@@ -58,15 +56,14 @@ void hash_file_contents(dataset::StableHash& hash, const std::string& path) {
 }
 
 void decode_view(const std::string& path, int size, std::uint8_t* out) {
-  cv::Mat image = cv::imread(path, cv::IMREAD_COLOR);
-  if (image.empty()) throw std::runtime_error(path + ": cannot read the image");
-  if (image.cols != size || image.rows != size) {
-    cv::Mat resized;
-    cv::resize(image, resized, cv::Size(size, size), 0.0, 0.0, cv::INTER_AREA);
-    image = resized;
+  hal::RgbImage image = hal::read_rgb_image(path);  // as lsred's replay camera decodes it
+  cv::Mat rgb(image.height, image.width, CV_8UC3, image.pixels.data());
+  cv::Mat cached(size, size, CV_8UC3, out);
+  if (image.width == size && image.height == size) {
+    rgb.copyTo(cached);
+  } else {
+    cv::resize(rgb, cached, cv::Size(size, size), 0.0, 0.0, cv::INTER_AREA);
   }
-  cv::Mat rgb(size, size, CV_8UC3, out);
-  cv::cvtColor(image, rgb, cv::COLOR_BGR2RGB);
 }
 
 }  // namespace
@@ -167,14 +164,19 @@ void FrameCache::build(const FrameCacheOptions& options, std::uint64_t key) {
   if (mapping == MAP_FAILED) throw std::runtime_error(partial + ": cannot map (" + std::strerror(errno) + ")");
   auto* out = static_cast<std::uint8_t*>(mapping) + kHeaderBytes;
   const std::size_t view_bytes = frame_bytes_ / options.views.size();
-  std::atomic<std::size_t> next_clip{0}, frames_done{0};
+  std::atomic<std::size_t> frames_done{0};
   std::string failure;
-  std::atomic<bool> failed{false};
-  std::mutex failure_mutex;
-  auto work = [&] {
-    for (std::size_t index = next_clip++; index < clips_.size() && !failed; index = next_clip++) {
-      const CachedClip& clip = clips_[index];
-      try {
+  bool failed = false;
+  try {
+    dataset::ParallelRun run;
+    run.threads = options.threads;
+    // Progress is reported from this thread only: the callback need not be thread-safe.
+    run.on_progress = [&](std::size_t) {
+      if (options.on_progress) options.on_progress(frames_done.load(), frame_count_);
+    };
+    dataset::run_in_parallel(clips_.size(), run, [&](std::size_t) -> dataset::ParallelItem {
+      return [&](std::size_t index) {
+        const CachedClip& clip = clips_[index];
         for (int frame = 0; frame < clip.meta.frames; ++frame) {
           std::uint8_t* slot = out + (clip.first_frame + static_cast<std::size_t>(frame)) * frame_bytes_;
           for (std::size_t view = 0; view < options.views.size(); ++view) {
@@ -182,21 +184,13 @@ void FrameCache::build(const FrameCacheOptions& options, std::uint64_t key) {
                         slot + view * view_bytes);
           }
         }
-      } catch (const std::exception& error) {
-        const std::lock_guard lock(failure_mutex);
-        if (!failed.exchange(true)) failure = error.what();
-      }
-      frames_done += static_cast<std::size_t>(clip.meta.frames);
-    }
-  };
-  std::vector<std::thread> workers;
-  for (int i = 0; i < std::max(1, options.threads); ++i) workers.emplace_back(work);
-  // Progress is reported from this thread only: the callback need not be thread-safe.
-  while (next_clip.load() < clips_.size() && !failed) {
-    if (options.on_progress) options.on_progress(frames_done.load(), frame_count_);
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+        frames_done += static_cast<std::size_t>(clip.meta.frames);
+      };
+    });
+  } catch (const std::exception& error) {
+    failure = error.what();  // the partial file is removed below, once the mapping is gone
+    failed = true;
   }
-  for (std::thread& worker : workers) worker.join();
   CacheHeader header{};
   std::memcpy(header.magic, kMagic, sizeof(kMagic));
   header.key = key;
