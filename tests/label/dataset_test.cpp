@@ -142,6 +142,26 @@ TEST(ClipMeta, RefusesNumbersThatWrapNamesThatArePathsAndFilesTooDeep) {
       std::string::npos);
 }
 
+TEST(Splits, WrittenSplitsReadBackOverallAndPerCategoryInOrder) {
+  const fs::path folder = scratch("splits_written");
+  for (const char* clip : {"bus_0", "bus_1", "bus_2", "drive_0"}) fs::create_directories(folder / clip);
+  lsre::dataset::write_splits(folder.string(), {{"bus_1", "school_bus/indist", "train"},
+                                                {"bus_0", "school_bus/indist", "train"},
+                                                {"drive_0", "normal/indist", "val"},
+                                                {"bus_2", "school_bus/fewshot", "test"}});
+  const lsre::dataset::DatasetSplits splits = lsre::dataset::load_splits(folder.string());
+  EXPECT_EQ(splits.all.train, (std::vector<std::string>{"bus_1", "bus_0"}));
+  EXPECT_EQ(splits.all.val, (std::vector<std::string>{"drive_0"}));
+  EXPECT_EQ(splits.all.test, (std::vector<std::string>{"bus_2"}));
+  ASSERT_EQ(splits.by_category.size(), 3U);
+  EXPECT_EQ(splits.by_category.at("school_bus/indist").train, (std::vector<std::string>{"bus_1", "bus_0"}));
+  EXPECT_TRUE(splits.by_category.at("school_bus/indist").test.empty());
+  EXPECT_EQ(splits.by_category.at("school_bus/fewshot").test, (std::vector<std::string>{"bus_2"}));
+  EXPECT_THROW(lsre::dataset::write_splits(folder.string(), {{"bus_0", "school_bus/indist", "validation"}}),
+               std::invalid_argument);
+  EXPECT_THROW(lsre::dataset::write_splits((folder / "no_such_folder").string(), {}), std::runtime_error);
+}
+
 TEST(Splits, RefusesAClipThatIsNotThere) {
   const fs::path folder = scratch("splits");
   fs::create_directories(folder / "a");

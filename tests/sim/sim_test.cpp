@@ -8,13 +8,16 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
+#include <set>
 #include <sstream>
 
 #include "lsre/hal/candump_replay.hpp"
 #include "lsre/hal/dbc.hpp"
 #include "lsre/hal/ego_state.hpp"
 #include "lsre/sim/clip_writer.hpp"
+#include "lsre/sim/dataset_preset.hpp"
 #include "lsre/sim/dynamics.hpp"
 #include "lsre/sim/renderer.hpp"
 #include "lsre/sim/rules.hpp"
@@ -58,6 +61,40 @@ Actor school_bus(double s, double d, bool arm_and_lights) {
   bus.body = {0.97, 0.72, 0.05};
   bus.stop_arm_out = bus.lights_on = arm_and_lights;
   return bus;
+}
+
+// The paper preset: the evaluation set (100 in-distribution clips per hazard,
+// 70 / 15 / 15; 10 few-shot clips to train on and 100 to test; 30 test
+// minutes of normal driving) plus 54 normal drives and 100 in-distribution
+// clips per hazard to train and calibrate with, every clip its own seed.
+TEST(DatasetPreset, ThePaperPresetHasTheEvaluationSetAndItsSeedsInOrder) {
+  const std::vector<lsre::sim::PresetClip> clips = lsre::sim::dataset_preset_clips("paper", 1);
+  ASSERT_EQ(clips.size(), 1014U);
+  std::map<std::string, std::map<std::string, int>> counts;  // category -> split -> clips
+  std::set<std::string> names;
+  for (std::size_t i = 0; i < clips.size(); ++i) {
+    EXPECT_EQ(clips[i].spec.seed, 1 + i) << "seeds count up in list order";
+    EXPECT_TRUE(names.insert(clips[i].name).second) << clips[i].name << " twice";
+    const std::string category = std::string(lsre::sim::scenario_name(clips[i].spec.scenario)) + "/" +
+                                 std::string(lsre::sim::variant_name(clips[i].spec.variant));
+    ++counts[category][clips[i].split];
+    EXPECT_DOUBLE_EQ(clips[i].spec.duration_s, clips[i].spec.scenario == lsre::sim::Scenario::normal ? 60.0 : 10.0);
+  }
+  for (const char* hazard : {"emergency_vehicle", "construction_zone", "school_bus"}) {
+    SCOPED_TRACE(hazard);
+    EXPECT_EQ(counts[std::string(hazard) + "/indist"], (std::map<std::string, int>{{"train", 140}, {"val", 45}, {"test", 15}}));
+    EXPECT_EQ(counts[std::string(hazard) + "/fewshot"], (std::map<std::string, int>{{"train", 10}, {"test", 100}}));
+  }
+  EXPECT_EQ(counts["normal/indist"], (std::map<std::string, int>{{"train", 18}, {"val", 36}, {"test", 30}}));
+  EXPECT_EQ(clips.front().name, "emergency_vehicle_indist_0000");
+  EXPECT_EQ(clips[714].name, "emergency_vehicle_indist_0100") << "the extra clips come last and continue the numbering";
+  EXPECT_EQ(lsre::sim::dataset_preset_clips("paper", 5000).front().spec.seed, 5000U);
+}
+
+TEST(DatasetPreset, TheTinyPresetIsSmallAndAnotherPresetIsRefused) {
+  const std::vector<lsre::sim::PresetClip> clips = lsre::sim::dataset_preset_clips("tiny", 1);
+  EXPECT_EQ(clips.size(), 3U * (6 + 6) + 6U);
+  EXPECT_THROW((void)lsre::sim::dataset_preset_clips("huge", 1), std::invalid_argument);
 }
 
 TEST(Rules, EmergencyVehicleBehindIsUnsafeUntilTheEgoHasSlowedAndMovedOver) {

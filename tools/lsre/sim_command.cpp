@@ -10,18 +10,17 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iterator>
 #include <map>
-#include <memory>
-#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "lsre/dataset/parallel_run.hpp"
 #include "lsre/dataset/shard.hpp"
+#include "lsre/dataset/splits.hpp"
 #include "lsre/sim/clip_writer.hpp"
+#include "lsre/sim/dataset_preset.hpp"
 #include "lsre/sim/preview.hpp"
 #include "lsre/sim/renderer.hpp"
 #include "lsre/sim/scenario.hpp"
@@ -82,11 +81,7 @@ std::array<double, 4> parse_fields_of_view(const std::string& text) {
 }
 
 /// One clip to make: its spec and folder name.
-struct Job {
-  sim::ClipSpec spec;
-  std::string name;
-  std::string split;  // dataset only
-};
+using Job = sim::PresetClip;  // a lone clip's split is empty
 
 /// The output folder, made; one that is not empty is refused without --force,
 /// except for a shard: the other shards write into it at the same time.
@@ -96,13 +91,6 @@ void prepare_output(const SimOptions& options, bool shared = false) {
     throw std::invalid_argument(options.out + ": exists and is not empty (use --force to write into it)");
   }
   fs::create_directories(options.out);
-}
-
-std::string clip_name(const sim::ClipSpec& spec, int index) {
-  char name[96];
-  std::snprintf(name, sizeof(name), "%s_%s_%04d", std::string(sim::scenario_name(spec.scenario)).c_str(),
-                std::string(sim::variant_name(spec.variant)).c_str(), index);
-  return name;
 }
 
 /// Runs the jobs on `threads` threads with a progress line; returns the summaries in job order.
@@ -170,7 +158,7 @@ int run_scenario(const SimOptions& options) {
   std::vector<Job> jobs;
   for (int i = 0; i < options.clips; ++i) {
     const sim::ClipSpec spec{*scenario, *variant, options.seed + static_cast<std::uint64_t>(i), options.duration_s};
-    jobs.push_back({spec, clip_name(spec, i), ""});
+    jobs.push_back({spec, sim::clip_name(spec, i), ""});
   }
   const std::vector<sim::ClipSummary> summaries = run_jobs(jobs, options);
   print_statistics(jobs, summaries);
@@ -181,87 +169,24 @@ int run_scenario(const SimOptions& options) {
   return 0;
 }
 
-/// The evaluation set of docs/architecture.md section 9 (paper) or a small one for CI (tiny).
-std::vector<Job> dataset_jobs(const SimOptions& options) {
-  const bool paper = options.preset == "paper";
-  const int indist_clips = paper ? 100 : 6;
-  const int fewshot_train = paper ? 10 : 2;
-  const int fewshot_test = paper ? 100 : 4;
-  const int normal_clips = paper ? 30 : 2;  // 60 s each: 30 minutes for the paper
-  std::vector<Job> jobs;
-  std::uint64_t seed = options.seed;
-  for (sim::Scenario scenario :
-       {sim::Scenario::emergency_vehicle, sim::Scenario::construction_zone, sim::Scenario::school_bus}) {
-    for (int i = 0; i < indist_clips; ++i) {
-      const sim::ClipSpec spec{scenario, sim::Variant::indist, seed++, 10.0};
-      // 70 / 15 / 15 per category.
-      const std::string split = i < indist_clips * 7 / 10 ? "train" : i < indist_clips * 85 / 100 ? "val" : "test";
-      jobs.push_back({spec, clip_name(spec, i), split});
-    }
-    for (int i = 0; i < fewshot_train + fewshot_test; ++i) {
-      const sim::ClipSpec spec{scenario, sim::Variant::fewshot, seed++, 10.0};
-      jobs.push_back({spec, clip_name(spec, i), i < fewshot_train ? "train" : "test"});
-    }
-  }
-  // Beyond the test drives, normal drives to train on and to calibrate with:
-  // for the paper 18 to train on and 36 to calibrate with (1 % false alarms
-  // is 216 frames of 36 minutes: a drive with a lookalike in it no longer
-  // decides the band alone), 2 of each for tiny, whose drives are shorter.
-  const int normal_extra = paper ? 54 : 4;
-  for (int i = 0; i < normal_clips + normal_extra; ++i) {
-    const sim::ClipSpec spec{sim::Scenario::normal, sim::Variant::indist, seed++, paper ? 60.0 : 20.0};
-    // The 30 minutes are the false-alarm test set; of the rest one in three trains, two calibrate.
-    const char* split = i < normal_clips ? "test" : (i - normal_clips) % (paper ? 3 : 2) == 0 ? "train" : "val";
-    jobs.push_back({spec, clip_name(spec, i), split});
-  }
-  // More labelled in-distribution drives, as a fleet team would label: the
-  // 70 training clips per category were too few for the latent to tell a
-  // hazard from its look-alike. Seeded after everything above, so the
-  // evaluation clips stay what they were; 70 train, 30 calibrate.
-  const int indist_extra = paper ? 100 : 0;
-  for (sim::Scenario scenario :
-       {sim::Scenario::emergency_vehicle, sim::Scenario::construction_zone, sim::Scenario::school_bus}) {
-    for (int i = 0; i < indist_extra; ++i) {
-      const sim::ClipSpec spec{scenario, sim::Variant::indist, seed++, 10.0};
-      jobs.push_back({spec, clip_name(spec, indist_clips + i), i < indist_extra * 7 / 10 ? "train" : "val"});
-    }
-  }
-  return jobs;
-}
-
-/// splits.json: train / val / test over all clips, and the same per scenario and variant (docs/architecture.md section
-/// 6).
+/// splits.json of the dataset (docs/architecture.md section 6).
 void write_splits(const std::vector<Job>& jobs, const SimOptions& options) {
-  nlohmann::json splits = {{"train", nlohmann::json::array()},
-                           {"val", nlohmann::json::array()},
-                           {"test", nlohmann::json::array()},
-                           {"by_category", nlohmann::json::object()}};
+  std::vector<dataset::SplitEntry> entries;
   for (const Job& job : jobs) {
-    splits[job.split].push_back(job.name);
-    const std::string category =
-        std::string(sim::scenario_name(job.spec.scenario)) + "/" + std::string(sim::variant_name(job.spec.variant));
-    nlohmann::json& by_category = splits["by_category"][category];
-    if (by_category.is_null()) {
-      by_category = {
-          {"train", nlohmann::json::array()}, {"val", nlohmann::json::array()}, {"test", nlohmann::json::array()}};
-    }
-    by_category[job.split].push_back(job.name);
+    entries.push_back({job.name,
+                       std::string(sim::scenario_name(job.spec.scenario)) + "/" +
+                           std::string(sim::variant_name(job.spec.variant)),
+                       job.split});
   }
-  std::ofstream splits_file(fs::path(options.out) / "splits.json");
-  splits_file << splits.dump(2) << "\n";
-  splits_file.close();
-  if (!splits_file) throw std::runtime_error(options.out + "/splits.json: write failed");
+  dataset::write_splits(options.out, entries);
 }
 
 int run_dataset(const SimOptions& options) {
-  if (options.preset != "paper" && options.preset != "tiny") {
-    throw std::invalid_argument("--preset " + options.preset + ": expected paper or tiny");
-  }
+  const std::vector<Job> jobs = sim::dataset_preset_clips(options.preset, options.seed);
   (void)parse_size(options.size);
   (void)parse_fields_of_view(options.fov);
   const dataset::Shard shard = dataset::chosen_shard(options.shard, options.shards);
   prepare_output(options, !shard.is_whole());
-  const std::vector<Job> jobs = dataset_jobs(options);
   std::vector<Job> own_jobs;
   std::copy_if(jobs.begin(), jobs.end(), std::back_inserter(own_jobs),
                [&](const Job& job) { return shard.owns(job.name); });

@@ -1,9 +1,10 @@
-# tools/sim: the scenario simulator behind `lsre sim` (issue 3): road and
-# world, dynamics, the semantic rules, rendering with OpenCV, clip writing.
+# tools/sim: the scenario simulator behind `lsre sim`: road and world,
+# dynamics, the semantic rules, rendering with OpenCV, clip writing, the dataset presets.
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(nlohmann_json 3 REQUIRED)
 add_library(lsre_sim
   src/clip_writer.cpp
+  src/dataset_preset.cpp
   src/dynamics.cpp
   src/perception_cues.cpp
   src/preview.cpp

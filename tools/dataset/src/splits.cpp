@@ -2,6 +2,7 @@
 #include "lsre/dataset/splits.hpp"
 
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -100,6 +101,29 @@ DatasetSplits load_splits(const std::string& folder) {
     }
   }
   return splits;
+}
+
+void write_splits(const std::string& folder, const std::vector<SplitEntry>& entries) {
+  const auto empty_split = [] {
+    return nlohmann::json{{"train", nlohmann::json::array()}, {"val", nlohmann::json::array()},
+                          {"test", nlohmann::json::array()}};
+  };
+  nlohmann::json splits = empty_split();
+  splits["by_category"] = nlohmann::json::object();
+  for (const SplitEntry& entry : entries) {
+    if (entry.split != "train" && entry.split != "val" && entry.split != "test") {
+      throw std::invalid_argument(entry.clip + ": split \"" + entry.split + "\" is not train, val or test");
+    }
+    splits[entry.split].push_back(entry.clip);
+    nlohmann::json& by_category = splits["by_category"][entry.category];
+    if (by_category.is_null()) by_category = empty_split();
+    by_category[entry.split].push_back(entry.clip);
+  }
+  const fs::path path = fs::path(folder) / "splits.json";
+  std::ofstream file(path);
+  file << splits.dump(2) << "\n";
+  file.close();
+  if (!file) throw std::runtime_error(path.string() + ": write failed");
 }
 
 }  // namespace lsre::dataset

@@ -20,6 +20,18 @@ struct DatasetSplits {
   [[nodiscard]] std::string clip_path(const std::string& clip) const;
 };
 
+/// One clip's place in a dataset.
+struct SplitEntry {
+  std::string clip;      ///< its folder name
+  std::string category;  ///< "school_bus/fewshot"
+  std::string split;     ///< "train", "val" or "test"
+};
+
+/// Writes `folder`/splits.json: each split overall and per category, clips in
+/// the order of `entries`. Throws std::invalid_argument for a split other than
+/// train, val or test, std::runtime_error naming the file when it cannot be written.
+void write_splits(const std::string& folder, const std::vector<SplitEntry>& entries);
+
 /// Reads `folder`/splits.json; throws naming the file and key; every clip it
 /// names must exist as a folder.
 DatasetSplits load_splits(const std::string& folder);
