@@ -4,6 +4,7 @@
 find_package(nlohmann_json 3 REQUIRED)
 add_library(lsre_eval
   src/clip_evaluation.cpp
+  src/evaluation_run.cpp
   src/evaluation_shard.cpp
   src/evaluation_tally.cpp
   src/metrics.cpp

@@ -3,32 +3,21 @@
 
 #include "default_paths.hpp"
 
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
-#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
-#include <map>
 #include <memory>
 
 #include "lsre/dataset/json_file.hpp"
-#include "lsre/dataset/parallel_run.hpp"
 #include "lsre/dataset/recordings.hpp"
 #include "lsre/dataset/shard.hpp"
 #include "lsre/dataset/splits.hpp"
-#include "lsre/eval/clip_evaluation.hpp"
+#include "lsre/eval/evaluation_run.hpp"
 #include "lsre/eval/evaluation_shard.hpp"
 #include "lsre/eval/evaluation_tally.hpp"
 #include "lsre/eval/recording_score.hpp"
-#include "lsre/eval/report.hpp"
-#include "lsre/eval/risk_trace.hpp"
-#include "lsre/label/dataset_teacher.hpp"
 #include "lsre/models/model_file.hpp"
 #include "lsre/models/sha256.hpp"
 #include "progress_line.hpp"
@@ -55,75 +44,18 @@ struct EvalOptions {
   std::vector<std::string> merge;  ///< `lsre eval merge`: the shards' output folders
 };
 
-// Rollouts beside the model's own (its K and gamma are chosen at calibration),
-// through the warning's band: the design's starting point and its neighbours.
-const std::vector<eval::RolloutVariant> kVariants = {{"K = 10, gamma = 0.97", 10, 0.97F},
-                                                     {"K = 25, gamma = 0.97", 25, 0.97F},
-                                                     {"K = 50, gamma = 0.97", 50, 0.97F},
-                                                     {"K = 50, gamma = 0.90", 50, 0.90F},
-                                                     {"K = 50, gamma = 0.99", 50, 0.99F}};
-
-/// A clip of the split: its folder and its place in the split's list.
-struct SplitClip {
-  std::string folder;
-  long position = 0;
-};
-
 /// The split's clips that belong to `shard`, in the split's order.
-std::vector<SplitClip> split_clips(const dataset::DatasetSplits& splits, const std::string& split,
+std::vector<eval::SplitClip> split_clips(const dataset::DatasetSplits& splits, const std::string& split,
                                    const std::string& folder, const dataset::Shard& shard) {
   const std::vector<std::string>* names = split == "train" ? &splits.all.train
                                           : split == "val" ? &splits.all.val
                                                            : &splits.all.test;
   if (names->empty()) throw std::runtime_error(folder + "/splits.json: the " + split + " split is empty");
-  std::vector<SplitClip> clips;
+  std::vector<eval::SplitClip> clips;
   for (std::size_t i = 0; i < names->size(); ++i) {
     if (shard.owns((*names)[i])) clips.push_back({splits.clip_path((*names)[i]), static_cast<long>(i)});
   }
   return clips;
-}
-
-/// VLM-Only's teacher: the one of the dataset's teacher.json when it is the
-/// emulated teacher; `description` says which it is for the report.
-eval::TeacherBaseline teacher_baseline(const std::string& dataset, std::string& description) {
-  const label::DatasetTeacher teacher = label::read_dataset_teacher(dataset);
-  eval::TeacherBaseline baseline;
-  if (teacher.teacher == "sim") {
-    baseline.errors = *teacher.errors;
-    baseline.labelled_the_clips = true;
-    description = "the emulated teacher that labelled the dataset (teacher.json: seed " +
-                  std::to_string(baseline.errors.seed) + ", a key frame every " + std::to_string(teacher.every) +
-                  "; its answer on every key frame checked against labels.csv)";
-  } else {
-    description = std::string("the emulated teacher, default error model (seed 7); not the dataset's teacher: ") +
-                  (teacher.teacher == "vlm" ? "a VLM labelled it (teacher.json)" : "it has no teacher.json");
-  }
-  return baseline;
-}
-
-/// Every clip through a ClipEvaluator per thread, in clip order.
-std::vector<eval::ClipResult> evaluate_clips(const std::vector<SplitClip>& clips, const models::Model& model,
-                                             const eval::TeacherBaseline& teacher, const EvalOptions& options) {
-  std::vector<eval::ClipResult> results(clips.size());
-  ProgressLine progress("lsre eval", static_cast<double>(clips.size()), "clips");
-  dataset::ParallelRun run;
-  run.threads = options.threads;
-  run.on_progress = [&](std::size_t done) { progress.update(static_cast<double>(done), ""); };
-  dataset::run_in_parallel(clips.size(), run, [&](std::size_t) -> dataset::ParallelItem {
-    // Monitor is not movable: the evaluator lives on the heap, one per thread.
-    auto evaluator = std::make_shared<eval::ClipEvaluator>(model, models::default_counterfactual_plans(), kVariants,
-                                                           options.dbc, teacher);
-    return [&, evaluator](std::size_t i) { results[i] = evaluator->evaluate(clips[i].folder); };
-  });
-  progress.finish(std::to_string(clips.size()) + " clips");
-  return results;
-}
-
-std::string seeds_of(const eval::EvaluationShard& run) {
-  std::string text =
-      "clip seeds " + std::to_string(run.tally.lowest_seed) + "–" + std::to_string(run.tally.highest_seed);
-  if (!run.preset.empty()) text = "lsre sim dataset --preset " + run.preset + ", " + text;
-  return text;
 }
 
 void write_text(const fs::path& path, const std::string& text) {
@@ -133,85 +65,9 @@ void write_text(const fs::path& path, const std::string& text) {
   if (!file) throw std::runtime_error(path.string() + ": write failed");
 }
 
-/// plot_risk.py with Debian's interpreter (which python3-matplotlib belongs
-/// to, not whatever python3 is first on PATH), its output to /dev/null; no
-/// shell, so no path needs quoting. Returns its exit status.
-int run_plot_script(const std::string& plots_json, const std::string& folder) {
-  std::string interpreter = "/usr/bin/python3", script = default_plot_script();
-  std::string json = plots_json, out = folder;
-  char* argv[] = {interpreter.data(), script.data(), json.data(), out.data(), nullptr};
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
-  pid_t child = 0;
-  const int spawned = posix_spawn(&child, interpreter.c_str(), &actions, nullptr, argv, environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (spawned != 0) return -1;
-  int status = 0;
-  if (waitpid(child, &status, 0) != child) return -1;
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-/// The traces of the first clip of each scenario and variant, and of the
-/// first normal drive, among `clips` (in split order), for the plots.
-std::vector<eval::PlotCandidate> plot_candidates(const std::vector<eval::ClipResult>& results,
-                                                 const std::vector<SplitClip>& clips, const models::Model& model,
-                                                 const EvalOptions& options) {
-  const fs::path traces = fs::path(options.out) / "traces";
-  fs::create_directories(traces);
-  std::map<std::string, std::size_t> first;
-  for (std::size_t i = 0; i < results.size(); ++i) {
-    first.emplace(results[i].meta.category + "/" + results[i].meta.variant, i);
-  }
-  std::vector<eval::PlotCandidate> candidates;
-  for (const auto& [key, i] : first) {
-    const std::string name = "traces/" + fs::path(results[i].meta.folder).filename().string() + ".csv";
-    eval::write_risk_trace_csv((fs::path(options.out) / name).string(), results[i]);
-    candidates.push_back(
-        {key, clips[i].position, name, eval::plot_entry(results[i], model.metadata, "", options.lead_window_s)});
-  }
-  return candidates;
-}
-
 /// report.json, report.md, plots.json and the plots in `out`, from the merged run.
 void write_report(const eval::EvaluationShard& run, const fs::path& out, bool plots) {
-  const models::Model model = models::load_model(run.model_path);
-  const std::string sha256 = models::sha256_of_file(run.model_path);
-  if (sha256 != run.model_sha256) {
-    throw std::runtime_error(run.model_path + ": SHA-256 is " + sha256 + ", but the shards were evaluated with " +
-                             run.model_sha256);
-  }
-  eval::ReportContext context;
-  context.dataset = run.dataset;
-  context.split = run.split;
-  context.model_path = run.model_path;
-  context.model_sha256 = run.model_sha256;
-  context.dataset_seeds = seeds_of(run);
-  context.teacher = run.teacher;
-  context.threads = run.threads;
-  context.lead_window_s = run.lead_window_s;
-  context.seconds = run.seconds;
-  const nlohmann::json report = eval::build_report(run.tally, model.metadata, context);
-  fs::create_directories(out / "traces");
-  write_text(out / "report.json", report.dump(2) + "\n");
-  const std::string markdown = eval::report_markdown(report);
-  write_text(out / "report.md", markdown);
-  nlohmann::json entries = nlohmann::json::array();
-  for (const eval::PlotCandidate& plot : run.plots) {
-    const fs::path csv = out / "traces" / fs::path(plot.trace_csv).filename();
-    if (!fs::exists(csv) || !fs::equivalent(plot.trace_csv, csv)) {
-      fs::copy_file(plot.trace_csv, csv, fs::copy_options::overwrite_existing);
-    }
-    nlohmann::json entry = plot.entry;
-    entry["csv"] = csv.string();
-    entries.push_back(entry);
-  }
-  write_text(out / "plots.json", entries.dump(2) + "\n");
-  if (plots && run_plot_script((out / "plots.json").string(), (out / "plots").string()) != 0) {
-    throw std::runtime_error(
-        "plot_risk.py failed (it needs python3-matplotlib: tools/install-dependencies.sh); the tables are written, "
-        "--no-plots skips the plots");
-  }
+  const std::string markdown = eval::write_report_files(run, out, plots ? default_plot_script() : "");
   std::fputs(markdown.c_str(), stdout);
   std::printf("lsre eval: report.md, report.json, plots.json%s in %s\n", plots ? " and plots/" : "",
               out.string().c_str());
@@ -247,7 +103,7 @@ int run_eval(EvalOptions options) {
   }
   if (options.dataset.empty()) throw std::invalid_argument("--dataset (or --preset) is required");
   const models::Model model = models::load_model(options.model);
-  const std::vector<SplitClip> clips =
+  const std::vector<eval::SplitClip> clips =
       split_clips(dataset::load_splits(options.dataset), options.split, options.dataset, shard);
   eval::EvaluationShard run;
   run.shard = shard;
@@ -258,14 +114,18 @@ int run_eval(EvalOptions options) {
   run.model_sha256 = models::sha256_of_file(options.model);
   run.lead_window_s = options.lead_window_s;
   run.threads = options.threads;
-  const eval::TeacherBaseline teacher = teacher_baseline(options.dataset, run.teacher);
-  const std::vector<eval::ClipResult> results = evaluate_clips(clips, model, teacher, options);
-  const eval::TallySettings settings{model.metadata, models::default_counterfactual_plans(), kVariants,
-                                     options.lead_window_s};
+  const eval::TeacherBaseline teacher = eval::dataset_teacher_baseline(options.dataset, run.teacher);
+  ProgressLine progress("lsre eval", static_cast<double>(clips.size()), "clips");
+  const std::vector<eval::ClipResult> results =
+      eval::evaluate_clips(clips, model, teacher, options.dbc, options.threads,
+                           [&](std::size_t done) { progress.update(static_cast<double>(done), ""); });
+  progress.finish(std::to_string(clips.size()) + " clips");
+  const eval::TallySettings settings{model.metadata, models::default_counterfactual_plans(),
+                                     eval::default_rollout_variants(), options.lead_window_s};
   run.tally = eval::empty_tally(settings);
   for (const eval::ClipResult& result : results) eval::add_clip(run.tally, result, settings);
   fs::create_directories(options.out);
-  run.plots = plot_candidates(results, clips, model, options);
+  run.plots = eval::plot_candidates(results, clips, model, options.out, options.lead_window_s);
   run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   write_text(fs::path(options.out) / "tally.json", eval::shard_to_json(run).dump(1) + "\n");
   if (!shard.is_whole()) {
