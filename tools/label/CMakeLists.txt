@@ -15,6 +15,7 @@ add_library(lsre_label
   src/retry_policy.cpp
   src/vlm_answer.cpp
   src/vlm_config.cpp
+  src/vlm_labelling.cpp
   src/vlm_request.cpp
   src/vlm_teacher.cpp)
 add_library(lsre::label ALIAS lsre_label)

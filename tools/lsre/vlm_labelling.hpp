@@ -1,16 +1,13 @@
-// The VLM half of `lsre label --config vlm.toml`: the key frames of every clip
-// judged through an OpenAI-compatible endpoint, clips in parallel up to the
-// config's max_in_flight, each clip's labels.csv written once all its key
-// frames are done. Ctrl-C stops the requests in flight; answers already
-// received are in the cache, so the same command resumes where it stopped.
+// The VLM half of `lsre label --config vlm.toml` as a command: the config,
+// Ctrl-C, the progress line, the summary and the exit status around
+// label::label_clips_with_vlm. Ctrl-C stops the requests in flight; answers
+// already received are in the cache, so the same command resumes.
 #pragma once
 
-#include <functional>
 #include <string>
 #include <vector>
 
-#include "lsre/dataset/clip.hpp"
-#include "lsre/dataset/labels_csv.hpp"
+#include "lsre/label/vlm_labelling.hpp"
 
 namespace lsre::tools {
 
@@ -22,10 +19,8 @@ struct VlmLabellingOptions {
   bool write_teacher_json = true;  ///< false for all but shard 0 of a sharded run (the same file from each)
 };
 
-/// Reads a clip's labels.csv, checked against its meta.json.
-using ReadClipLabels = std::function<std::vector<dataset::FrameLabel>(const dataset::ClipMeta&)>;
-/// Called once per labelled clip, from one thread at a time.
-using ClipLabelled = std::function<void(const dataset::ClipMeta&, const std::vector<dataset::FrameLabel>&)>;
+using label::ClipLabelled;
+using label::ReadClipLabels;
 
 /// Labels `clips`; prints a progress line and a summary. Returns 0 when every
 /// key frame was labelled, 1 when some could not be (their frames are left
