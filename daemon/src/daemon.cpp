@@ -50,7 +50,7 @@ Daemon::Daemon(const DaemonConfig& config, DaemonOptions options) : parts_(std::
   if (parts.can_replay) parts.lockstep_start_ns = parts.can_replay->first_log_time_ns();
   if (parts.options.lockstep_start_ns != 0) parts.lockstep_start_ns = parts.options.lockstep_start_ns;
   if (!parts.engine_note.empty()) log(LogLevel::info, parts.engine_note);
-  if (parts.monitor->engine_name() == "cpu") log_engine_memory(parts.monitor->engine());
+  if (const models::CpuEngine* engine = parts.monitor->cpu_engine(); engine != nullptr) log_engine_memory(*engine);
   log(LogLevel::info, "model " + parts.model_id + ", " + std::to_string(parts.cameras.size()) + " cameras, CAN " +
                           config.can.interface);
 }

@@ -283,13 +283,11 @@ CpuEngine::CpuEngine(const Model& model, int max_batch)
 CpuEngine::~CpuEngine() = default;
 
 void CpuEngine::normalise_ego(const float* raw, float* out) const noexcept {
-  const Normalisation& n = metadata_.normalisation;
-  for (int i = 0; i < architecture().ego_dim; ++i) out[i] = (raw[i] - n.ego_mean[i]) / n.ego_std[i];
+  metadata_.normalisation.normalise_ego(raw, out);
 }
 
 void CpuEngine::normalise_action(const float* raw, float* out) const noexcept {
-  const Normalisation& n = metadata_.normalisation;
-  for (int i = 0; i < architecture().action_dim; ++i) out[i] = (raw[i] - n.action_mean[i]) / n.action_std[i];
+  metadata_.normalisation.normalise_action(raw, out);
 }
 
 void CpuEngine::encode(std::span<const std::uint8_t* const> views, const float* ego_normalised, float* embed) noexcept {

@@ -210,4 +210,12 @@ ModelMetadata metadata_from_json(const std::string& text) {
   return m;
 }
 
+void Normalisation::normalise_ego(const float* raw, float* out) const noexcept {
+  for (std::size_t i = 0; i < ego_mean.size(); ++i) out[i] = (raw[i] - ego_mean[i]) / ego_std[i];
+}
+
+void Normalisation::normalise_action(const float* raw, float* out) const noexcept {
+  for (std::size_t i = 0; i < action_mean.size(); ++i) out[i] = (raw[i] - action_mean[i]) / action_std[i];
+}
+
 }  // namespace lsre::models

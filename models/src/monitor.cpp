@@ -14,22 +14,24 @@ bool all_finite(std::span<const float> values) noexcept {
   return std::all_of(values.begin(), values.end(), [](float value) { return std::isfinite(value); });
 }
 
-int batch_for(const MonitorConfig& config) {
-  if (config.counterfactual_plans.size() > kMaxCounterfactualPlans) {
-    throw std::invalid_argument("Monitor: " + std::to_string(config.counterfactual_plans.size()) +
-                                " counterfactual plans, at most " + std::to_string(kMaxCounterfactualPlans));
+int batch_for(const std::vector<ActionPlan>& plans) {
+  if (plans.size() > kMaxCounterfactualPlans) {
+    throw std::invalid_argument("Monitor: " + std::to_string(plans.size()) + " counterfactual plans, at most " +
+                                std::to_string(kMaxCounterfactualPlans));
   }
-  return 1 + static_cast<int>(config.counterfactual_plans.size());
+  return 1 + static_cast<int>(plans.size());
 }
 
 }  // namespace
 
 Monitor::Monitor(const Model& model, MonitorConfig config)
-    : engine_(model, batch_for(config)),
-      rollout_(engine_, std::move(config.counterfactual_plans)),
+    : metadata_(model.metadata),
+      plans_(std::move(config.counterfactual_plans)),
       state_hysteresis_(model.metadata.state_band.theta_low, model.metadata.state_band.theta_high),
       warning_hysteresis_(model.metadata.warning_band.theta_low, model.metadata.warning_band.theta_high) {
-  const ModelArchitecture& a = engine_.architecture();
+  const ModelArchitecture& a = metadata_.architecture;
+  const int batch = batch_for(plans_);
+  check_counterfactual_plans(plans_, a.action_dim);
   if (model.metadata.state_window < 1 || model.metadata.state_window > kMaxStateWindow) {
     throw std::invalid_argument("Monitor: a state window of " + std::to_string(model.metadata.state_window) +
                                 " ticks; it must be 1.." + std::to_string(kMaxStateWindow));
@@ -50,14 +52,17 @@ Monitor::Monitor(const Model& model, MonitorConfig config)
   model_views_.resize(static_cast<std::size_t>(a.view_count()));
   accelerator_ = std::move(config.accelerator);
   if (accelerator_) {
-    if (accelerator_->batch() != rollout_.batch() || accelerator_->horizon() != model.metadata.horizon) {
+    if (accelerator_->batch() != batch || accelerator_->horizon() != model.metadata.horizon) {
       throw std::invalid_argument("Monitor: the accelerator was built for batch " +
                                   std::to_string(accelerator_->batch()) + " and horizon " +
                                   std::to_string(accelerator_->horizon()) + ", the Monitor needs " +
-                                  std::to_string(rollout_.batch()) + " and " + std::to_string(model.metadata.horizon));
+                                  std::to_string(batch) + " and " + std::to_string(model.metadata.horizon));
     }
-    rollout_actions_ = AlignedBuffer(static_cast<std::size_t>(model.metadata.horizon) * rollout_.batch() *
+    rollout_actions_ = AlignedBuffer(static_cast<std::size_t>(model.metadata.horizon) * static_cast<std::size_t>(batch) *
                                      static_cast<std::size_t>(a.action_dim));
+  } else {
+    engine_ = std::make_unique<CpuEngine>(model, batch);
+    rollout_ = std::make_unique<Rollout>(*engine_, plans_);
   }
   reset();
 }
@@ -89,8 +94,8 @@ RiskReport Monitor::fault(std::uint32_t faults, std::int64_t started_ns) noexcep
 
 RiskReport Monitor::step(const Observation& observation) noexcept {
   const std::int64_t started = rt::monotonic_now_ns();
-  const ModelArchitecture& a = engine_.architecture();
-  const ModelMetadata& metadata = engine_.metadata();
+  const ModelArchitecture& a = metadata_.architecture;
+  const ModelMetadata& metadata = metadata_;
 
   if (observation.views.size() != static_cast<std::size_t>(a.view_count()) ||
       std::any_of(observation.views.begin(), observation.views.end(),
@@ -111,8 +116,8 @@ RiskReport Monitor::step(const Observation& observation) noexcept {
 
   RiskReport report;
   report.sequence = sequence_++;
-  engine_.normalise_ego(observation.ego.data(), ego_.data());
-  engine_.normalise_action(observation.action.data(), action_.data());
+  metadata_.normalisation.normalise_ego(observation.ego.data(), ego_.data());
+  metadata_.normalisation.normalise_action(observation.action.data(), action_.data());
   std::span<const std::uint8_t* const> views = observation.views;
   if (!resizers_.empty()) {
     for (std::size_t view = 0; view < resizers_.size(); ++view) {
@@ -141,19 +146,19 @@ RiskReport Monitor::step(const Observation& observation) noexcept {
 bool Monitor::run_model(const Observation& observation, std::span<const std::uint8_t* const> views, RiskReport& report,
                         std::int64_t started) noexcept {
   if (accelerator_) return run_accelerated(observation, views, report, started);
-  const ModelMetadata& metadata = engine_.metadata();
-  engine_.encode(views, ego_.data(), embed_.data());
+  CpuEngine& engine = *engine_;
+  engine.encode(views, ego_.data(), embed_.data());
   const std::int64_t encoded = rt::monotonic_now_ns();
 
-  engine_.transition(h_.data(), z_.data(), action_.data(), h_next_.data(), 1);
+  engine.transition(h_.data(), z_.data(), action_.data(), h_next_.data(), 1);
   h_.swap(h_next_);
-  engine_.posterior(h_.data(), embed_.data(), z_.data(), nullptr);
-  engine_.margin(h_.data(), z_.data(), &report.margin, 1);
+  engine.posterior(h_.data(), embed_.data(), z_.data(), nullptr);
+  engine.margin(h_.data(), z_.data(), &report.margin, 1);
   const std::int64_t filtered = rt::monotonic_now_ns();
 
   const RolloutResult rollout =
-      rollout_.run(h_.data(), z_.data(), report.margin, observation.action.data(), observation.planned_actions,
-                   metadata.horizon, observation.rollout_deadline_ns);
+      rollout_->run(h_.data(), z_.data(), report.margin, observation.action.data(), observation.planned_actions,
+                    metadata_.horizon, observation.rollout_deadline_ns);
   const std::int64_t rolled_out = rt::monotonic_now_ns();
   report.value = rollout.value;
   report.steps = rollout.steps;
@@ -168,8 +173,9 @@ bool Monitor::run_model(const Observation& observation, std::span<const std::uin
 
 bool Monitor::run_accelerated(const Observation& observation, std::span<const std::uint8_t* const> views,
                               RiskReport& report, std::int64_t started) noexcept {
-  const int horizon = engine_.metadata().horizon;
-  rollout_.fill_actions(observation.action.data(), observation.planned_actions, horizon, rollout_actions_.data());
+  const int horizon = metadata_.horizon;
+  fill_rollout_actions(metadata_.normalisation, plans_, observation.action.data(), observation.planned_actions, horizon,
+                       rollout_actions_.data());
   const AcceleratedStepInput in{views, ego_.data(), action_.data(), rollout_actions_.data()};
   AcceleratedStepOutput out;
   const bool ran = accelerator_->step(in, out);
@@ -177,7 +183,7 @@ bool Monitor::run_accelerated(const Observation& observation, std::span<const st
   report.margin = out.margin;
   report.value = out.value;
   report.steps = horizon;
-  report.counterfactual_count = static_cast<std::uint32_t>(rollout_.plans().size());
+  report.counterfactual_count = static_cast<std::uint32_t>(plans_.size());
   std::copy(out.counterfactual_values.begin(), out.counterfactual_values.begin() + report.counterfactual_count,
             report.counterfactual_values.begin());
   report.timings = {0, 0, 0, finished - started};  // one graph: the stages are not timed apart on the host
@@ -187,7 +193,7 @@ bool Monitor::run_accelerated(const Observation& observation, std::span<const st
 }
 
 void Monitor::classify(RiskReport& report) noexcept {
-  const ModelMetadata& metadata = engine_.metadata();
+  const ModelMetadata& metadata = metadata_;
   const auto window = static_cast<std::size_t>(metadata.state_window);
   recent_margins_[recent_next_] = report.margin;
   recent_next_ = (recent_next_ + 1) % window;

@@ -16,24 +16,28 @@ std::vector<ActionPlan> default_counterfactual_plans() {
   return {{"brake gently", {-2.0F, hold}}, {"brake hard", {-5.0F, hold}}, {"keep right", {hold, -0.05F}}};
 }
 
+void check_counterfactual_plans(const std::vector<ActionPlan>& plans, int action_dim) {
+  if (action_dim > kMaxActionDim) {
+    throw std::invalid_argument("Rollout: action_dim " + std::to_string(action_dim) + " exceeds " +
+                                std::to_string(kMaxActionDim));
+  }
+  for (const ActionPlan& plan : plans) {
+    if (plan.action.size() != static_cast<std::size_t>(action_dim)) {
+      throw std::invalid_argument("Rollout: plan '" + plan.name + "' has " + std::to_string(plan.action.size()) +
+                                  " action values, the model takes " + std::to_string(action_dim));
+    }
+  }
+}
+
 Rollout::Rollout(CpuEngine& engine, std::vector<ActionPlan> plans)
     : engine_(engine), plans_(std::move(plans)), batch_(1 + static_cast<int>(plans_.size())) {
   const ModelArchitecture& a = engine_.architecture();
-  if (a.action_dim > kMaxActionDim) {
-    throw std::invalid_argument("Rollout: action_dim " + std::to_string(a.action_dim) + " exceeds " +
-                                std::to_string(kMaxActionDim));
-  }
   if (batch_ > engine_.max_batch()) {
     throw std::invalid_argument("Rollout: " + std::to_string(plans_.size()) +
                                 " counterfactual plans need an engine batch of " + std::to_string(batch_) +
                                 ", the engine has " + std::to_string(engine_.max_batch()));
   }
-  for (const ActionPlan& plan : plans_) {
-    if (plan.action.size() != static_cast<std::size_t>(a.action_dim)) {
-      throw std::invalid_argument("Rollout: plan '" + plan.name + "' has " + std::to_string(plan.action.size()) +
-                                  " action values, the model takes " + std::to_string(a.action_dim));
-    }
-  }
+  check_counterfactual_plans(plans_, a.action_dim);
   const auto batch = static_cast<std::size_t>(batch_);
   h_ = AlignedBuffer(batch * a.deter);
   h_next_ = AlignedBuffer(batch * a.deter);
@@ -44,21 +48,23 @@ Rollout::Rollout(CpuEngine& engine, std::vector<ActionPlan> plans)
   values_ = AlignedBuffer(batch);
 }
 
-void Rollout::fill_actions(const float* action_raw, std::span<const float> planned_actions, int horizon,
-                           float* out) const noexcept {
-  const int action_dim = engine_.architecture().action_dim;
+void fill_rollout_actions(const Normalisation& normalisation, const std::vector<ActionPlan>& plans,
+                          const float* action_raw, std::span<const float> planned_actions, int horizon,
+                          float* out) noexcept {
+  const auto action_dim = static_cast<int>(normalisation.action_mean.size());
+  const auto batch = 1 + static_cast<int>(plans.size());
   const bool follow_plan = planned_actions.size() >= static_cast<std::size_t>(horizon) * action_dim;
   float raw[kMaxActionDim];
   for (int step = 0; step < horizon; ++step) {
-    float* columns = out + static_cast<std::ptrdiff_t>(step) * batch_ * action_dim;
+    float* columns = out + static_cast<std::ptrdiff_t>(step) * batch * action_dim;
     const float* own = follow_plan ? planned_actions.data() + static_cast<std::size_t>(step) * action_dim : action_raw;
-    engine_.normalise_action(own, columns);
-    for (int plan = 0; plan < batch_ - 1; ++plan) {
+    normalisation.normalise_action(own, columns);
+    for (int plan = 0; plan < batch - 1; ++plan) {
       for (int i = 0; i < action_dim; ++i) {
-        const float value = plans_[plan].action[i];
+        const float value = plans[plan].action[i];
         raw[i] = std::isnan(value) ? action_raw[i] : value;
       }
-      engine_.normalise_action(raw, columns + (plan + 1) * action_dim);
+      normalisation.normalise_action(raw, columns + (plan + 1) * action_dim);
     }
   }
 }

@@ -241,8 +241,7 @@ TEST(Monitor, TheStateWatchesTheMarginAndTheWarningTheValue) {
   EXPECT_EQ(report.unsafe, probe.margin < middle) << "the state follows g_t";
   EXPECT_EQ(report.warning, probe.value < middle) << "the warning follows V_t";
   EXPECT_NE(report.unsafe, report.warning);
-  EXPECT_EQ(report.state, report.unsafe ? RiskState::unsafe : RiskState::caution)
-      << "safe now but warned is CAUTION";
+  EXPECT_EQ(report.state, report.unsafe ? RiskState::unsafe : RiskState::caution) << "safe now but warned is CAUTION";
 
   model.metadata.state_band = {low - 2.0F, low - 1.0F};  // both signals above both bands: SAFE
   model.metadata.warning_band = {low - 2.0F, low - 1.0F};
@@ -407,6 +406,112 @@ TEST(Monitor, APassedDeadlineRollsOutNothingAndSaysSo) {
   EXPECT_EQ(report.steps, 0);
   EXPECT_TRUE(report.rollout_cut_short);
   EXPECT_EQ(report.value, report.margin) << "with no step imagined, V is the current margin";
+}
+
+/// Stands in for the CUDA engine, which needs a GPU: it runs the step it is
+/// handed on a CpuEngine of its own, as Monitor's CPU path runs it, so that
+/// Monitor's side of the accelerator interface (the normalised inputs, the
+/// rollout's action columns, how the outputs are used) is checked on any machine.
+class CpuStandInAccelerator : public StepAccelerator {
+ public:
+  CpuStandInAccelerator(const Model& model, int batch)
+      : engine_(model, batch),
+        batch_(batch),
+        horizon_(model.metadata.horizon),
+        h_(static_cast<std::size_t>(model.metadata.architecture.deter)),
+        h_next_(h_.size()),
+        z_(static_cast<std::size_t>(model.metadata.architecture.stoch)),
+        embed_(static_cast<std::size_t>(model.metadata.architecture.embed)),
+        columns_h_(h_.size() * static_cast<std::size_t>(batch)),
+        columns_h_next_(columns_h_.size()),
+        columns_z_(z_.size() * static_cast<std::size_t>(batch)),
+        margins_(static_cast<std::size_t>(batch)) {}
+
+  void reset() noexcept override {
+    h_.fill(0.0F);
+    z_.fill(0.0F);
+  }
+  bool step(const AcceleratedStepInput& in, AcceleratedStepOutput& out) noexcept override {
+    engine_.encode(in.views, in.ego, embed_.data());
+    engine_.transition(h_.data(), z_.data(), in.action, h_next_.data(), 1);
+    h_.swap(h_next_);
+    engine_.posterior(h_.data(), embed_.data(), z_.data(), nullptr);
+    engine_.margin(h_.data(), z_.data(), &out.margin, 1);
+    std::vector<float> sums(static_cast<std::size_t>(batch_), out.margin);
+    for (int column = 0; column < batch_; ++column) {
+      std::copy(h_.data(), h_.data() + h_.size(), columns_h_.data() + column * h_.size());
+      std::copy(z_.data(), z_.data() + z_.size(), columns_z_.data() + column * z_.size());
+    }
+    const int action_dim = engine_.architecture().action_dim;
+    float discount = 1.0F, discount_sum = 1.0F;
+    for (int step = 0; step < horizon_; ++step) {
+      const float* actions = in.rollout_actions + static_cast<std::ptrdiff_t>(step) * batch_ * action_dim;
+      engine_.transition(columns_h_.data(), columns_z_.data(), actions, columns_h_next_.data(), batch_);
+      columns_h_.swap(columns_h_next_);
+      engine_.prior(columns_h_.data(), columns_z_.data(), nullptr, batch_);
+      engine_.margin(columns_h_.data(), columns_z_.data(), margins_.data(), batch_);
+      discount *= engine_.metadata().gamma;
+      discount_sum += discount;
+      for (int column = 0; column < batch_; ++column) sums[column] += discount * margins_[column];
+    }
+    out.value = sums[0] / discount_sum;
+    for (int column = 1; column < batch_; ++column) out.counterfactual_values[column - 1] = sums[column] / discount_sum;
+    out.state_finite = true;
+    ++steps;
+    return true;
+  }
+  [[nodiscard]] int batch() const noexcept override { return batch_; }
+  [[nodiscard]] int horizon() const noexcept override { return horizon_; }
+  [[nodiscard]] std::string_view name() const noexcept override { return "cpu stand-in"; }
+  [[nodiscard]] std::string_view last_error() const noexcept override { return {}; }
+
+  int steps = 0;
+
+ private:
+  CpuEngine engine_;
+  int batch_, horizon_;
+  AlignedBuffer h_, h_next_, z_, embed_, columns_h_, columns_h_next_, columns_z_, margins_;
+};
+
+TEST(Monitor, WithAnAcceleratorItBuildsNoCpuEngineAndHandsItTheCpuPathsInputs) {
+  ModelMetadata metadata = ModelMetadata::with_identity_normalisation(ModelArchitecture{});
+  metadata.horizon = 12;
+  // Normalisation that changes every value: the accelerator must get them normalised as the CPU path does.
+  metadata.normalisation.ego_mean = {1.0F, -0.5F, 0.25F, 2.0F};
+  metadata.normalisation.ego_std = {2.0F, 0.5F, 1.5F, 4.0F};
+  metadata.normalisation.action_mean = {0.3F, -0.2F};
+  metadata.normalisation.action_std = {1.7F, 0.4F};
+  const Model model = random_model(metadata, 11);
+  Monitor on_cpu(model);
+  MonitorConfig accelerated_config;
+  auto accelerator =
+      std::make_shared<CpuStandInAccelerator>(model, 1 + static_cast<int>(default_counterfactual_plans().size()));
+  accelerated_config.accelerator = accelerator;
+  Monitor accelerated(model, accelerated_config);
+  ASSERT_NE(on_cpu.cpu_engine(), nullptr);
+  EXPECT_EQ(accelerated.cpu_engine(), nullptr) << "the accelerator steps the model: no CPU engine is built";
+  EXPECT_EQ(accelerated.engine_name(), "cpu stand-in");
+  EXPECT_EQ(accelerated.counterfactual_plans().size(), default_counterfactual_plans().size());
+
+  std::vector<float> plan(static_cast<std::size_t>(metadata.horizon) * 2);
+  for (std::size_t i = 0; i < plan.size(); ++i) plan[i] = 0.1F * static_cast<float>(i % 7) - 0.3F;
+  for (int tick = 0; tick < 8; ++tick) {
+    SCOPED_TRACE(tick);
+    const ObservationData data(model.metadata.architecture, 100 + static_cast<std::uint64_t>(tick));
+    Observation observation = data.observation();
+    if (tick % 2 == 1) observation.planned_actions = plan;  // the own column follows a plan
+    const RiskReport expected = on_cpu.step(observation);
+    const RiskReport got = accelerated.step(observation);
+    EXPECT_EQ(std::memcmp(&got.margin, &expected.margin, sizeof(float)), 0) << got.margin << " vs " << expected.margin;
+    EXPECT_EQ(std::memcmp(&got.value, &expected.value, sizeof(float)), 0) << got.value << " vs " << expected.value;
+    ASSERT_EQ(got.counterfactual_count, expected.counterfactual_count);
+    for (std::uint32_t i = 0; i < got.counterfactual_count; ++i) {
+      EXPECT_EQ(std::memcmp(&got.counterfactual_values[i], &expected.counterfactual_values[i], sizeof(float)), 0);
+    }
+    EXPECT_EQ(got.state, expected.state);
+    EXPECT_EQ(got.steps, metadata.horizon);
+  }
+  EXPECT_EQ(accelerator->steps, 8);
 }
 
 TEST(CpuEngine, RefusesABatchWiderThanItsKernels) {

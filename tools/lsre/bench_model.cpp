@@ -115,8 +115,8 @@ void run_lsre(const models::Model& model, const ModelBenchOptions& options, cons
   models::Monitor monitor(model, config);
   const models::Observation observation{input.pointers, input.ego, input.action, {}, 0};
   for (int i = 0; i < 20; ++i) (void)monitor.step(observation);  // warm caches and pages
-  if (!config.accelerator) {
-    const models::CpuEngine& engine = monitor.engine();
+  if (const models::CpuEngine* engine_on_cpu = monitor.cpu_engine(); engine_on_cpu != nullptr) {
+    const models::CpuEngine& engine = *engine_on_cpu;
     std::printf("cpu engine memory: %.1f MiB, %.1f MiB of it on huge pages\n",
                 static_cast<double>(engine.arena_bytes()) / (1 << 20),
                 static_cast<double>(engine.huge_page_bytes()) / (1 << 20));

@@ -27,6 +27,11 @@ inline constexpr int kMaxStateWindow = 16;
 struct Normalisation {
   std::vector<float> ego_mean, ego_std;        ///< per ego_dim
   std::vector<float> action_mean, action_std;  ///< per action_dim
+
+  /// (raw - mean) / std, for ego_mean.size() values.
+  void normalise_ego(const float* raw, float* out) const noexcept;
+  /// (raw - mean) / std, for action_mean.size() values.
+  void normalise_action(const float* raw, float* out) const noexcept;
 };
 
 struct ModelMetadata {

@@ -94,10 +94,11 @@ class Monitor {
 
   RiskReport step(const Observation& observation) noexcept;
 
-  [[nodiscard]] const CpuEngine& engine() const noexcept { return engine_; }
+  /// The CPU engine; null when an accelerator steps the model (none is built then).
+  [[nodiscard]] const CpuEngine* cpu_engine() const noexcept { return engine_.get(); }
   /// "cpu" or the accelerator's name.
   [[nodiscard]] std::string_view engine_name() const noexcept;
-  [[nodiscard]] const std::vector<ActionPlan>& counterfactual_plans() const noexcept { return rollout_.plans(); }
+  [[nodiscard]] const std::vector<ActionPlan>& counterfactual_plans() const noexcept { return plans_; }
 
  private:
   RiskReport fault(std::uint32_t faults, std::int64_t started_ns) noexcept;
@@ -112,8 +113,12 @@ class Monitor {
   /// Hysteresis, risk and state of a report whose model outputs are in.
   void classify(RiskReport& report) noexcept;
 
-  CpuEngine engine_;
-  Rollout rollout_;
+  ModelMetadata metadata_;
+  std::vector<ActionPlan> plans_;
+  // Either the CPU engine and its rollout, or the accelerator: the engine's
+  // weights and buffers (several MiB) are not held when they are not used.
+  std::unique_ptr<CpuEngine> engine_;
+  std::unique_ptr<Rollout> rollout_;
   Hysteresis state_hysteresis_, warning_hysteresis_;
   std::array<float, kMaxStateWindow> recent_margins_{};  ///< ring of the last state_window margins
   std::size_t recent_count_ = 0, recent_next_ = 0;

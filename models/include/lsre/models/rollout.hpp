@@ -35,6 +35,20 @@ struct RolloutResult {
   std::span<const float> counterfactual_values;  ///< V per counterfactual plan, in plan order
 };
 
+/// Throws std::invalid_argument naming the plan when a plan does not have
+/// `action_dim` values, or the model's actions do not fit the rollout's
+/// stack buffer.
+void check_counterfactual_plans(const std::vector<ActionPlan>& plans, int action_dim);
+
+/// The normalised action of every rollout column at every step,
+/// [horizon][1 + plans][action_dim], as Rollout::run uses them: column 0 the
+/// own plan (`planned_actions` when it holds horizon x action_dim raw
+/// actions, else `action_raw` held), then each plan's action (NaN: held).
+/// What an accelerator's rollout takes.
+void fill_rollout_actions(const Normalisation& normalisation, const std::vector<ActionPlan>& plans,
+                          const float* action_raw, std::span<const float> planned_actions, int horizon,
+                          float* out) noexcept;
+
 class Rollout {
  public:
   /// `engine` must have max_batch() >= 1 + plans.size().
@@ -46,11 +60,6 @@ class Rollout {
   /// Stops after the step that reaches `deadline_ns` (0: no deadline).
   RolloutResult run(const float* h, const float* z, float margin_now, const float* action_raw,
                     std::span<const float> planned_actions, int horizon, std::int64_t deadline_ns) noexcept;
-
-  /// The normalised action of every column at every step, [horizon][batch][action_dim],
-  /// as run() uses them: what an accelerator's rollout takes.
-  void fill_actions(const float* action_raw, std::span<const float> planned_actions, int horizon,
-                    float* out) const noexcept;
 
   [[nodiscard]] const std::vector<ActionPlan>& plans() const noexcept { return plans_; }
   [[nodiscard]] int batch() const noexcept { return batch_; }
