@@ -1,4 +1,4 @@
-# models/cuda: the CUDA engine (issue 10), built when LSRE_WITH_CUDA is ON, for
+# models/cuda: the CUDA engine, built when LSRE_WITH_CUDA is ON, for
 # sm_80 (A100) and sm_90 (H100). The build machines have the CUDA 13 toolkit
 # but no GPU: everything here compiles in CI; the GPU checks run where a GPU is
 # (tests/cuda/run-on-gpu.sh).

@@ -1,4 +1,4 @@
-// Training (issue 5) on a small simulated dataset with a small architecture:
+// Training on a small simulated dataset with a small architecture:
 // the frame cache (reused, rebuilt when a clip changes, RGB as the cameras
 // give it), the sequence loader's seeding, NaN detection, calibration and
 // the classifier on known answers, export then import, resume, and the

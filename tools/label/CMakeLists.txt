@@ -1,4 +1,4 @@
-# tools/label: key-frame labelling behind `lsre label` (issue 4): key frames
+# tools/label: key-frame labelling behind `lsre label`: key frames
 # and their propagation, the emulated teacher for simulated clips, and the VLM
 # client for recorded drives (OpenAI-compatible chat completions over libcurl).
 find_package(nlohmann_json 3 REQUIRED)

@@ -1,5 +1,5 @@
 // `lsre train`: the world model and the margin classifier from a labelled
-// dataset, into one .safetensors model file (issue 5), with a progress line
+// dataset, into one .safetensors model file, with a progress line
 // (losses, frames per second, ETA), per-epoch validation lines and a summary.
 #pragma once
 

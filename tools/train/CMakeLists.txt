@@ -1,4 +1,4 @@
-# tools/train: `lsre train` (issue 5) on libtorch: the frame cache, the
+# tools/train: `lsre train` on libtorch: the frame cache, the
 # sequence loader, stage 1 (world model), stage 2 (classifier), calibration
 # of the hysteresis, checkpoints and export. Built with LSRE_WITH_TORCH.
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc)

@@ -1,4 +1,4 @@
-// The whole of `lsre train` (issue 5), front to back: the frame cache of the
+// The whole of `lsre train`, front to back: the frame cache of the
 // train and val clips, normalisation statistics, stage 1 (world model) with
 // checkpoints, stage 2 (classifier), calibration of the hysteresis on the
 // val clips, export of one .safetensors model file, and a report (JSON) of
