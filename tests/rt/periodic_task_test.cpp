@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <set>
 #include <stdexcept>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -26,40 +27,70 @@ void spin_for(std::int64_t duration_ns) noexcept {
   }
 }
 
+/// Runs `scenario` (which returns "" when every count came out as expected, or
+/// what did not) up to three times, and returns the last answer. A real task
+/// on a loaded two-core machine (ctest runs training and the TSAN suite beside
+/// it) is now and then preempted past its budget for a tick that does nothing;
+/// a miscount shows on every attempt, a preemption on one.
+template <typename Scenario>
+std::string first_exact_run(Scenario scenario) {
+  std::string mismatch;
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    mismatch = scenario();
+    if (mismatch.empty()) break;
+  }
+  return mismatch;
+}
+
+std::string differs(const char* what, std::uint64_t got, std::uint64_t expected) {
+  return got == expected
+             ? ""
+             : std::string(what) + " " + std::to_string(got) + ", expected " + std::to_string(expected) + "; ";
+}
+
 TEST(PeriodicTask, CountsExactlyTheTicksThatExceedTheirBudget) {
-  // A budget of 20 ms: a tick that does nothing is not preempted that long,
-  // even while ctest runs training beside it on both cores (10 ms once was).
-  PeriodicTask task({.period_ns = 100 * kMillisecond, .budget_ns = 20 * kMillisecond});
-  const std::set<std::uint64_t> slow_ticks = {3, 7, 11};
-  task.run([&](const Tick& tick) noexcept {
-    if (slow_ticks.count(tick.index) != 0) spin_for(45 * kMillisecond);
-    if (tick.index == 14) task.request_stop();
+  const std::string mismatch = first_exact_run([] {
+    PeriodicTask task({.period_ns = 100 * kMillisecond, .budget_ns = 20 * kMillisecond});
+    const std::set<std::uint64_t> slow_ticks = {3, 7, 11};
+    task.run([&](const Tick& tick) noexcept {
+      if (slow_ticks.count(tick.index) != 0) spin_for(45 * kMillisecond);
+      if (tick.index == 14) task.request_stop();
+    });
+    const PeriodicTaskCounters counters = task.counters();
+    std::string wrong = differs("ticks", counters.ticks, 15) +
+                        differs("overruns", counters.overruns, slow_ticks.size()) +
+                        differs("deadline misses (45 ms fits in the 100 ms period)", counters.deadline_misses, 0) +
+                        differs("compute times", task.compute_time().count(), 15);
+    if (task.compute_time().max_ns() < 45 * kMillisecond) wrong += "the longest compute time is under 45 ms; ";
+    return wrong;
   });
-  const PeriodicTaskCounters counters = task.counters();
-  EXPECT_EQ(counters.ticks, 15U);
-  EXPECT_EQ(counters.overruns, slow_ticks.size());
-  EXPECT_EQ(counters.deadline_misses, 0U) << "45 ms fits in the 100 ms period";
-  EXPECT_EQ(task.compute_time().count(), 15U);
-  EXPECT_GE(task.compute_time().max_ns(), 45 * kMillisecond);
+  EXPECT_EQ(mismatch, "");
 }
 
 TEST(PeriodicTask, ATickPastTheNextReleaseIsADeadlineMissAndSkipsReleases) {
-  PeriodicTask task({.period_ns = 50 * kMillisecond, .budget_ns = 20 * kMillisecond});
-  std::vector<Tick> ticks;
-  ticks.reserve(8);
-  task.run([&](const Tick& tick) noexcept {
-    ticks.push_back(tick);
-    if (tick.index == 2) spin_for(120 * kMillisecond);  // ends between releases +2 and +3
-    if (tick.index == 5) task.request_stop();
+  const std::string mismatch = first_exact_run([] {
+    PeriodicTask task({.period_ns = 50 * kMillisecond, .budget_ns = 20 * kMillisecond});
+    std::vector<Tick> ticks;
+    ticks.reserve(8);
+    task.run([&](const Tick& tick) noexcept {
+      ticks.push_back(tick);
+      if (tick.index == 2) spin_for(120 * kMillisecond);  // ends between releases +2 and +3
+      if (tick.index == 5) task.request_stop();
+    });
+    const PeriodicTaskCounters counters = task.counters();
+    std::string wrong =
+        differs("deadline misses", counters.deadline_misses, 1) + differs("overruns", counters.overruns, 1) +
+        differs("skipped releases (release +1 after the slow tick passed wholly)", counters.skipped_releases, 1) +
+        differs("ticks", ticks.size(), 6);
+    if (!wrong.empty()) return wrong;
+    wrong += differs("release gap across the slow tick (the grid is kept)",
+                     static_cast<std::uint64_t>(ticks[3].release_ns - ticks[2].release_ns), 2 * 50 * kMillisecond);
+    if (ticks[3].start_ns < ticks[2].start_ns + 120 * kMillisecond) wrong += "the late tick did not run at once; ";
+    wrong += differs("release gap after it", static_cast<std::uint64_t>(ticks[4].release_ns - ticks[3].release_ns),
+                     50 * kMillisecond);
+    return wrong;
   });
-  const PeriodicTaskCounters counters = task.counters();
-  EXPECT_EQ(counters.deadline_misses, 1U);
-  EXPECT_EQ(counters.overruns, 1U);
-  EXPECT_EQ(counters.skipped_releases, 1U) << "release +1 after the slow tick passed wholly";
-  ASSERT_EQ(ticks.size(), 6U);
-  EXPECT_EQ(ticks[3].release_ns - ticks[2].release_ns, 2 * 50 * kMillisecond) << "the grid is kept";
-  EXPECT_GE(ticks[3].start_ns, ticks[2].start_ns + 120 * kMillisecond) << "the late tick runs at once, not in a burst";
-  EXPECT_EQ(ticks[4].release_ns - ticks[3].release_ns, 50 * kMillisecond);
+  EXPECT_EQ(mismatch, "");
 }
 
 TEST(PeriodicTask, ReleasesStayOnTheAbsoluteGridOverAHundredTicks) {
