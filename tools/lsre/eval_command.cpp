@@ -46,7 +46,7 @@ struct EvalOptions {
 
 /// The split's clips that belong to `shard`, in the split's order.
 std::vector<eval::SplitClip> split_clips(const dataset::DatasetSplits& splits, const std::string& split,
-                                   const std::string& folder, const dataset::Shard& shard) {
+                                         const std::string& folder, const dataset::Shard& shard) {
   const std::vector<std::string>* names = split == "train" ? &splits.all.train
                                           : split == "val" ? &splits.all.val
                                                            : &splits.all.test;
@@ -56,13 +56,6 @@ std::vector<eval::SplitClip> split_clips(const dataset::DatasetSplits& splits, c
     if (shard.owns((*names)[i])) clips.push_back({splits.clip_path((*names)[i]), static_cast<long>(i)});
   }
   return clips;
-}
-
-void write_text(const fs::path& path, const std::string& text) {
-  std::ofstream file(path);
-  file << text;
-  file.close();
-  if (!file) throw std::runtime_error(path.string() + ": write failed");
 }
 
 /// report.json, report.md, plots.json and the plots in `out`, from the merged run.
@@ -127,7 +120,7 @@ int run_eval(EvalOptions options) {
   fs::create_directories(options.out);
   run.plots = eval::plot_candidates(results, clips, model, options.out, options.lead_window_s);
   run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  write_text(fs::path(options.out) / "tally.json", eval::shard_to_json(run).dump(1) + "\n");
+  eval::write_tally_file(run, options.out);
   if (!shard.is_whole()) {
     std::printf("lsre eval: shard %s: %zu of the split's clips, tally.json in %s (lsre eval merge builds the report)\n",
                 shard.name().c_str(), clips.size(), options.out.c_str());

@@ -115,6 +115,10 @@ std::vector<PlotCandidate> plot_candidates(const std::vector<ClipResult>& result
   return candidates;
 }
 
+void write_tally_file(const EvaluationShard& run, const fs::path& out) {
+  write_text(out / "tally.json", shard_to_json(run).dump(1) + "\n");
+}
+
 std::string write_report_files(const EvaluationShard& run, const fs::path& out, const std::string& plot_script) {
   const models::Model model = models::load_model(run.model_path);
   const std::string sha256 = models::sha256_of_file(run.model_path);

@@ -48,6 +48,9 @@ struct SplitClip {
                                                          const models::Model& model, const std::filesystem::path& out,
                                                          double lead_window_s);
 
+/// A shard's tally.json in `out` (lsre eval merge reads it back).
+void write_tally_file(const EvaluationShard& run, const std::filesystem::path& out);
+
 /// report.json, report.md and plots.json in `out` from a merged run, and the
 /// plots drawn by `plot_script` (plot_risk.py; empty: none drawn). Checks that
 /// the model file is still the one the shards were evaluated with. Returns
