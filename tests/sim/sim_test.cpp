@@ -75,8 +75,7 @@ TEST(DatasetPreset, ThePaperPresetHasTheEvaluationSetAndItsSeedsInOrder) {
   for (std::size_t i = 0; i < clips.size(); ++i) {
     EXPECT_EQ(clips[i].spec.seed, 1 + i) << "seeds count up in list order";
     EXPECT_TRUE(names.insert(clips[i].name).second) << clips[i].name << " twice";
-    const std::string category = std::string(lsre::sim::scenario_name(clips[i].spec.scenario)) + "/" +
-                                 std::string(lsre::sim::variant_name(clips[i].spec.variant));
+    const std::string category = lsre::sim::category_name(clips[i].spec);
     ++counts[category][clips[i].split];
     EXPECT_DOUBLE_EQ(clips[i].spec.duration_s, clips[i].spec.scenario == lsre::sim::Scenario::normal ? 60.0 : 10.0);
   }

@@ -123,8 +123,7 @@ std::vector<sim::ClipSummary> run_jobs(const std::vector<Job>& jobs, const SimOp
 void print_statistics(const std::vector<Job>& jobs, const std::vector<sim::ClipSummary>& summaries) {
   std::map<std::string, std::pair<long, long>> per_category;  // unsafe frames, frames
   for (std::size_t i = 0; i < jobs.size(); ++i) {
-    const std::string key = std::string(sim::scenario_name(jobs[i].spec.scenario)) + "/" +
-                            std::string(sim::variant_name(jobs[i].spec.variant));
+    const std::string key = sim::category_name(jobs[i].spec);
     per_category[key].first += summaries[i].unsafe_frames;
     per_category[key].second += summaries[i].frames;
   }
@@ -173,10 +172,7 @@ int run_scenario(const SimOptions& options) {
 void write_splits(const std::vector<Job>& jobs, const SimOptions& options) {
   std::vector<dataset::SplitEntry> entries;
   for (const Job& job : jobs) {
-    entries.push_back({job.name,
-                       std::string(sim::scenario_name(job.spec.scenario)) + "/" +
-                           std::string(sim::variant_name(job.spec.variant)),
-                       job.split});
+    entries.push_back({job.name, sim::category_name(job.spec), job.split});
   }
   dataset::write_splits(options.out, entries);
 }

@@ -11,6 +11,10 @@ constexpr Scenario kHazards[] = {Scenario::emergency_vehicle, Scenario::construc
 
 }  // namespace
 
+std::string category_name(const ClipSpec& spec) {
+  return std::string(scenario_name(spec.scenario)) + "/" + std::string(variant_name(spec.variant));
+}
+
 std::string clip_name(const ClipSpec& spec, int index) {
   char name[96];
   std::snprintf(name, sizeof(name), "%s_%s_%04d", std::string(scenario_name(spec.scenario)).c_str(),

@@ -19,6 +19,9 @@ struct PresetClip {
   std::string split;  ///< "train", "val" or "test"
 };
 
+/// "school_bus/fewshot": the category splits.json and the reports group clips by.
+[[nodiscard]] std::string category_name(const ClipSpec& spec);
+
 /// "school_bus_fewshot_0003": the scenario, the variant, the index within them.
 [[nodiscard]] std::string clip_name(const ClipSpec& spec, int index);
 
