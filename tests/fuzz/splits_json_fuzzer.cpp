@@ -44,7 +44,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } catch (const std::runtime_error&) {
     return 0;
   }
-  std::map<std::string, int> overall;  // clip -> 0 train, 1 val, 2 test
+  std::map<std::string, int> overall;  // clip -> 0 train, 1 val, 2 test, 3 unlabelled
   const auto place = [&](const std::vector<std::string>& names, int split) {
     check_split_names(names);
     for (const std::string& name : names) {
@@ -54,6 +54,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   place(splits.all.train, 0);
   place(splits.all.val, 1);
   place(splits.all.test, 2);
+  place(splits.all.unlabelled, 3);
   for (const auto& [category, split] : splits.by_category) {
     const auto agrees = [&](const std::vector<std::string>& names, int index) {
       check_split_names(names);
@@ -65,6 +66,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     agrees(split.train, 0);
     agrees(split.val, 1);
     agrees(split.test, 2);
+    agrees(split.unlabelled, 3);
   }
   return 0;
 }

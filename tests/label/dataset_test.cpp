@@ -81,18 +81,23 @@ TEST(LabelsCsv, RefusesBadRowsNamingTheLine) {
   EXPECT_NE(error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find("expected 6 fields, got 3"),
             std::string::npos);
   write_text(path, header + "0,0.0,1,,,\n1,0.2,1,,,\n2,0.1,1,,,\n");
-  EXPECT_NE(error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find(":4: t_s 0.100000 must be at least 1 ms after"),
+  EXPECT_NE(error_of([&] {
+              (void)lsre::dataset::read_labels_csv(path);
+            }).find(":4: t_s 0.100000 must be at least 1 ms after"),
             std::string::npos)
       << "time runs backwards";
   write_text(path, header + "0,-0.1,1,,,\n");
-  EXPECT_NE(error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find(":2: t_s -0.100000 must be at least 1 ms after"),
+  EXPECT_NE(error_of([&] {
+              (void)lsre::dataset::read_labels_csv(path);
+            }).find(":2: t_s -0.100000 must be at least 1 ms after"),
             std::string::npos);
   write_text(path, header + "0,0.0,1,,,\n1,1e110,1,,,\n");
   EXPECT_NE(error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find(":3: t_s "), std::string::npos)
       << "a time too large to write back (found by the labels_csv fuzzer)";
   write_text(path, header + "0,0.0,1,,,\n1,0.0004,1,,,\n");
-  EXPECT_NE(error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find(":3: t_s 0.000400 must be at least 1 ms"),
-            std::string::npos)
+  EXPECT_NE(
+      error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find(":3: t_s 0.000400 must be at least 1 ms"),
+      std::string::npos)
       << "times closer than a row's milliseconds would write back equal";
   write_text(path, header + "1e20,0.0,1,,,\n");
   EXPECT_NE(error_of([&] { (void)lsre::dataset::read_labels_csv(path); }).find(":2: frame must be a whole number in"),
@@ -144,8 +149,9 @@ TEST(ClipMeta, RefusesNumbersThatWrapNamesThatArePathsAndFilesTooDeep) {
 
 TEST(Splits, WrittenSplitsReadBackOverallAndPerCategoryInOrder) {
   const fs::path folder = scratch("splits_written");
-  for (const char* clip : {"bus_0", "bus_1", "bus_2", "drive_0"}) fs::create_directories(folder / clip);
+  for (const char* clip : {"bus_0", "bus_1", "bus_2", "bus_3", "drive_0"}) fs::create_directories(folder / clip);
   lsre::dataset::write_splits(folder.string(), {{"bus_1", "school_bus/indist", "train"},
+                                                {"bus_3", "school_bus/indist", "unlabelled"},
                                                 {"bus_0", "school_bus/indist", "train"},
                                                 {"drive_0", "normal/indist", "val"},
                                                 {"bus_2", "school_bus/fewshot", "test"}});
@@ -153,8 +159,10 @@ TEST(Splits, WrittenSplitsReadBackOverallAndPerCategoryInOrder) {
   EXPECT_EQ(splits.all.train, (std::vector<std::string>{"bus_1", "bus_0"}));
   EXPECT_EQ(splits.all.val, (std::vector<std::string>{"drive_0"}));
   EXPECT_EQ(splits.all.test, (std::vector<std::string>{"bus_2"}));
+  EXPECT_EQ(splits.all.unlabelled, (std::vector<std::string>{"bus_3"}));
   ASSERT_EQ(splits.by_category.size(), 3U);
   EXPECT_EQ(splits.by_category.at("school_bus/indist").train, (std::vector<std::string>{"bus_1", "bus_0"}));
+  EXPECT_EQ(splits.by_category.at("school_bus/indist").unlabelled, (std::vector<std::string>{"bus_3"}));
   EXPECT_TRUE(splits.by_category.at("school_bus/indist").test.empty());
   EXPECT_EQ(splits.by_category.at("school_bus/fewshot").test, (std::vector<std::string>{"bus_2"}));
   EXPECT_THROW(lsre::dataset::write_splits(folder.string(), {{"bus_0", "school_bus/indist", "validation"}}),
@@ -172,6 +180,12 @@ TEST(Splits, RefusesAClipThatIsNotThere) {
   EXPECT_NE(error_of([&] {
               (void)lsre::dataset::load_splits(folder.string());
             }).find("clip \"a\" is listed in train and in test"),
+            std::string::npos);
+  // An unlabelled drive that is also a training clip would have its labels read after all.
+  write_text(folder / "splits.json", R"({"train": ["a"], "unlabelled": ["a"]})");
+  EXPECT_NE(error_of([&] {
+              (void)lsre::dataset::load_splits(folder.string());
+            }).find("clip \"a\" is listed in train and in unlabelled"),
             std::string::npos);
   write_text(folder / "splits.json", R"({"train": ["a"], "valid": []})");
   EXPECT_NE(error_of([&] { (void)lsre::dataset::load_splits(folder.string()); }).find("unknown key \"valid\""),
@@ -191,7 +205,7 @@ TEST(Splits, RefusesAClipThatIsNotThere) {
   write_text(folder / "splits.json", R"({"train": ["a"]})");
   EXPECT_NE(error_of([&] {
               (void)lsre::dataset::load_splits(folder.string());
-            }).find("clip \"forgotten\" is in no split (add it to train, val or test"),
+            }).find("clip \"forgotten\" is in no split (add it to train, val, test or unlabelled"),
             std::string::npos);
   fs::remove_all(folder / "forgotten");
   write_text(folder / "splits.json", R"({"train": ["a"], "by_category": {"normal/indist": {"train": ["a"]}}})");

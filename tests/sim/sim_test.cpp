@@ -81,7 +81,9 @@ TEST(DatasetPreset, ThePaperPresetHasTheEvaluationSetAndItsSeedsInOrder) {
   }
   for (const char* hazard : {"emergency_vehicle", "construction_zone", "school_bus"}) {
     SCOPED_TRACE(hazard);
-    EXPECT_EQ(counts[std::string(hazard) + "/indist"], (std::map<std::string, int>{{"train", 140}, {"val", 45}, {"test", 15}}));
+    // The paper's 70 labelled training clips per category; 70 more drives only the world model learns from.
+    EXPECT_EQ(counts[std::string(hazard) + "/indist"],
+              (std::map<std::string, int>{{"train", 70}, {"unlabelled", 70}, {"val", 45}, {"test", 15}}));
     EXPECT_EQ(counts[std::string(hazard) + "/fewshot"], (std::map<std::string, int>{{"train", 10}, {"test", 100}}));
   }
   EXPECT_EQ(counts["normal/indist"], (std::map<std::string, int>{{"train", 18}, {"val", 36}, {"test", 30}}));

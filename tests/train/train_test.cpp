@@ -222,15 +222,15 @@ TEST(SequenceLoader, BatchIDependsOnlyOnTheSeedAndI) {
   const auto normalisation = models::ModelMetadata::with_identity_normalisation(small_architecture()).normalisation;
   std::vector<train::SequenceBatch> first;
   {
-    train::SequenceLoader loader(cache, {0, 1}, normalisation, train::LabelReading::observed, 3, 5, 4, 11, 0);
+    train::SequenceLoader loader(cache, {0, 1}, {}, normalisation, train::LabelReading::observed, 3, 5, 4, 11, 0);
     for (int i = 0; i < 3; ++i) first.push_back(loader.next());
   }
   EXPECT_EQ(first[0].views.sizes(), (std::vector<std::int64_t>{5, 3, 4 * 16 * 16 * 3}));
-  train::SequenceLoader resumed(cache, {0, 1}, normalisation, train::LabelReading::observed, 3, 5, 4, 11, 2);
+  train::SequenceLoader resumed(cache, {0, 1}, {}, normalisation, train::LabelReading::observed, 3, 5, 4, 11, 2);
   const train::SequenceBatch third = resumed.next();
   EXPECT_TRUE(torch::equal(third.views, first[2].views));
   EXPECT_TRUE(torch::equal(third.action, first[2].action));
-  train::SequenceLoader other(cache, {0, 1}, normalisation, train::LabelReading::observed, 3, 5, 4, 12, 0);
+  train::SequenceLoader other(cache, {0, 1}, {}, normalisation, train::LabelReading::observed, 3, 5, 4, 12, 0);
   EXPECT_FALSE(torch::equal(other.next().views, first[0].views));
   // Each sequence is consecutive frames of one clip, views and ego state aligned:
   // find where the first sequence starts in the cache and compare every step.
@@ -266,7 +266,7 @@ TEST(SequenceLoader, BatchIDependsOnlyOnTheSeedAndI) {
 TEST(SequenceLoader, FramesAheadPastTheClipsEndAreUnknown) {
   const train::FrameCache cache(small_dataset(), {"normal_1", "emergency_vehicle_0"}, cache_options());
   const auto normalisation = models::ModelMetadata::with_identity_normalisation(small_architecture()).normalisation;
-  train::SequenceLoader loader(cache, {0, 1}, normalisation, train::LabelReading::observed, 6, 5, 60, 3, 0);
+  train::SequenceLoader loader(cache, {0, 1}, {}, normalisation, train::LabelReading::observed, 6, 5, 60, 3, 0);
   const train::SequenceBatch batch = loader.next();
   EXPECT_EQ(batch.views.size(0), 5);
   EXPECT_EQ(batch.action.size(0), 65);
@@ -275,6 +275,40 @@ TEST(SequenceLoader, FramesAheadPastTheClipsEndAreUnknown) {
   EXPECT_TRUE(torch::equal(batch.action[64], batch.action[63]));
   // Within the clip some frames ahead are known: key frames are every 10th.
   EXPECT_GT(batch.known.slice(0, 5, 55).sum().item<float>(), 0.0F);
+}
+
+// An unlabelled drive is sampled as a labelled one is, and none of its labels
+// reaches the batch, though its labels.csv has them (the simulator wrote them).
+TEST(SequenceLoader, AnUnlabelledDrivesFramesComeWithoutLabels) {
+  const train::FrameCache cache(small_dataset(), {"normal_1", "emergency_vehicle_0"}, cache_options());
+  const auto normalisation = models::ModelMetadata::with_identity_normalisation(small_architecture()).normalisation;
+  train::SequenceLoader labelled(cache, {0, 1}, {}, normalisation, train::LabelReading::observed, 4, 5, 4, 7, 0);
+  train::SequenceLoader unlabelled(cache, {0}, {1}, normalisation, train::LabelReading::observed, 4, 5, 4, 7, 0);
+  const std::size_t bytes = cache.frame_bytes();
+  const std::size_t second_clip = cache.clips()[1].first_frame;
+  int sequences_of_the_unlabelled_drive = 0;
+  float known_when_labelled = 0.0F;
+  for (int i = 0; i < 6; ++i) {
+    const train::SequenceBatch a = labelled.next();
+    const train::SequenceBatch b = unlabelled.next();
+    ASSERT_TRUE(torch::equal(a.views, b.views)) << "batch " << i << ": the same sequences either way";
+    for (int column = 0; column < 4; ++column) {
+      bool from_second_clip = false;
+      for (std::size_t f = second_clip; f < cache.frame_count(); ++f) {
+        from_second_clip |= std::memcmp(cache.frame(f), b.views[0][column].data_ptr<std::uint8_t>(), bytes) == 0;
+      }
+      if (!from_second_clip) {
+        EXPECT_TRUE(torch::equal(a.known.select(1, column), b.known.select(1, column))) << i << "/" << column;
+        continue;
+      }
+      ++sequences_of_the_unlabelled_drive;
+      EXPECT_EQ(b.known.select(1, column).sum().item<float>(), 0.0F) << i << "/" << column;
+      EXPECT_EQ(b.unsafe.select(1, column).sum().item<float>(), 0.0F) << i << "/" << column;
+      known_when_labelled += a.known.select(1, column).sum().item<float>();
+    }
+  }
+  EXPECT_GT(sequences_of_the_unlabelled_drive, 0);
+  EXPECT_GT(known_when_labelled, 0.0F) << "labelled, the same sequences have labels";
 }
 
 // The semantic head's gradient reaches the encoder: on a batch whose label is
@@ -546,9 +580,9 @@ TEST(Calibration, TheStateFollowsTheEventAndTheWarningLeadsIt) {
   EXPECT_DOUBLE_EQ(chosen.combined.stray_share, 0.0);
 
   // A state that flags the normal drive's dip breaks a 1 % target at 40 %.
-  const std::vector<std::vector<bool>> alarm = {
-      train::hysteresis_flags(hazard.margin, {-0.2F, 0.0F}), train::hysteresis_flags(normal.margin, {-0.2F, 0.0F}),
-      train::hysteresis_flags(quiet_clip.margin, {-0.2F, 0.0F})};
+  const std::vector<std::vector<bool>> alarm = {train::hysteresis_flags(hazard.margin, {-0.2F, 0.0F}),
+                                                train::hysteresis_flags(normal.margin, {-0.2F, 0.0F}),
+                                                train::hysteresis_flags(quiet_clip.margin, {-0.2F, 0.0F})};
   const train::OutputScores scores = train::score_outputs({hazard, normal, quiet_clip}, alarm, {}, options);
   EXPECT_NEAR(scores.normal_false_alarm_rate, 0.4, 1e-9);
   EXPECT_DOUBLE_EQ(scores.frame_accuracy, 1.0) << "normal drives count as false alarms, not in the accuracy";

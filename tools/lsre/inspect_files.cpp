@@ -63,11 +63,11 @@ int inspect_labels(const std::string& path) {
 
 int inspect_splits(const std::string& path) {
   const dataset::DatasetSplits splits = dataset::load_splits(folder_of(path));
-  std::printf("%s: train %zu, val %zu, test %zu clips (each a folder beside it)\n", path.c_str(),
-              splits.all.train.size(), splits.all.val.size(), splits.all.test.size());
+  std::printf("%s: train %zu, val %zu, test %zu, unlabelled %zu clips (each a folder beside it)\n", path.c_str(),
+              splits.all.train.size(), splits.all.val.size(), splits.all.test.size(), splits.all.unlabelled.size());
   for (const auto& [category, split] : splits.by_category) {
-    std::printf("  %-28s train %4zu  val %4zu  test %4zu\n", category.c_str(), split.train.size(), split.val.size(),
-                split.test.size());
+    std::printf("  %-28s train %4zu  val %4zu  test %4zu  unlabelled %4zu\n", category.c_str(), split.train.size(),
+                split.val.size(), split.test.size(), split.unlabelled.size());
   }
   return 0;
 }

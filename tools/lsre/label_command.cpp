@@ -39,8 +39,9 @@ struct LabelOptions {
   int shards = 0;     ///< COUNT, the index from the scheduler's environment
 };
 
-/// A dataset's clips (splits.json), a folder of clips, or one clip; of a
-/// dataset or a folder, those of `shard` (by their names in it).
+/// A dataset's clips (splits.json; not its unlabelled drives, whose labels
+/// training never reads), a folder of clips, or one clip; of a dataset or a
+/// folder, those of `shard` (by their names in it).
 std::vector<std::string> clip_folders(const std::string& folder, const dataset::Shard& shard) {
   if (fs::exists(fs::path(folder) / "meta.json")) return {folder};
   std::vector<std::string> clips;

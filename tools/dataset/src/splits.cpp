@@ -43,14 +43,23 @@ void refuse_clips_in_no_split(const std::string& folder, const std::map<std::str
     const std::string name = entry.path().filename().string();
     if (split_of_clip.count(name) == 0) {
       throw std::runtime_error(file + ": clip \"" + name +
-                               "\" is in no split (add it to train, val or test, or move it out of the dataset)");
+                               "\" is in no split (add it to train, val, test or unlabelled, or move it out of the "
+                               "dataset)");
     }
   }
 }
 
 Split split_of(const nlohmann::json& split, const std::string& where, const std::string& folder) {
-  return {clips_of(split, "train", where, folder), clips_of(split, "val", where, folder),
-          clips_of(split, "test", where, folder)};
+  Split clips;
+  for (const auto& [key, member] : kSplitMembers) clips.*member = clips_of(split, key, where, folder);
+  return clips;
+}
+
+bool is_split_name(const std::string& name) {
+  for (const auto& [key, member] : kSplitMembers) {
+    if (name == key) return true;
+  }
+  return false;
 }
 
 }  // namespace
@@ -62,8 +71,9 @@ DatasetSplits load_splits(const std::string& folder) {
   const nlohmann::json json = read_json_file(file, "(a dataset needs splits.json; lsre sim dataset writes one)");
   if (!json.is_object()) throw std::runtime_error(file + ": expected an object with train, val and test");
   for (const auto& [key, value] : json.items()) {
-    if (key != "train" && key != "val" && key != "test" && key != "by_category") {
-      throw std::runtime_error(file + ": unknown key \"" + key + "\" (expected train, val, test, by_category)");
+    if (!is_split_name(key) && key != "by_category") {
+      throw std::runtime_error(file + ": unknown key \"" + key +
+                               "\" (expected train, val, test, unlabelled, by_category)");
     }
   }
   DatasetSplits splits;
@@ -71,9 +81,8 @@ DatasetSplits load_splits(const std::string& folder) {
   splits.all = split_of(json, file, folder);
   // A clip in two splits would leak training data into validation or test.
   std::map<std::string, std::string> split_of_clip;
-  for (const auto& [name, list] : {std::pair{"train", &splits.all.train}, std::pair{"val", &splits.all.val},
-                                   std::pair{"test", &splits.all.test}}) {
-    for (const std::string& clip : *list) {
+  for (const auto& [name, member] : kSplitMembers) {
+    for (const std::string& clip : splits.all.*member) {
       const auto [place, inserted] = split_of_clip.emplace(clip, name);
       if (!inserted) {
         throw std::runtime_error(file + ": clip \"" + clip + "\" is listed in " + place->second + " and in " + name);
@@ -87,9 +96,8 @@ DatasetSplits load_splits(const std::string& folder) {
       const std::string where = file + ": by_category." + category;
       splits.by_category[category] = split_of(split, where, folder);
       const Split& of_category = splits.by_category[category];
-      for (const auto& [name, list] : {std::pair{"train", &of_category.train}, std::pair{"val", &of_category.val},
-                                       std::pair{"test", &of_category.test}}) {
-        for (const std::string& clip : *list) {
+      for (const auto& [name, member] : kSplitMembers) {
+        for (const std::string& clip : of_category.*member) {
           const auto place = split_of_clip.find(clip);
           if (place == split_of_clip.end() || place->second != name) {
             throw std::runtime_error(where + "." + name + ": clip \"" + clip + "\" is in " +
@@ -105,14 +113,15 @@ DatasetSplits load_splits(const std::string& folder) {
 
 void write_splits(const std::string& folder, const std::vector<SplitEntry>& entries) {
   const auto empty_split = [] {
-    return nlohmann::json{{"train", nlohmann::json::array()}, {"val", nlohmann::json::array()},
-                          {"test", nlohmann::json::array()}};
+    nlohmann::json split = nlohmann::json::object();
+    for (const auto& [key, member] : kSplitMembers) split[key] = nlohmann::json::array();
+    return split;
   };
   nlohmann::json splits = empty_split();
   splits["by_category"] = nlohmann::json::object();
   for (const SplitEntry& entry : entries) {
-    if (entry.split != "train" && entry.split != "val" && entry.split != "test") {
-      throw std::invalid_argument(entry.clip + ": split \"" + entry.split + "\" is not train, val or test");
+    if (!is_split_name(entry.split)) {
+      throw std::invalid_argument(entry.clip + ": split \"" + entry.split + "\" is not train, val, test or unlabelled");
     }
     splits[entry.split].push_back(entry.clip);
     nlohmann::json& by_category = splits["by_category"][entry.category];

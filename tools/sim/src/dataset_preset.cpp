@@ -55,15 +55,16 @@ std::vector<PresetClip> dataset_preset_clips(const std::string& preset, std::uin
     const char* split = i < normal_clips ? "test" : (i - normal_clips) % (paper ? 3 : 2) == 0 ? "train" : "val";
     clips.push_back({spec, clip_name(spec, i), split});
   }
-  // More labelled in-distribution drives, as a fleet team would label: the
-  // 70 training clips per category were too few for the latent to tell a
-  // hazard from its look-alike. Seeded after everything above, so the
-  // evaluation clips stay what they were; 70 train, 30 calibrate.
+  // More in-distribution drives, seeded after everything above so that the
+  // evaluation clips stay what they were. The labelled training data stays the
+  // paper's 70 clips per category: 70 of these are unlabelled drives, which only
+  // the world model learns from (70 training clips per category were too few for
+  // its latent to tell a hazard from its look-alike); 30 calibrate.
   const int indist_extra = paper ? 100 : 0;
   for (const Scenario scenario : kHazards) {
     for (int i = 0; i < indist_extra; ++i) {
       const ClipSpec spec{scenario, Variant::indist, seed++, 10.0};
-      clips.push_back({spec, clip_name(spec, indist_clips + i), i < indist_extra * 7 / 10 ? "train" : "val"});
+      clips.push_back({spec, clip_name(spec, indist_clips + i), i < indist_extra * 7 / 10 ? "unlabelled" : "val"});
     }
   }
   return clips;

@@ -59,8 +59,9 @@ void normalised_ego_and_action(const CachedClip& clip, int first, int count, con
 }
 
 SequenceLoader::SequenceLoader(const FrameCache& cache, std::vector<std::size_t> clips,
-                               const models::Normalisation& normalisation, LabelReading labels, int batch,
-                               int length, int ahead, std::uint64_t seed, std::uint64_t first_batch)
+                               const std::vector<std::size_t>& unlabelled_clips,
+                               const models::Normalisation& normalisation, LabelReading labels, int batch, int length,
+                               int ahead, std::uint64_t seed, std::uint64_t first_batch)
     : cache_(cache),
       clips_(std::move(clips)),
       normalisation_(normalisation),
@@ -69,11 +70,18 @@ SequenceLoader::SequenceLoader(const FrameCache& cache, std::vector<std::size_t>
       ahead_(ahead),
       seed_(seed),
       next_index_(first_batch) {
+  const std::size_t labelled_clips = clips_.size();
+  clips_.insert(clips_.end(), unlabelled_clips.begin(), unlabelled_clips.end());
   double total = 0.0;
-  for (const std::size_t clip : clips_) {
+  for (std::size_t i = 0; i < clips_.size(); ++i) {
+    const std::size_t clip = clips_[i];
     std::vector<float>& clip_labels = labels_.emplace_back();
-    for (const std::optional<bool>& label : training_labels(cache_.clips()[clip].labels, labels)) {
-      clip_labels.push_back(label ? (*label ? 1.0F : 0.0F) : -1.0F);
+    if (i < labelled_clips) {
+      for (const std::optional<bool>& label : training_labels(cache_.clips()[clip].labels, labels)) {
+        clip_labels.push_back(label ? (*label ? 1.0F : 0.0F) : -1.0F);
+      }
+    } else {
+      clip_labels.assign(cache_.clips()[clip].labels.size(), -1.0F);
     }
     const int frames = cache_.clips()[clip].meta.frames;
     if (frames < length_) {

@@ -147,6 +147,14 @@ struct Stage1Result {
   double frames_per_second = 0.0;
 };
 
+/// The clips training reads, as the frame cache indexes them: the train split
+/// (the dataset's, then the extra ones by absolute path: the cache joins each
+/// name to the dataset folder), the unlabelled drives, then the val split.
+struct TrainingClips {
+  std::vector<std::string> names;
+  std::vector<std::size_t> train, unlabelled, val;  ///< indices into names
+};
+
 /// Share of the observed labels of `clips` that are unsafe (0 when none is labelled).
 double unsafe_share(const FrameCache& cache, const std::vector<std::size_t>& clips, LabelReading reading) {
   double labelled = 0.0, unsafe = 0.0;
@@ -160,8 +168,9 @@ double unsafe_share(const FrameCache& cache, const std::vector<std::size_t>& cli
 }
 
 Stage1Result run_stage1(WorldModel& model, const TrainingOptions& options, const FrameCache& cache,
-                        const std::vector<std::size_t>& train_clips, const models::Normalisation& normalisation,
+                        const TrainingClips& clips, const models::Normalisation& normalisation,
                         const TrainingObserver& observer) {
+  const std::vector<std::size_t>& train_clips = clips.train;
   const std::string fingerprint = fingerprint_of(options, cache.data_hash());
   WorldModelStage stage(model, options.architecture, options.world_model,
                         unsafe_share(cache, train_clips, options.labels));
@@ -178,9 +187,9 @@ Stage1Result run_stage1(WorldModel& model, const TrainingOptions& options, const
   const std::int64_t first_step = step;
   const double frames_per_step = static_cast<double>(options.batch) * options.length;
   Stage1Result result;
-  SequenceLoader loader(cache, train_clips, normalisation, options.labels, options.batch, options.length,
-                        options.world_model.semantic_weight > 0.0 ? options.world_model.overshoot : 0, options.seed,
-                        static_cast<std::uint64_t>(step));
+  SequenceLoader loader(cache, train_clips, clips.unlabelled, normalisation, options.labels, options.batch,
+                        options.length, options.world_model.semantic_weight > 0.0 ? options.world_model.overshoot : 0,
+                        options.seed, static_cast<std::uint64_t>(step));
   while (step < options.steps) {
     const SequenceBatch batch = loader.next();
     result.history.push_back(stage.train_step(batch, step));
@@ -337,14 +346,6 @@ TrainingOptions preset_options(const std::string& preset) {
 
 namespace {
 
-/// The clips training reads, as the frame cache indexes them: the train split
-/// (the dataset's, then the extra ones by absolute path: the cache joins each
-/// name to the dataset folder), then the val split.
-struct TrainingClips {
-  std::vector<std::string> names;
-  std::vector<std::size_t> train, val;  ///< indices into names
-};
-
 TrainingClips training_clips(const TrainingOptions& options) {
   const dataset::DatasetSplits splits = dataset::load_splits(options.dataset);
   if (splits.all.train.empty()) throw std::runtime_error(options.dataset + "/splits.json: the train split is empty");
@@ -353,8 +354,12 @@ TrainingClips training_clips(const TrainingOptions& options) {
   clips.names = splits.all.train;
   for (const std::string& extra : options.extra_train_clips) clips.names.push_back(fs::absolute(extra).string());
   const std::size_t train_count = clips.names.size();
+  clips.names.insert(clips.names.end(), splits.all.unlabelled.begin(), splits.all.unlabelled.end());
+  const std::size_t unlabelled_end = clips.names.size();
   clips.names.insert(clips.names.end(), splits.all.val.begin(), splits.all.val.end());
-  for (std::size_t i = 0; i < clips.names.size(); ++i) (i < train_count ? clips.train : clips.val).push_back(i);
+  for (std::size_t i = 0; i < clips.names.size(); ++i) {
+    (i < train_count ? clips.train : i < unlabelled_end ? clips.unlabelled : clips.val).push_back(i);
+  }
   return clips;
 }
 
@@ -541,8 +546,10 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
     normalisation = reuse_world_model(model, options);
     observer.on_message("stage 1 skipped: world model of " + options.world_model_file);
   } else {
-    normalisation = normalisation_of(cache, clips.train);
-    stage1 = run_stage1(model, options, cache, clips.train, normalisation, observer);
+    std::vector<std::size_t> world_model_clips = clips.train;
+    world_model_clips.insert(world_model_clips.end(), clips.unlabelled.begin(), clips.unlabelled.end());
+    normalisation = normalisation_of(cache, world_model_clips);
+    stage1 = run_stage1(model, options, cache, clips, normalisation, observer);
   }
   model->eval();
 
@@ -584,7 +591,7 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
       {"threads", options.threads},
       {"world_model_from",
        options.world_model_file.empty() ? nlohmann::json(nullptr) : nlohmann::json(options.world_model_file)},
-      {"clips", {{"train", clips.train.size()}, {"val", clips.val.size()}}},
+      {"clips", {{"train", clips.train.size()}, {"unlabelled", clips.unlabelled.size()}, {"val", clips.val.size()}}},
       {"frame_cache", {{"rebuilt", cache.rebuilt()}, {"frames", cache.frame_count()}, {"seconds", cache_seconds}}},
       {"stage1", stage1_json(options, stage1)},
       {"stage2", stage2_json(best, stage2_seconds, val)},

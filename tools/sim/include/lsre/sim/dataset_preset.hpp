@@ -16,7 +16,7 @@ namespace lsre::sim {
 struct PresetClip {
   ClipSpec spec;
   std::string name;   ///< its folder: "school_bus_fewshot_0003"
-  std::string split;  ///< "train", "val" or "test"
+  std::string split;  ///< "train", "val", "test" or "unlabelled"
 };
 
 /// "school_bus/fewshot": the category splits.json and the reports group clips by.

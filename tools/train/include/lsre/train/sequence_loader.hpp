@@ -22,8 +22,8 @@
 namespace lsre::train {
 
 struct SequenceBatch {
-  torch::Tensor views;   ///< uint8 [T, B, frame bytes]: per frame V views of S x S x RGB
-  torch::Tensor ego;     ///< float [T, B, ego_dim], normalised
+  torch::Tensor views;  ///< uint8 [T, B, frame bytes]: per frame V views of S x S x RGB
+  torch::Tensor ego;    ///< float [T, B, ego_dim], normalised
   /// float [T + ahead, B, action_dim], normalised: a_t, the action applied since frame t - 1; past the clip's
   /// end, its last action.
   torch::Tensor action;
@@ -42,9 +42,12 @@ void normalised_ego_and_action(const CachedClip& clip, int first, int count, con
 
 class SequenceLoader {
  public:
-  /// Samples from `clips` (indices into cache.clips(), each at least `length` frames long); each sequence
-  /// also carries the actions and labels of the `ahead` frames after it, which open-loop steps learn on.
-  SequenceLoader(const FrameCache& cache, std::vector<std::size_t> clips, const models::Normalisation& normalisation,
+  /// Samples from `clips` and `unlabelled_clips` (indices into cache.clips(), each at least `length` frames
+  /// long; every frame of an unlabelled clip has an unknown label, whatever its labels.csv says); each
+  /// sequence also carries the actions and labels of the `ahead` frames after it, which open-loop steps
+  /// learn on.
+  SequenceLoader(const FrameCache& cache, std::vector<std::size_t> clips,
+                 const std::vector<std::size_t>& unlabelled_clips, const models::Normalisation& normalisation,
                  LabelReading labels, int batch, int length, int ahead, std::uint64_t seed, std::uint64_t first_batch);
   ~SequenceLoader();
   SequenceLoader(const SequenceLoader&) = delete;
@@ -59,7 +62,7 @@ class SequenceLoader {
 
   const FrameCache& cache_;
   std::vector<std::size_t> clips_;
-  std::vector<double> cumulative_weight_;  // clips drawn in proportion to their usable starts
+  std::vector<double> cumulative_weight_;   // clips drawn in proportion to their usable starts
   std::vector<std::vector<float>> labels_;  // per clip and frame: 1 unsafe, 0 safe, -1 unknown
   models::Normalisation normalisation_;
   int batch_, length_, ahead_;
