@@ -70,7 +70,8 @@ tail -1 "$fault/labels.csv" | grep -Eq '^[0-9]+,[0-9.]+,,,,[01]$' || fail "the F
 # the change to UNSAFE, labelled as it is.
 "$lsred" --config "$config_dir/demo.toml" --replay "$clip" --lockstep --no-dds --recordings "$work/demo" 2> demo.err ||
   fail "the demo: $(cat demo.err)"
-unsafe=$(ls -d demo/*-unsafe 2> /dev/null | head -1)
+# (named by its triggers: "-unsafe", or "-unsafe+disagreement" when g and V disagreed in the same window)
+unsafe=$(ls -d demo/*-unsafe demo/*-unsafe+* 2> /dev/null | head -1)
 [ -n "$unsafe" ] || fail "the demo left no recording of the change to UNSAFE: $(ls demo)"
 "$lsre" label --config vlm.toml demo > demo-label.txt 2>&1 || fail "label the demo's recordings: $(cat demo-label.txt)"
 "$lsre" inspect "$unsafe" > inspect.txt || fail "inspect the labelled demo recording: $(cat inspect.txt)"

@@ -48,11 +48,12 @@ std::vector<TickReport> lockstep_tick_reports(const std::string& folder, const s
 
 TEST(LockstepReplay, ReportsWhatLsreEvalScoresBitForBit) {
   const std::string folder = test::fresh_test_folder("lockstep_matches_eval");
-  const std::string clip = folder + "/school_bus";
+  const std::string clip = folder + "/emergency_vehicle";
   sim::ClipOptions clip_options;
   clip_options.dbc_path = LSRE_CONFIG_DIR "/ego.dbc";
-  // The clip of `make run`: the model flags its bus and warns before it.
-  sim::write_clip({sim::Scenario::school_bus, sim::Variant::indist, 4, 10.0}, clip_options, clip);
+  // The paper preset's test clip emergency_vehicle_indist_0085 (docs/results.md's plot):
+  // the model warns a second before the ambulance's onset and flags it after.
+  sim::write_clip({sim::Scenario::emergency_vehicle, sim::Variant::indist, 86, 10.0}, clip_options, clip);
 
   const models::Model model = models::load_model(kModel);
   eval::ClipEvaluator evaluator(model, models::default_counterfactual_plans(), {}, LSRE_CONFIG_DIR "/ego.dbc", {});
@@ -84,7 +85,7 @@ TEST(LockstepReplay, ReportsWhatLsreEvalScoresBitForBit) {
     warned_ticks += report.early_warning ? 1 : 0;
   }
   // The comparison means something only if the clip exercises both outputs.
-  EXPECT_GT(unsafe_ticks, 0) << "the model flags the stopped bus";
+  EXPECT_GT(unsafe_ticks, 0) << "the model flags the ambulance";
   EXPECT_GT(warned_ticks, 0);
   std::filesystem::remove_all(folder);
 }
