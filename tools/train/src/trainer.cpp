@@ -170,10 +170,9 @@ double unsafe_share(const FrameCache& cache, const std::vector<std::size_t>& cli
 Stage1Result run_stage1(WorldModel& model, const TrainingOptions& options, const FrameCache& cache,
                         const TrainingClips& clips, const models::Normalisation& normalisation,
                         const TrainingObserver& observer) {
-  const std::vector<std::size_t>& train_clips = clips.train;
   const std::string fingerprint = fingerprint_of(options, cache.data_hash());
   WorldModelStage stage(model, options.architecture, options.world_model,
-                        unsafe_share(cache, train_clips, options.labels));
+                        unsafe_share(cache, clips.train, options.labels));
   std::int64_t step = 0;
   if (options.resume && fs::exists(options.checkpoint_path())) {
     step = load_checkpoint(options, fingerprint, stage);
@@ -187,7 +186,7 @@ Stage1Result run_stage1(WorldModel& model, const TrainingOptions& options, const
   const std::int64_t first_step = step;
   const double frames_per_step = static_cast<double>(options.batch) * options.length;
   Stage1Result result;
-  SequenceLoader loader(cache, train_clips, clips.unlabelled, normalisation, options.labels, options.batch,
+  SequenceLoader loader(cache, clips.train, clips.unlabelled, normalisation, options.labels, options.batch,
                         options.length, options.world_model.semantic_weight > 0.0 ? options.world_model.overshoot : 0,
                         options.seed, static_cast<std::uint64_t>(step));
   while (step < options.steps) {
