@@ -367,68 +367,6 @@ TEST(WorldModelStage, TheSemanticHeadLearnsTheLabelsOnPosteriorAndPriorFeatures)
   EXPECT_EQ(without.overshoot, 0.0);
 }
 
-// A frame's anticipation label is whether a known unsafe frame lies within
-// its horizon; a window with an unknown frame and no unsafe one stays unknown.
-TEST(WorldModelStage, AnticipationLabelsLookAheadOverTheHorizon) {
-  // One sequence of 6 frames with 2 carried past it: safe, safe, unknown, safe, safe, unsafe, safe, safe.
-  const torch::Tensor unsafe = torch::tensor({0.0F, 0.0F, 0.0F, 0.0F, 0.0F, 1.0F, 0.0F, 0.0F}).unsqueeze(1);
-  const torch::Tensor known = torch::tensor({1.0F, 1.0F, 0.0F, 1.0F, 1.0F, 1.0F, 1.0F, 1.0F}).unsqueeze(1);
-  const auto [ahead, ahead_known] = train::anticipation_labels(unsafe, known, 6, 2);
-  EXPECT_TRUE(torch::equal(ahead.squeeze(1), torch::tensor({0.0F, 0.0F, 0.0F, 1.0F, 1.0F, 1.0F})));
-  EXPECT_TRUE(torch::equal(ahead_known.squeeze(1), torch::tensor({0.0F, 0.0F, 0.0F, 1.0F, 1.0F, 1.0F})));
-  // Without the unknown frame the first frames' windows are known safe.
-  const auto [clear, clear_known] = train::anticipation_labels(unsafe, torch::ones_like(known), 6, 2);
-  EXPECT_TRUE(torch::equal(clear.squeeze(1), torch::tensor({0.0F, 0.0F, 0.0F, 1.0F, 1.0F, 1.0F})));
-  EXPECT_TRUE(torch::equal(clear_known.squeeze(1), torch::ones({6})));
-  // An unknown unsafe label counts as unknown, not as unsafe.
-  const auto [hidden, hidden_known] = train::anticipation_labels(
-      unsafe, torch::tensor({1.0F, 1.0F, 1.0F, 1.0F, 1.0F, 0.0F, 1.0F, 1.0F}).unsqueeze(1), 6, 2);
-  EXPECT_EQ(hidden.sum().item<float>(), 0.0F);
-  EXPECT_TRUE(torch::equal(hidden_known.squeeze(1), torch::tensor({1.0F, 1.0F, 1.0F, 0.0F, 0.0F, 0.0F})));
-  EXPECT_THROW((void)train::anticipation_labels(unsafe, known, 7, 2), std::invalid_argument)
-      << "7 frames looking 2 ahead need 9 frames of labels";
-}
-
-// The anticipation head learns from labels past the views: dark sequences
-// turn unsafe just after their last view (within every frame's horizon),
-// bright ones never; its loss falls though no view is unsafe itself. The
-// batches must carry its horizon even without a semantic head.
-TEST(WorldModelStage, TheAnticipationHeadLearnsWhatComesWithinItsHorizon) {
-  const auto a = small_architecture();
-  torch::manual_seed(6);
-  models::torch_reference::WorldModel model(a);
-  train::WorldModelOptions options;
-  options.decoder_side = 8;
-  options.anticipation_weight = 10.0;
-  options.anticipation_frames = 6;
-  options.learning_rate = 1e-3;
-  EXPECT_EQ(train::frames_carried_ahead(options), 6);
-  train::WorldModelStage stage(model, a, options, 0.5);
-  const std::int64_t length = 6, ahead = 6, count = 4, bytes = 4 * 16 * 16 * 3;
-  train::SequenceBatch batch;
-  batch.views = torch::empty({length, count, bytes}, torch::kUInt8);
-  batch.unsafe = torch::zeros({length + ahead, count});
-  for (std::int64_t b = 0; b < count; ++b) {
-    const bool dark = b % 2 == 0;
-    batch.views.select(1, b).fill_(dark ? 30 : 220);
-    if (dark) batch.unsafe.select(1, b).slice(0, length).fill_(1.0F);
-  }
-  batch.known = torch::ones({length + ahead, count});
-  batch.ego = torch::zeros({length, count, 4});
-  batch.action = torch::zeros({length + ahead, count, 2});
-  const train::WorldModelLosses first = stage.train_step(batch, 0);
-  EXPECT_GT(first.anticipation, 0.0);
-  EXPECT_EQ(first.semantic, 0.0) << "no semantic head";
-  train::WorldModelLosses last = first;
-  for (int step = 1; step < 40; ++step) last = stage.train_step(batch, step);
-  EXPECT_LT(last.anticipation, 0.5 * first.anticipation);
-  options.anticipation_weight = 0.0;
-  EXPECT_EQ(train::frames_carried_ahead(options), 0);
-  options.anticipation_weight = 1.0;
-  options.anticipation_frames = 0;
-  EXPECT_THROW(train::WorldModelStage(model, a, options, 0.5), std::invalid_argument);
-}
-
 // Stage 2 learns on the features V_t averages: k prior-mean steps with a_t held.
 TEST(LatentFilter, RolloutFeaturesAreTheStepsVtAverages) {
   const auto a = small_architecture();

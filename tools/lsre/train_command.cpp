@@ -34,7 +34,6 @@ struct TrainCommandOptions {
   bool probe = false;
   std::optional<int> image_size, overshoot, overshoot_stride;
   std::optional<double> semantic_weight;
-  std::optional<double> anticipation_weight;
   std::vector<double> view_weights;
   std::string labels = "observed";
 };
@@ -214,7 +213,6 @@ int run_train(const TrainCommandOptions& command) {
   if (command.epochs) options.classifier.epochs = *command.epochs;
   if (command.image_size) options.architecture.image_size = *command.image_size;
   if (command.semantic_weight) options.world_model.semantic_weight = *command.semantic_weight;
-  if (command.anticipation_weight) options.world_model.anticipation_weight = *command.anticipation_weight;
   if (command.overshoot) options.world_model.overshoot = *command.overshoot;
   if (command.overshoot_stride) options.world_model.overshoot_stride = *command.overshoot_stride;
   if (!command.view_weights.empty()) options.world_model.view_weights = command.view_weights;
@@ -234,9 +232,9 @@ int run_train(const TrainCommandOptions& command) {
     }
     char detail[160];
     std::snprintf(detail, sizeof(detail),
-                  "step %lld loss %.1f (rec %.1f ego %.3f kl %.2f sem %.3f over %.3f ant %.3f) %.0f frames/s",
+                  "step %lld loss %.1f (rec %.1f ego %.3f kl %.2f sem %.3f over %.3f) %.0f frames/s",
                   static_cast<long long>(step), losses.total, losses.reconstruction, losses.ego, losses.kl,
-                  losses.semantic, losses.overshoot, losses.anticipation, fps);
+                  losses.semantic, losses.overshoot, fps);
     if (step < steps) {
       step_progress->update(static_cast<double>(step - first_step), detail);
     } else {
@@ -290,11 +288,6 @@ void add_train_command(CLI::App& app, int& exit_code) {
   command
       ->add_option("--semantic-weight", options->semantic_weight,
                    "Weight of the semantic head in stage 1 (overrides the preset; 0: the paper's stage 1)")
-      ->check(CLI::Range(0.0, 1000.0));
-  command
-      ->add_option("--anticipation-weight", options->anticipation_weight,
-                   "Weight of the anticipation head in stage 1: unsafe now or within the preset's horizon (paper: 20 "
-                   "frames, 2 s; overrides the preset; 0: none)")
       ->check(CLI::Range(0.0, 1000.0));
   command
       ->add_option("--overshoot", options->overshoot,

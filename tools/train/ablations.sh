@@ -29,18 +29,17 @@ done
 [ $# -ge 3 ] || { sed -n '/^# Usage/,/^# The rig/p' "$0" >&2; exit 2; }
 lsre=$1 dataset=$2 out=$3
 shift 3
-variants=${*:-reference no-head no-overshoot no-anticipation overshoot-50 held-labels unweighted-views rig-90 paper-design}
+variants=${*:-reference no-head no-overshoot overshoot-50 held-labels unweighted-views rig-90 paper-design}
 flags_of() {
   case $1 in
     reference) echo "" ;;
     no-head) echo "--semantic-weight 0" ;;
     no-overshoot) echo "--overshoot 0" ;;
-    no-anticipation) echo "--anticipation-weight 0" ;;
     overshoot-50) echo "--overshoot 50 --overshoot-stride 4" ;;
     held-labels) echo "--labels held" ;;
     unweighted-views) echo "--view-weights 1,1,1,1" ;;
     rig-90) echo "" ;;
-    paper-design) echo "--semantic-weight 0 --anticipation-weight 0 --labels held --view-weights 1,1,1,1" ;;
+    paper-design) echo "--semantic-weight 0 --labels held --view-weights 1,1,1,1" ;;
     *) echo "ablations: unknown variant $1" >&2; exit 2 ;;
   esac
 }
@@ -80,12 +79,11 @@ what = {
     "reference": "the reference recipe",
     "no-head": "no semantic head (the paper's stage 1)",
     "no-overshoot": "semantic head on posterior features only",
-    "no-anticipation": "no anticipation head (unsafe within 2 s)",
     "overshoot-50": "overshooting 50 steps (V_t's horizon) from one start in 4, not 20 from each (tried, not kept)",
     "held-labels": "labels held over ten frames, not observed",
     "unweighted-views": "views weighted 1, 1, 1, 1",
     "rig-90": "the 90-degree rig",
-    "paper-design": "the paper's design: no heads, held labels, unweighted views, 90-degree rig",
+    "paper-design": "the paper's design: no head, held labels, unweighted views, 90-degree rig",
 }
 def pct(x): return "—" if x is None else "%.1f %%" % (100 * x)
 rows = []

@@ -41,8 +41,7 @@ std::string fingerprint_of(const TrainingOptions& o, const std::string& data_has
          std::to_string(o.length) + "/decoder " + std::to_string(o.world_model.decoder_side) + "/views" + weights +
          "/semantic " + std::to_string(o.world_model.semantic_weight) + " overshoot " +
          std::to_string(o.world_model.overshoot) + " every " + std::to_string(o.world_model.overshoot_stride) +
-         "/anticipation " + std::to_string(o.world_model.anticipation_weight) + " over " +
-         std::to_string(o.world_model.anticipation_frames) + (o.labels == LabelReading::held ? "/labels held" : "");
+         (o.labels == LabelReading::held ? "/labels held" : "");
 }
 
 void save_checkpoint(const TrainingOptions& options, const std::string& fingerprint, std::int64_t step,
@@ -188,8 +187,8 @@ Stage1Result run_stage1(WorldModel& model, const TrainingOptions& options, const
   const double frames_per_step = static_cast<double>(options.batch) * options.length;
   Stage1Result result;
   SequenceLoader loader(cache, clips.train, clips.unlabelled, normalisation, options.labels, options.batch,
-                        options.length, frames_carried_ahead(options.world_model), options.seed,
-                        static_cast<std::uint64_t>(step));
+                        options.length, options.world_model.semantic_weight > 0.0 ? options.world_model.overshoot : 0,
+                        options.seed, static_cast<std::uint64_t>(step));
   while (step < options.steps) {
     const SequenceBatch batch = loader.next();
     result.history.push_back(stage.train_step(batch, step));
@@ -323,8 +322,6 @@ TrainingOptions preset_options(const std::string& preset) {
     options.calibration.minimum_normal_drives = 2;
     options.world_model.semantic_weight = 100.0;
     options.world_model.overshoot = 8;
-    options.world_model.anticipation_weight = 100.0;
-    options.world_model.anticipation_frames = 8;
   } else if (preset == "paper") {
     options.batch = 16;
     options.length = 32;
@@ -333,8 +330,6 @@ TrainingOptions preset_options(const std::string& preset) {
     options.classifier.epochs = 40;
     options.world_model.semantic_weight = 100.0;
     options.world_model.overshoot = 20;
-    options.world_model.anticipation_weight = 100.0;
-    options.world_model.anticipation_frames = 20;
     options.world_model.view_weights = {1.0, 0.3, 0.3, 1.0};
     options.calibration.false_alarm_standard_errors = 1.0;
     options.classifier.variant_balance = 1.0;
@@ -470,12 +465,9 @@ nlohmann::json stage1_json(const TrainingOptions& options, const Stage1Result& s
           {"last_kl", mean_of(last, window, &WorldModelLosses::kl)},
           {"last_semantic", mean_of(last, window, &WorldModelLosses::semantic)},
           {"last_overshoot", mean_of(last, window, &WorldModelLosses::overshoot)},
-          {"last_anticipation", mean_of(last, window, &WorldModelLosses::anticipation)},
           {"semantic_weight", options.world_model.semantic_weight},
           {"overshoot", options.world_model.overshoot},
           {"overshoot_stride", options.world_model.overshoot_stride},
-          {"anticipation_weight", options.world_model.anticipation_weight},
-          {"anticipation_frames", options.world_model.anticipation_frames},
           {"labels", options.labels == LabelReading::held ? "held" : "observed"},
           {"view_weights", options.world_model.view_weights},
           {"image_size", options.architecture.image_size}};

@@ -1,7 +1,6 @@
 // Stage 1 (see world_model_stage.hpp).
 #include "lsre/train/world_model_stage.hpp"
 
-#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -51,9 +50,8 @@ WorldModelStage::WorldModelStage(models::torch_reference::WorldModel& model,
       decoder_(architecture, options.decoder_side),
       ego_head_(architecture),
       semantic_head_(architecture),
-      anticipation_head_(architecture),
-      parameters_(all_parameters({model_->encoder.get(), model_->rssm.get(), decoder_.get(), ego_head_.get(),
-                                  semantic_head_.get(), anticipation_head_.get()})),
+      parameters_(all_parameters(
+          {model_->encoder.get(), model_->rssm.get(), decoder_.get(), ego_head_.get(), semantic_head_.get()})),
       optimizer_(parameters_, torch::optim::AdamOptions(options.learning_rate).eps(1e-5)) {
   use_channels_last(*model_->encoder);
   std::vector<float> weights(static_cast<std::size_t>(architecture.view_count()), 1.0F);
@@ -65,11 +63,7 @@ WorldModelStage::WorldModelStage(models::torch_reference::WorldModel& model,
     for (std::size_t v = 0; v < weights.size(); ++v) weights[v] = static_cast<float>(options.view_weights[v]);
   }
   view_weights_ = torch::tensor(weights);
-  if (options.anticipation_weight > 0.0 && options.anticipation_frames < 1) {
-    throw std::invalid_argument("stage 1: the anticipation head looks " + std::to_string(options.anticipation_frames) +
-                                " frames ahead; it needs at least 1");
-  }
-  if (options.semantic_weight > 0.0 || options.anticipation_weight > 0.0) {
+  if (options.semantic_weight > 0.0) {
     if (!(unsafe_share > 0.0 && unsafe_share < 1.0)) {
       throw std::invalid_argument(
           "stage 1: the semantic head needs labels of both classes in the training clips (run lsre label)");
@@ -80,30 +74,12 @@ WorldModelStage::WorldModelStage(models::torch_reference::WorldModel& model,
   }
 }
 
-int frames_carried_ahead(const WorldModelOptions& options) {
-  return std::max(options.semantic_weight > 0.0 ? options.overshoot : 0,
-                  options.anticipation_weight > 0.0 ? options.anticipation_frames : 0);
-}
-
-std::pair<torch::Tensor, torch::Tensor> anticipation_labels(const torch::Tensor& unsafe, const torch::Tensor& known,
-                                                            std::int64_t length, int horizon) {
-  if (unsafe.size(0) < length + horizon) {
-    throw std::invalid_argument("anticipation labels: " + std::to_string(unsafe.size(0)) + " frames of labels for " +
-                                std::to_string(length) + " frames looking " + std::to_string(horizon) + " ahead");
-  }
-  // [frames - horizon, B, horizon + 1]: each frame's window of itself and the `horizon` after it.
-  const torch::Tensor window_unsafe = (unsafe * known).unfold(0, horizon + 1, 1).slice(0, 0, length).amax(-1);
-  const torch::Tensor window_known = known.unfold(0, horizon + 1, 1).slice(0, 0, length).amin(-1);
-  return {window_unsafe, torch::maximum(window_unsafe, window_known)};
-}
-
-std::pair<torch::Tensor, torch::Tensor> WorldModelStage::semantic_loss(models::torch_reference::SemanticHead& head,
-                                                                       const torch::Tensor& feature,
+std::pair<torch::Tensor, torch::Tensor> WorldModelStage::semantic_loss(const torch::Tensor& feature,
                                                                        const torch::Tensor& unsafe,
                                                                        const torch::Tensor& known) {
   const torch::Tensor weight = known * (unsafe * unsafe_weight_ + (1.0 - unsafe) * safe_weight_);
-  const torch::Tensor loss =
-      torch::binary_cross_entropy_with_logits(head->forward(feature), unsafe, weight, {}, at::Reduction::Sum);
+  const torch::Tensor loss = torch::binary_cross_entropy_with_logits(semantic_head_->forward(feature), unsafe, weight,
+                                                                     {}, at::Reduction::Sum);
   return {loss, known.sum()};
 }
 
@@ -157,7 +133,7 @@ WorldModelLosses WorldModelStage::forward(const SequenceBatch& batch, std::int64
   WorldModelLosses losses;
   if (options_.semantic_weight > 0.0) {
     const auto [posterior_sum, posterior_count] =
-        semantic_loss(semantic_head_, feature, batch.unsafe.slice(0, 0, length), batch.known.slice(0, 0, length));
+        semantic_loss(feature, batch.unsafe.slice(0, 0, length), batch.known.slice(0, 0, length));
     const torch::Tensor semantic = posterior_sum / posterior_count.clamp_min(1.0);
     // Open loop from the posterior means (as Monitor's rollout starts) of
     // one frame in `overshoot_stride`, a different phase each step, with the
@@ -179,9 +155,8 @@ WorldModelLosses WorldModelStage::forward(const SequenceBatch& batch, std::int64
                                  batch.action.index_select(0, reached).flatten(0, 1))
                     .reshape({n, count, a.deter});
       z_ahead = model_->rssm->prior(h_ahead.flatten(0, 1)).mean.reshape({n, count, a.stoch});
-      const auto [sum, known] =
-          semantic_loss(semantic_head_, torch::cat({h_ahead, z_ahead}, -1), batch.unsafe.index_select(0, reached),
-                        batch.known.index_select(0, reached));
+      const auto [sum, known] = semantic_loss(torch::cat({h_ahead, z_ahead}, -1), batch.unsafe.index_select(0, reached),
+                                              batch.known.index_select(0, reached));
       over_sum = over_sum + sum;
       over_count = over_count + known;
     }
@@ -189,14 +164,6 @@ WorldModelLosses WorldModelStage::forward(const SequenceBatch& batch, std::int64
     total = total + options_.semantic_weight * (semantic + overshoot);
     losses.semantic = semantic.item<double>();
     losses.overshoot = overshoot.item<double>();
-  }
-  if (options_.anticipation_weight > 0.0) {
-    const auto [unsafe_ahead, known_ahead] =
-        anticipation_labels(batch.unsafe, batch.known, length, options_.anticipation_frames);
-    const auto [sum, labelled] = semantic_loss(anticipation_head_, feature, unsafe_ahead, known_ahead);
-    const torch::Tensor anticipation = sum / labelled.clamp_min(1.0);
-    total = total + options_.anticipation_weight * anticipation;
-    losses.anticipation = anticipation.item<double>();
   }
   losses.total = total.item<double>();
   losses.reconstruction = reconstruction.item<double>();
@@ -213,7 +180,6 @@ WorldModelLosses WorldModelStage::train_step(const SequenceBatch& batch, std::in
   check_finite(losses.kl, "KL", step);
   check_finite(losses.semantic, "semantic", step);
   check_finite(losses.overshoot, "overshooting", step);
-  check_finite(losses.anticipation, "anticipation", step);
   check_finite(losses.total, "total", step);
   optimizer_.zero_grad();
   total.backward();
@@ -224,34 +190,30 @@ WorldModelLosses WorldModelStage::train_step(const SequenceBatch& batch, std::in
 }
 
 void WorldModelStage::save(torch::serialize::OutputArchive& archive) {
-  torch::serialize::OutputArchive model, decoder, ego_head, semantic_head, anticipation_head, optimizer;
+  torch::serialize::OutputArchive model, decoder, ego_head, semantic_head, optimizer;
   model_->save(model);
   decoder_->save(decoder);
   ego_head_->save(ego_head);
   semantic_head_->save(semantic_head);
-  anticipation_head_->save(anticipation_head);
   optimizer_.save(optimizer);
   archive.write("model", model);
   archive.write("decoder", decoder);
   archive.write("ego_head", ego_head);
   archive.write("semantic_head", semantic_head);
-  archive.write("anticipation_head", anticipation_head);
   archive.write("optimizer", optimizer);
 }
 
 void WorldModelStage::load(torch::serialize::InputArchive& archive) {
-  torch::serialize::InputArchive model, decoder, ego_head, semantic_head, anticipation_head, optimizer;
+  torch::serialize::InputArchive model, decoder, ego_head, semantic_head, optimizer;
   archive.read("model", model);
   archive.read("decoder", decoder);
   archive.read("ego_head", ego_head);
   archive.read("semantic_head", semantic_head);
-  archive.read("anticipation_head", anticipation_head);
   archive.read("optimizer", optimizer);
   model_->load(model);
   decoder_->load(decoder);
   ego_head_->load(ego_head);
   semantic_head_->load(semantic_head);
-  anticipation_head_->load(anticipation_head);
   use_channels_last(*model_->encoder);
   optimizer_.load(optimizer);
 }

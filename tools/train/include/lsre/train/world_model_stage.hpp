@@ -6,10 +6,7 @@
 // class-balanced cross-entropy against the observed labels, on posterior
 // features and on open-loop prior features k = 1..overshoot steps ahead
 // against the label at t + k (latent overshooting: the rollout's features
-// are then ones the labels have shaped) + an anticipation head's cross-entropy
-// against "unsafe at some frame of [t, t + anticipation_frames]" on posterior
-// features (so that the latent holds a hazard before its rule applies, which
-// the rollout can then carry to the onset); Adam with gradient clipping. With a
+// are then ones the labels have shaped); Adam with gradient clipping. With a
 // semantic weight of 0 it is the paper's stage 1. A loss that turns NaN or
 // infinite stops training with the step and the loss named.
 #pragma once
@@ -35,10 +32,6 @@ struct WorldModelOptions {
   /// Overshooting starts from one frame in this many, a different one each step: its cost falls as
   /// much, and over the steps every frame is a start.
   int overshoot_stride = 1;
-  /// Of the anticipation head's loss (scaled like the semantic head's); 0: no anticipation head.
-  double anticipation_weight = 0.0;
-  /// Frames ahead the anticipation head looks (the batches carry their labels).
-  int anticipation_frames = 0;
   double learning_rate = 3e-4;
   double gradient_clip = 100.0;  ///< on the global norm
   double kl_dynamics = 0.5;
@@ -54,20 +47,7 @@ struct WorldModelLosses {
   double kl = 0.0;              ///< KL(posterior || prior) in nats, before free nats
   double semantic = 0.0;        ///< the semantic head's cross-entropy on posterior features
   double overshoot = 0.0;       ///< the same on open-loop prior features, over k = 1..overshoot
-  double anticipation = 0.0;    ///< the anticipation head's cross-entropy on posterior features
 };
-
-/// Frames past each sequence whose actions and labels the batches must carry:
-/// as many as the overshooting or the anticipation head looks ahead.
-int frames_carried_ahead(const WorldModelOptions& options);
-
-/// The anticipation head's labels for frames [0, length) of a batch's labels
-/// (unsafe, known: [length + ahead, B], ahead >= horizon): unsafe where a
-/// known unsafe frame lies in [t, t + horizon]; known where one does or every
-/// frame of the window is known (a window with an unknown frame and no
-/// unsafe one could hide an onset). Returns {unsafe, known}, each [length, B].
-std::pair<torch::Tensor, torch::Tensor> anticipation_labels(const torch::Tensor& unsafe, const torch::Tensor& known,
-                                                            std::int64_t length, int horizon);
 
 class WorldModelStage {
  public:
@@ -85,9 +65,8 @@ class WorldModelStage {
  private:
   /// `phase`: which frames the overshooting starts from (see overshoot_stride).
   WorldModelLosses forward(const SequenceBatch& batch, std::int64_t phase, torch::Tensor& total);
-  /// Class-balanced cross-entropy of `head` on `feature` [N, F] against labels [N]; summed, with the count.
-  std::pair<torch::Tensor, torch::Tensor> semantic_loss(models::torch_reference::SemanticHead& head,
-                                                        const torch::Tensor& feature, const torch::Tensor& unsafe,
+  /// Class-balanced cross-entropy of the semantic head on `feature` [N, F] against labels [N]; summed, with the count.
+  std::pair<torch::Tensor, torch::Tensor> semantic_loss(const torch::Tensor& feature, const torch::Tensor& unsafe,
                                                         const torch::Tensor& known);
   /// Reconstruction error per frame, each view weighted.
   torch::Tensor reconstruction_loss(const torch::Tensor& feature, const torch::Tensor& pixels);
@@ -98,8 +77,7 @@ class WorldModelStage {
   models::torch_reference::ViewDecoder decoder_;
   models::torch_reference::EgoHead ego_head_;
   models::torch_reference::SemanticHead semantic_head_;
-  models::torch_reference::SemanticHead anticipation_head_;  // the same shape, another question
-  torch::Tensor view_weights_;                               // [V]
+  torch::Tensor view_weights_;  // [V]
   double unsafe_weight_ = 1.0, safe_weight_ = 1.0;
   std::vector<torch::Tensor> parameters_;
   torch::optim::Adam optimizer_;
