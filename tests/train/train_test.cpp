@@ -367,46 +367,6 @@ TEST(WorldModelStage, TheSemanticHeadLearnsTheLabelsOnPosteriorAndPriorFeatures)
   EXPECT_EQ(without.overshoot, 0.0);
 }
 
-// The fovea is each weighted view's central half at full resolution; views
-// without a weight have none.
-TEST(WorldModelStage, TheFoveaIsTheCentreOfItsViewsAtFullResolution) {
-  // 2 frames of 4 views of 3 x 8 x 8, each pixel its own value.
-  const torch::Tensor pixels = torch::arange(2 * 4 * 3 * 8 * 8, torch::kFloat).reshape({2, 4, 3, 8, 8});
-  const torch::Tensor fovea = train::fovea_of(pixels, torch::tensor({0, 3}, torch::kLong));
-  ASSERT_EQ(fovea.sizes(), (std::vector<std::int64_t>{2, 2, 3, 4, 4}));
-  EXPECT_TRUE(torch::equal(fovea.select(1, 1), pixels.select(1, 3).slice(2, 2, 6).slice(3, 2, 6)));
-  EXPECT_EQ(fovea[1][0][2][0][0].item<float>(), pixels[1][0][2][2][2].item<float>());
-  EXPECT_EQ(fovea[0][1][0][3][3].item<float>(), pixels[0][3][0][5][5].item<float>());
-
-  const auto a = small_architecture();
-  const std::int64_t length = 3, count = 2;
-  train::SequenceBatch batch;
-  batch.views = torch::full({length, count, 4 * 16 * 16 * 3}, 100, torch::kUInt8);
-  batch.unsafe = torch::zeros({length, count});
-  batch.known = torch::zeros({length, count});
-  batch.ego = torch::zeros({length, count, 4});
-  batch.action = torch::zeros({length, count, 2});
-  const auto fovea_loss_falls = [&](const std::vector<double>& weights) {
-    torch::manual_seed(8);
-    models::torch_reference::WorldModel model(a);
-    train::WorldModelOptions options;
-    options.decoder_side = 8;
-    options.learning_rate = 1e-3;
-    options.fovea_weights = weights;
-    train::WorldModelStage stage(model, a, options, 0.0);
-    const double first = stage.train_step(batch, 0).fovea;
-    double last = first;
-    for (int step = 1; step < 30; ++step) last = stage.train_step(batch, step).fovea;
-    return std::pair{first, last};
-  };
-  const auto [first, last] = fovea_loss_falls({0.0, 0.0, 0.0, 1.0});
-  EXPECT_GT(first, 0.0);
-  EXPECT_LT(last, 0.5 * first);
-  EXPECT_EQ(fovea_loss_falls({}).first, 0.0) << "no fovea";
-  EXPECT_EQ(fovea_loss_falls({0.0, 0.0, 0.0, 0.0}).first, 0.0) << "no fovea";
-  EXPECT_THROW((void)fovea_loss_falls({1.0, 1.0}), std::invalid_argument);
-}
-
 // Stage 2 learns on the features V_t averages: k prior-mean steps with a_t held.
 TEST(LatentFilter, RolloutFeaturesAreTheStepsVtAverages) {
   const auto a = small_architecture();

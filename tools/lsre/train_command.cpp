@@ -35,7 +35,6 @@ struct TrainCommandOptions {
   std::optional<int> image_size, overshoot, overshoot_stride;
   std::optional<double> semantic_weight;
   std::vector<double> view_weights;
-  std::vector<double> fovea_weights;
   std::string labels = "observed";
 };
 
@@ -217,7 +216,6 @@ int run_train(const TrainCommandOptions& command) {
   if (command.overshoot) options.world_model.overshoot = *command.overshoot;
   if (command.overshoot_stride) options.world_model.overshoot_stride = *command.overshoot_stride;
   if (!command.view_weights.empty()) options.world_model.view_weights = command.view_weights;
-  if (!command.fovea_weights.empty()) options.world_model.fovea_weights = command.fovea_weights;
   options.labels = command.labels == "held" ? train::LabelReading::held : train::LabelReading::observed;
   if (const std::string problem = options.architecture.problem(); !problem.empty()) {
     throw std::invalid_argument("--image-size: " + problem);
@@ -234,9 +232,9 @@ int run_train(const TrainCommandOptions& command) {
     }
     char detail[160];
     std::snprintf(detail, sizeof(detail),
-                  "step %lld loss %.1f (rec %.1f fov %.1f ego %.3f kl %.2f sem %.3f over %.3f) %.0f frames/s",
-                  static_cast<long long>(step), losses.total, losses.reconstruction, losses.fovea, losses.ego,
-                  losses.kl, losses.semantic, losses.overshoot, fps);
+                  "step %lld loss %.1f (rec %.1f ego %.3f kl %.2f sem %.3f over %.3f) %.0f frames/s",
+                  static_cast<long long>(step), losses.total, losses.reconstruction, losses.ego, losses.kl,
+                  losses.semantic, losses.overshoot, fps);
     if (step < steps) {
       step_progress->update(static_cast<double>(step - first_step), detail);
     } else {
@@ -302,12 +300,6 @@ void add_train_command(CLI::App& app, int& exit_code) {
   command
       ->add_option("--view-weights", options->view_weights,
                    "Reconstruction weight of each view in the model's order, e.g. 1,0.3,0.3,1")
-      ->delimiter(',')
-      ->expected(4);
-  command
-      ->add_option("--fovea-weights", options->fovea_weights,
-                   "Weight of each view's fovea (its central half, reconstructed at full resolution by a second "
-                   "decoder) in the model's order, e.g. 1,0,0,1; 0 everywhere: none (overrides the preset)")
       ->delimiter(',')
       ->expected(4);
   command

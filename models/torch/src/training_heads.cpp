@@ -20,20 +20,6 @@ torch::Tensor ViewDecoderImpl::forward(const torch::Tensor& feature) {
       .reshape({feature.size(0), views_, 3, output_side_, output_side_});
 }
 
-FoveaDecoderImpl::FoveaDecoderImpl(const ModelArchitecture& a, int views, int side) : views_(views), side_(side) {
-  if (side < 1 || side > a.image_size || views < 1) {
-    throw std::invalid_argument("fovea decoder: " + std::to_string(views) + " views of " + std::to_string(side) +
-                                " pixels; expected at least one view and 1 to the image size (" +
-                                std::to_string(a.image_size) + ")");
-  }
-  hidden_ = register_module("hidden", torch::nn::Linear(a.feature_size(), kHidden));
-  out_ = register_module("out", torch::nn::Linear(kHidden, views * 3 * side * side));
-}
-
-torch::Tensor FoveaDecoderImpl::forward(const torch::Tensor& feature) {
-  return out_->forward(torch::elu(hidden_->forward(feature))).reshape({feature.size(0), views_, 3, side_, side_});
-}
-
 EgoHeadImpl::EgoHeadImpl(const ModelArchitecture& a) {
   hidden_ = register_module("hidden", torch::nn::Linear(a.feature_size(), a.hidden));
   out_ = register_module("out", torch::nn::Linear(a.hidden, a.ego_dim));

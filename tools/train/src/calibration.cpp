@@ -126,7 +126,8 @@ OutputScores score_outputs(const std::vector<ClipSignals>& clips, const std::vec
     std::vector<bool> excused(either.size(), false);  // the lead window and the events themselves
     for (const ClipSignals::Event& event : clip.events) {
       const int end = std::min<int>(event.end, static_cast<int>(either.size()));
-      for (int t = std::max(0, event.onset - window); t < end; ++t) excused[static_cast<std::size_t>(t)] = true;
+      for (int t = std::max(0, event.onset - window); t < end; ++t)
+        excused[static_cast<std::size_t>(t)] = true;
     }
     for (std::size_t t = 0; t < either.size(); ++t) {
       if (!clip.known.empty() && !clip.known[t]) continue;

@@ -18,8 +18,8 @@ std::vector<float> variant_balanced_weights(const std::vector<ClipGroup>& clips,
     const std::map<std::string, int>& of_category = variants[clip.category];
     int in_category = 0;
     for (const auto& [variant, count] : of_category) in_category += count;
-    const double share =
-        static_cast<double>(in_category) / (static_cast<double>(of_category.size()) * of_category.at(clip.variant));
+    const double share = static_cast<double>(in_category) /
+                         (static_cast<double>(of_category.size()) * of_category.at(clip.variant));
     weights.push_back(static_cast<float>(std::pow(share, balance)));
   }
   return weights;

@@ -208,8 +208,8 @@ void FrameCache::build(const FrameCacheOptions& options, std::uint64_t key) {
 }
 
 FrameCacheOptions frame_cache_options(const std::vector<std::string>& views, int image_size,
-                                      const std::string& dbc_path, int threads,
-                                      std::function<void(std::size_t, std::size_t)> on_progress) {
+                                     const std::string& dbc_path, int threads,
+                                     std::function<void(std::size_t, std::size_t)> on_progress) {
   FrameCacheOptions options;
   options.views = views;
   options.image_size = image_size;

@@ -67,8 +67,8 @@ std::vector<torch::Tensor> rollout_features(models::torch_reference::WorldModel&
   return reached;
 }
 
-torch::Tensor clip_rollout_margins(models::torch_reference::WorldModel& world_model, const models::ModelArchitecture& a,
-                                   const ClipLatents& latents, int horizon) {
+torch::Tensor clip_rollout_margins(models::torch_reference::WorldModel& world_model,
+                                   const models::ModelArchitecture& a, const ClipLatents& latents, int horizon) {
   torch::NoGradGuard no_grad;
   torch::Tensor h = latents.feature.slice(1, 0, a.deter);
   torch::Tensor z = latents.feature.slice(1, a.deter);

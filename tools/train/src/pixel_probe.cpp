@@ -115,9 +115,9 @@ nlohmann::json run_probe(const ProbeOptions& options, const ProbeObserver& obser
   const dataset::DatasetSplits splits = dataset::load_splits(options.dataset);
   std::vector<std::string> names = splits.all.train;
   names.insert(names.end(), splits.all.val.begin(), splits.all.val.end());
-  const FrameCache cache(
-      options.dataset, names,
-      frame_cache_options(a.views, a.image_size, options.dbc_path, options.threads, observer.on_cache));
+  const FrameCache cache(options.dataset, names,
+                         frame_cache_options(a.views, a.image_size, options.dbc_path, options.threads,
+                                             observer.on_cache));
 
   std::vector<std::size_t> train_clips;
   std::vector<ProbeFrame> train, val;
@@ -162,8 +162,8 @@ nlohmann::json run_probe(const ProbeOptions& options, const ProbeObserver& obser
         target[i] = train[first + i].unsafe ? 1.0F : 0.0F;
         weight[i] = train[first + i].unsafe ? unsafe_weight : safe_weight;
       }
-      const torch::Tensor loss = torch::binary_cross_entropy_with_logits(net->forward(pixels, ego),
-                                                                         torch::tensor(target), torch::tensor(weight));
+      const torch::Tensor loss = torch::binary_cross_entropy_with_logits(
+          net->forward(pixels, ego), torch::tensor(target), torch::tensor(weight));
       optimizer.zero_grad();
       loss.backward();
       optimizer.step();
@@ -198,8 +198,12 @@ nlohmann::json run_probe(const ProbeOptions& options, const ProbeObserver& obser
   }
   nlohmann::json categories = nlohmann::json::object();
   for (const auto& [name, counts] : by_category) categories[name] = counts.json();
-  return {{"dataset", options.dataset},     {"image_size", a.image_size}, {"rig", rig},
-          {"train_frames", train.size()},   {"epochs", options.epochs},   {"frame_gap", options.frame_gap},
+  return {{"dataset", options.dataset},
+          {"image_size", a.image_size},
+          {"rig", rig},
+          {"train_frames", train.size()},
+          {"epochs", options.epochs},
+          {"frame_gap", options.frame_gap},
           {"val_against_truth", categories}};
 }
 

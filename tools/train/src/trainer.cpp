@@ -37,14 +37,9 @@ std::string fingerprint_of(const TrainingOptions& o, const std::string& data_has
     weights += ' ';
     weights += std::to_string(w);  // appended: GCC 12 at -O3 misreads " " + a temporary as an overlapping copy
   }
-  std::string foveae;
-  for (const double w : o.world_model.fovea_weights) {
-    foveae += ' ';
-    foveae += std::to_string(w);
-  }
   return data_hash + "/seed " + std::to_string(o.seed) + "/" + std::to_string(o.batch) + "x" +
          std::to_string(o.length) + "/decoder " + std::to_string(o.world_model.decoder_side) + "/views" + weights +
-         "/foveae" + foveae + "/semantic " + std::to_string(o.world_model.semantic_weight) + " overshoot " +
+         "/semantic " + std::to_string(o.world_model.semantic_weight) + " overshoot " +
          std::to_string(o.world_model.overshoot) + " every " + std::to_string(o.world_model.overshoot_stride) +
          (o.labels == LabelReading::held ? "/labels held" : "");
 }
@@ -475,8 +470,6 @@ nlohmann::json stage1_json(const TrainingOptions& options, const Stage1Result& s
           {"overshoot_stride", options.world_model.overshoot_stride},
           {"labels", options.labels == LabelReading::held ? "held" : "observed"},
           {"view_weights", options.world_model.view_weights},
-          {"fovea_weights", options.world_model.fovea_weights},
-          {"last_fovea", mean_of(last, window, &WorldModelLosses::fovea)},
           {"image_size", options.architecture.image_size}};
 }
 

@@ -12,35 +12,9 @@ using models::torch_reference::Gaussian;
 std::vector<torch::Tensor> all_parameters(std::initializer_list<torch::nn::Module*> modules) {
   std::vector<torch::Tensor> parameters;
   for (torch::nn::Module* module : modules) {
-    if (module == nullptr) continue;
     for (const torch::Tensor& parameter : module->parameters()) parameters.push_back(parameter);
   }
   return parameters;
-}
-
-/// The views with a fovea weight above 0, in order, with their weights.
-std::pair<std::vector<std::int64_t>, std::vector<float>> fovea_views_of(const models::ModelArchitecture& a,
-                                                                        const std::vector<double>& weights) {
-  if (!weights.empty() && weights.size() != static_cast<std::size_t>(a.view_count())) {
-    throw std::invalid_argument("fovea weights: " + std::to_string(weights.size()) + " given for a model of " +
-                                std::to_string(a.view_count()) + " views");
-  }
-  std::vector<std::int64_t> views;
-  std::vector<float> kept;
-  for (std::size_t v = 0; v < weights.size(); ++v) {
-    if (weights[v] < 0.0) throw std::invalid_argument("fovea weights: " + std::to_string(weights[v]) + " is below 0");
-    if (weights[v] == 0.0) continue;
-    views.push_back(static_cast<std::int64_t>(v));
-    kept.push_back(static_cast<float>(weights[v]));
-  }
-  return {views, kept};
-}
-
-models::torch_reference::FoveaDecoder fovea_decoder_for(const models::ModelArchitecture& a,
-                                                        const std::vector<double>& weights) {
-  const std::size_t views = fovea_views_of(a, weights).first.size();
-  if (views == 0) return models::torch_reference::FoveaDecoder{nullptr};
-  return models::torch_reference::FoveaDecoder(a, static_cast<int>(views), a.image_size / 2);
 }
 
 Gaussian detached(const Gaussian& g) { return {g.mean.detach(), g.std.detach()}; }
@@ -74,12 +48,10 @@ WorldModelStage::WorldModelStage(models::torch_reference::WorldModel& model,
       architecture_(architecture),
       options_(options),
       decoder_(architecture, options.decoder_side),
-      fovea_decoder_(fovea_decoder_for(architecture, options.fovea_weights)),
       ego_head_(architecture),
       semantic_head_(architecture),
-      parameters_(all_parameters({model_->encoder.get(), model_->rssm.get(), decoder_.get(),
-                                  fovea_decoder_.is_empty() ? nullptr : fovea_decoder_.get(), ego_head_.get(),
-                                  semantic_head_.get()})),
+      parameters_(all_parameters(
+          {model_->encoder.get(), model_->rssm.get(), decoder_.get(), ego_head_.get(), semantic_head_.get()})),
       optimizer_(parameters_, torch::optim::AdamOptions(options.learning_rate).eps(1e-5)) {
   use_channels_last(*model_->encoder);
   std::vector<float> weights(static_cast<std::size_t>(architecture.view_count()), 1.0F);
@@ -91,9 +63,6 @@ WorldModelStage::WorldModelStage(models::torch_reference::WorldModel& model,
     for (std::size_t v = 0; v < weights.size(); ++v) weights[v] = static_cast<float>(options.view_weights[v]);
   }
   view_weights_ = torch::tensor(weights);
-  const auto [fovea_views, fovea_weights] = fovea_views_of(architecture, options.fovea_weights);
-  fovea_views_ = torch::tensor(fovea_views, torch::kLong);
-  fovea_weights_ = torch::tensor(fovea_weights);
   if (options.semantic_weight > 0.0) {
     if (!(unsafe_share > 0.0 && unsafe_share < 1.0)) {
       throw std::invalid_argument(
@@ -109,8 +78,8 @@ std::pair<torch::Tensor, torch::Tensor> WorldModelStage::semantic_loss(const tor
                                                                        const torch::Tensor& unsafe,
                                                                        const torch::Tensor& known) {
   const torch::Tensor weight = known * (unsafe * unsafe_weight_ + (1.0 - unsafe) * safe_weight_);
-  const torch::Tensor loss =
-      torch::binary_cross_entropy_with_logits(semantic_head_->forward(feature), unsafe, weight, {}, at::Reduction::Sum);
+  const torch::Tensor loss = torch::binary_cross_entropy_with_logits(semantic_head_->forward(feature), unsafe, weight,
+                                                                     {}, at::Reduction::Sum);
   return {loss, known.sum()};
 }
 
@@ -124,18 +93,6 @@ torch::Tensor WorldModelStage::reconstruction_loss(const torch::Tensor& feature,
   target = target.reshape({frames, views, 3, side, side});
   const torch::Tensor per_view = (decoder_->forward(feature) - target).pow(2).sum({2, 3, 4});  // [frames, V]
   return (per_view * view_weights_).sum(1).mean();
-}
-
-torch::Tensor fovea_of(const torch::Tensor& pixels, const torch::Tensor& views) {
-  const std::int64_t size = pixels.size(-1);
-  const std::int64_t first = size / 4;  // the horizon is the image's middle row
-  return pixels.index_select(1, views).slice(3, first, first + size / 2).slice(4, first, first + size / 2);
-}
-
-torch::Tensor WorldModelStage::fovea_loss(const torch::Tensor& feature, const torch::Tensor& pixels) {
-  const torch::Tensor target = fovea_of(pixels, fovea_views_);
-  const torch::Tensor per_view = (fovea_decoder_->forward(feature) - target).pow(2).sum({2, 3, 4});  // [frames, F]
-  return (per_view * fovea_weights_).sum(1).mean();
 }
 
 WorldModelLosses WorldModelStage::forward(const SequenceBatch& batch, std::int64_t phase, torch::Tensor& total) {
@@ -174,11 +131,6 @@ WorldModelLosses WorldModelStage::forward(const SequenceBatch& batch, std::int64
                            options_.kl_representation * torch::stack(kl_representation).mean();
   total = reconstruction + options_.ego_weight * ego + kl;
   WorldModelLosses losses;
-  if (!fovea_decoder_.is_empty()) {
-    const torch::Tensor fovea = fovea_loss(feature.reshape({frames, -1}), pixels);
-    total = total + fovea;
-    losses.fovea = fovea.item<double>();
-  }
   if (options_.semantic_weight > 0.0) {
     const auto [posterior_sum, posterior_count] =
         semantic_loss(feature, batch.unsafe.slice(0, 0, length), batch.known.slice(0, 0, length));
@@ -224,7 +176,6 @@ WorldModelLosses WorldModelStage::train_step(const SequenceBatch& batch, std::in
   torch::Tensor total;
   const WorldModelLosses losses = forward(batch, step, total);
   check_finite(losses.reconstruction, "reconstruction", step);
-  check_finite(losses.fovea, "fovea reconstruction", step);
   check_finite(losses.ego, "ego-state", step);
   check_finite(losses.kl, "KL", step);
   check_finite(losses.semantic, "semantic", step);
@@ -242,11 +193,6 @@ void WorldModelStage::save(torch::serialize::OutputArchive& archive) {
   torch::serialize::OutputArchive model, decoder, ego_head, semantic_head, optimizer;
   model_->save(model);
   decoder_->save(decoder);
-  if (!fovea_decoder_.is_empty()) {
-    torch::serialize::OutputArchive fovea_decoder;
-    fovea_decoder_->save(fovea_decoder);
-    archive.write("fovea_decoder", fovea_decoder);
-  }
   ego_head_->save(ego_head);
   semantic_head_->save(semantic_head);
   optimizer_.save(optimizer);
@@ -261,11 +207,6 @@ void WorldModelStage::load(torch::serialize::InputArchive& archive) {
   torch::serialize::InputArchive model, decoder, ego_head, semantic_head, optimizer;
   archive.read("model", model);
   archive.read("decoder", decoder);
-  if (!fovea_decoder_.is_empty()) {
-    torch::serialize::InputArchive fovea_decoder;
-    archive.read("fovea_decoder", fovea_decoder);
-    fovea_decoder_->load(fovea_decoder);
-  }
   archive.read("ego_head", ego_head);
   archive.read("semantic_head", semantic_head);
   archive.read("optimizer", optimizer);

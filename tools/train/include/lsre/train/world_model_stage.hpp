@@ -2,8 +2,7 @@
 // the scenes' dynamics from sequences of all training clips, labelled or not.
 // Loss = reconstruction of the four views (each view weighted) + prediction
 // of the next ego state + KL between posterior and prior with balancing
-// (dynamics 0.5, representation 0.1) and free nats (+ the reconstruction of
-// some views' centres at full resolution, the fovea) + the semantic head's
+// (dynamics 0.5, representation 0.1) and free nats + the semantic head's
 // class-balanced cross-entropy against the observed labels, on posterior
 // features and on open-loop prior features k = 1..overshoot steps ahead
 // against the label at t + k (latent overshooting: the rollout's features
@@ -28,9 +27,6 @@ struct WorldModelOptions {
   int decoder_side = 32;  ///< views are reconstructed at this size (area-downscaled targets)
   /// Weight of each view's reconstruction, in the model's view order; empty: 1 each.
   std::vector<double> view_weights;
-  /// Weight of each view's fovea (its central image_size / 2 pixels square, reconstructed at full
-  /// resolution by a second decoder), in the model's view order; empty or all 0: no fovea.
-  std::vector<double> fovea_weights;
   double semantic_weight = 0.0;  ///< of the semantic head's loss; 0: no semantic head (the paper's stage 1)
   int overshoot = 0;             ///< open-loop prior steps the semantic head also learns on
   /// Overshooting starts from one frame in this many, a different one each step: its cost falls as
@@ -47,7 +43,6 @@ struct WorldModelOptions {
 struct WorldModelLosses {
   double total = 0.0;
   double reconstruction = 0.0;  ///< summed squared error per frame, over the pixels of every view
-  double fovea = 0.0;           ///< the same over the foveae's pixels (weighted as in the total)
   double ego = 0.0;             ///< summed squared error of the predicted next ego state (normalised)
   double kl = 0.0;              ///< KL(posterior || prior) in nats, before free nats
   double semantic = 0.0;        ///< the semantic head's cross-entropy on posterior features
@@ -75,15 +70,11 @@ class WorldModelStage {
                                                         const torch::Tensor& known);
   /// Reconstruction error per frame, each view weighted.
   torch::Tensor reconstruction_loss(const torch::Tensor& feature, const torch::Tensor& pixels);
-  /// The foveae's reconstruction error per frame, each weighted.
-  torch::Tensor fovea_loss(const torch::Tensor& feature, const torch::Tensor& pixels);
 
   models::torch_reference::WorldModel& model_;
   models::ModelArchitecture architecture_;
   WorldModelOptions options_;
   models::torch_reference::ViewDecoder decoder_;
-  torch::Tensor fovea_views_, fovea_weights_;            // [F] view indices and their weights
-  models::torch_reference::FoveaDecoder fovea_decoder_;  // null without a fovea
   models::torch_reference::EgoHead ego_head_;
   models::torch_reference::SemanticHead semantic_head_;
   torch::Tensor view_weights_;  // [V]
@@ -97,11 +88,6 @@ class WorldModelStage {
 /// use of a world model (whole-clip features, --world-model) share it, so
 /// they compute in the same order and give the same numbers.
 void use_channels_last(torch::nn::Module& module);
-
-/// The foveae of `pixels` [N, V, 3, S, S]: views `views` (indices [F]), rows
-/// and columns S / 4 to 3 S / 4 (the centre, where a level camera sees the
-/// road's far end). [N, F, 3, S / 2, S / 2].
-torch::Tensor fovea_of(const torch::Tensor& pixels, const torch::Tensor& views);
 
 /// KL(q || p) of diagonal Gaussians, summed over the last dimension.
 torch::Tensor gaussian_kl(const models::torch_reference::Gaussian& q, const models::torch_reference::Gaussian& p);

@@ -1,6 +1,5 @@
 // The heads that only training needs (docs/architecture.md section 4): a decoder
-// that reconstructs the four views from the feature f = [h, z], one for the
-// centre of some views at full resolution (the fovea), a head
+// that reconstructs the four views from the feature f = [h, z], a head
 // that predicts the ego state, and the semantic head. They live outside WorldModel so that the
 // exported model file holds the inference tensors only.
 #pragma once
@@ -28,23 +27,6 @@ class ViewDecoderImpl : public torch::nn::Module {
   torch::nn::Linear hidden_{nullptr}, out_{nullptr};
 };
 TORCH_MODULE(ViewDecoder);
-
-/// Reconstructs the central `side` x `side` pixels of `views` views at the
-/// model's full resolution: where a narrow camera sees the road's far end,
-/// and a distant hazard is a few pixels that the downscaled targets of
-/// ViewDecoder average away.
-class FoveaDecoderImpl : public torch::nn::Module {
- public:
-  FoveaDecoderImpl(const ModelArchitecture& architecture, int views, int side);
-  /// feature [N, deter + stoch] -> [N, views, 3, side, side], in the normalised range of the inputs.
-  torch::Tensor forward(const torch::Tensor& feature);
-
- private:
-  static constexpr int kHidden = 512;
-  int views_, side_;
-  torch::nn::Linear hidden_{nullptr}, out_{nullptr};
-};
-TORCH_MODULE(FoveaDecoder);
 
 class EgoHeadImpl : public torch::nn::Module {
  public:
