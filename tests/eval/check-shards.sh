@@ -6,7 +6,8 @@
 #     one shard killed part-way and rerun alone;
 #   lsre eval + lsre eval merge: the same report.json (but for what is
 #     measured: the wall time and the step times) and plots.json, with one shard killed and rerun; a merge with
-#     a shard missing or given twice is refused naming it.
+#     a shard missing or given twice is refused naming it;
+#   lsre eval --all-traces: a trace for every clip of the split.
 # Usage: check-shards.sh LSRE WORK_DIR
 set -eu
 lsre=$1 work=$2
@@ -57,7 +58,7 @@ diff -r whole sharded > /dev/null || fail "the sharded labels differ: $(diff -rq
 grep -q '"seed": 3' sharded/teacher.json || fail "teacher.json was not written by shard 0"
 
 # --- lsre eval and lsre eval merge (each shard in its own folder)
-"$lsre" eval --dataset sharded --threads 1 --no-plots --out eval_whole > /dev/null || fail "eval"
+"$lsre" eval --dataset sharded --threads 1 --no-plots --all-traces --out eval_whole > /dev/null || fail "eval"
 pids=""
 for index in 0 1 2; do
   "$lsre" eval --dataset sharded --threads 1 --no-plots --shard "$index/3" --out "eval_shard$index" \
@@ -90,9 +91,20 @@ if whole != merged:
 if plots("eval_whole") != plots("eval_merged"): sys.exit("plots.json differs")
 if len(plots("eval_whole")) != 7: sys.exit("expected 7 plotted clips")
 EOF
-for trace in eval_whole/traces/*.csv; do
-  cmp -s "$trace" "eval_merged/traces/$(basename "$trace")" || fail "$trace differs from the merged one"
+for trace in eval_merged/traces/*.csv; do
+  cmp -s "$trace" "eval_whole/traces/$(basename "$trace")" || fail "$trace differs from the single run's"
 done
+# --all-traces: a trace for every test clip, a row for each of its frames.
+python3 - << 'EOF' || fail "--all-traces did not write every clip's trace"
+import json, os, sys
+test = json.load(open("sharded/splits.json"))["test"]
+traces = sorted(os.listdir("eval_whole/traces"))
+if traces != sorted(clip + ".csv" for clip in test): sys.exit("traces %s, test clips %s" % (traces, test))
+for clip in test:
+    rows = len(open("eval_whole/traces/%s.csv" % clip).read().splitlines()) - 1
+    frames = json.load(open("sharded/%s/meta.json" % clip))["frames"]
+    if rows != frames: sys.exit("%s: %d rows, %d frames" % (clip, rows, frames))
+EOF
 
 # A merge refuses a shard missing or given twice, naming it.
 status=0

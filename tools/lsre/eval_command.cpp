@@ -39,6 +39,7 @@ struct EvalOptions {
   int threads = 2;
   double lead_window_s = 3.0;
   bool plots = true;
+  bool all_traces = false;         ///< every clip's trace, not only the plotted ones
   std::string shard;               ///< INDEX/COUNT: evaluate only this shard's clips
   int shards = 0;                  ///< COUNT, the index from the scheduler's environment
   std::vector<std::string> merge;  ///< `lsre eval merge`: the shards' output folders
@@ -119,6 +120,7 @@ int run_eval(EvalOptions options) {
   for (const eval::ClipResult& result : results) eval::add_clip(run.tally, result, settings);
   fs::create_directories(options.out);
   run.plots = eval::plot_candidates(results, clips, model, options.out, options.lead_window_s);
+  if (options.all_traces) eval::write_all_traces(results, options.out);
   run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   eval::write_tally_file(run, options.out);
   if (!shard.is_whole()) {
@@ -171,6 +173,8 @@ void add_eval_command(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(0.0, 60.0))
       ->capture_default_str();
   command->add_flag("!--no-plots", options->plots, "Write the plot data but do not draw the PNGs");
+  command->add_flag("--all-traces", options->all_traces,
+                    "Write every clip's trace to traces/, not only the plotted clips'");
   add_shard_options(command, options->shard, options->shards,
                     "evaluate this shard's clips only and write tally.json for lsre eval merge");
   CLI::App* merge = command->add_subcommand("merge", "The report of all the shards of an evaluation");

@@ -29,6 +29,11 @@ std::string seeds_of(const EvaluationShard& run) {
   return text;
 }
 
+/// Where a clip's trace goes, relative to the report's folder.
+std::string trace_name(const ClipResult& result) {
+  return "traces/" + fs::path(result.meta.folder).filename().string() + ".csv";
+}
+
 void write_text(const fs::path& path, const std::string& text) {
   std::ofstream file(path);
   file << text;
@@ -100,19 +105,23 @@ std::vector<ClipResult> evaluate_clips(const std::vector<SplitClip>& clips, cons
 
 std::vector<PlotCandidate> plot_candidates(const std::vector<ClipResult>& results, const std::vector<SplitClip>& clips,
                                            const models::Model& model, const fs::path& out, double lead_window_s) {
-  const fs::path traces = out / "traces";
-  fs::create_directories(traces);
+  fs::create_directories(out / "traces");
   std::map<std::string, std::size_t> first;
   for (std::size_t i = 0; i < results.size(); ++i) {
     first.emplace(results[i].meta.category + "/" + results[i].meta.variant, i);
   }
   std::vector<PlotCandidate> candidates;
   for (const auto& [key, i] : first) {
-    const std::string name = "traces/" + fs::path(results[i].meta.folder).filename().string() + ".csv";
+    const std::string name = trace_name(results[i]);
     write_risk_trace_csv((out / name).string(), results[i]);
     candidates.push_back({key, clips[i].position, name, plot_entry(results[i], model.metadata, "", lead_window_s)});
   }
   return candidates;
+}
+
+void write_all_traces(const std::vector<ClipResult>& results, const fs::path& out) {
+  fs::create_directories(out / "traces");
+  for (const ClipResult& result : results) write_risk_trace_csv((out / trace_name(result)).string(), result);
 }
 
 void write_tally_file(const EvaluationShard& run, const fs::path& out) {

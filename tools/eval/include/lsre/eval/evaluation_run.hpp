@@ -48,6 +48,11 @@ struct SplitClip {
                                                          const models::Model& model, const std::filesystem::path& out,
                                                          double lead_window_s);
 
+/// Every clip's trace, as plot_candidates() writes the chosen ones, to
+/// out/traces/<clip>.csv (`lsre eval --all-traces`): where the false alarms
+/// and the misses fall, drive by drive.
+void write_all_traces(const std::vector<ClipResult>& results, const std::filesystem::path& out);
+
 /// A shard's tally.json in `out` (lsre eval merge reads it back).
 void write_tally_file(const EvaluationShard& run, const std::filesystem::path& out);
 
