@@ -9,7 +9,8 @@
 # lockstep with the model just trained, its recorder keeps each warm-up's
 # CAUTION (a trigger of 0.3 s), one recording gets teacher labels (written
 # here as a labeller would), and `lsre train --recordings` takes that one and
-# says why it leaves the other out.
+# says why it leaves the other out (and its calibration takes
+# --false-alarm-errors).
 # Usage: check-tiny-training.sh LSRE WORK_FOLDER
 set -eu
 lsre=$1
@@ -38,13 +39,17 @@ grep -q "\"source_revision\": \"$revision" "$work/inspect.txt" ||
   { grep source_revision "$work/inspect.txt"; echo "the model does not record revision $revision"; exit 1; }
 
 sh "$(dirname "$0")/../../tools/train/ablations.sh" --preset tiny --steps 4 "$lsre" "$work/data" "$work/ablations" \
-  reference held-labels > "$work/ablations.txt" 2>&1 || { tail -5 "$work/ablations.txt"; exit 1; }
-rows=$(grep -Ec '^\| (the reference recipe|labels held over ten frames, not observed) \| [0-9.]+ % \|' \
+  reference held-labels val-rate-calibration > "$work/ablations.txt" 2>&1 || { tail -5 "$work/ablations.txt"; exit 1; }
+rows=$(grep -Ec '^\| (the reference recipe|labels held over ten frames, not observed|false-alarm targets for the val rate alone.*) \| [0-9.]+ % \|' \
   "$work/ablations/ablations.md")
-[ "$rows" = 2 ] || { cat "$work/ablations/ablations.md"; echo "the ablation table lacks a row"; exit 1; }
+[ "$rows" = 3 ] || { cat "$work/ablations/ablations.md"; echo "the ablation table lacks a row"; exit 1; }
 grep -q '"labels": "held"' "$work/ablations/held-labels/model.safetensors.report.json" &&
   grep -q '"labels": "observed"' "$work/ablations/reference/model.safetensors.report.json" ||
   { echo "the ablation runs did not read their labels as asked"; exit 1; }
+grep -q "\"world_model_from\": \".*/ablations/reference/model.safetensors\"" \
+  "$work/ablations/val-rate-calibration/model.safetensors.report.json" &&
+  grep -Eq '"false_alarm_standard_errors": 0(\.0)?,?$' "$work/ablations/val-rate-calibration/model.safetensors.report.json" ||
+  { echo "the calibration row did not recalibrate the reference row's world model at the val rate"; exit 1; }
 
 config_dir=$(cd "$(dirname "$0")/../../config" && pwd)
 lsred=$(dirname "$lsre")/../daemon/lsred
@@ -67,11 +72,13 @@ labelled=$(ls -d "$work"/spool/*-long_caution | head -1)
 awk 'BEGIN { print "frame,t_s,gt_unsafe,teacher_unsafe,teacher_conf,key_frame"; for (f = 0; f < 21; f++)
   printf "%d,%.3f,,0,0.900,%d\n", f, f / 10, f % 10 == 0 }' > "$labelled/labels.csv"
 "$lsre" train --dataset "$work/data" --preset tiny --recordings "$work/spool" --world-model "$work/model.safetensors" \
-  --epochs 1 --out "$work/with-recordings.safetensors" > "$work/recordings.txt" 2>&1 ||
+  --epochs 1 --false-alarm-errors 2 --out "$work/with-recordings.safetensors" > "$work/recordings.txt" 2>&1 ||
   { cat "$work/recordings.txt"; exit 1; }
 grep -q 'lsre train: 1 recordings (21 frames, 21 with a teacher label) join the train split' "$work/recordings.txt" &&
   grep -q "left out: not labelled yet" "$work/recordings.txt" ||
   { cat "$work/recordings.txt"; echo "the recordings were not chosen as they should be"; exit 1; }
 grep -q '"train": 21' "$work/with-recordings.safetensors.report.json" ||
   { grep -A3 '"clips"' "$work/with-recordings.safetensors.report.json"; echo "the recording is not in the train split"; exit 1; }
+grep -Eq '"false_alarm_standard_errors": 2(\.0)?,?$' "$work/with-recordings.safetensors.report.json" ||
+  { echo "calibration did not take --false-alarm-errors"; exit 1; }
 rm -rf "$work"

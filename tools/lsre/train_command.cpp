@@ -34,6 +34,7 @@ struct TrainCommandOptions {
   bool probe = false;
   std::optional<int> image_size, overshoot, overshoot_stride;
   std::optional<double> semantic_weight;
+  std::optional<double> false_alarm_errors;
   std::vector<double> view_weights;
   std::string labels = "observed";
 };
@@ -216,6 +217,7 @@ int run_train(const TrainCommandOptions& command) {
   if (command.overshoot) options.world_model.overshoot = *command.overshoot;
   if (command.overshoot_stride) options.world_model.overshoot_stride = *command.overshoot_stride;
   if (!command.view_weights.empty()) options.world_model.view_weights = command.view_weights;
+  if (command.false_alarm_errors) options.calibration.false_alarm_standard_errors = *command.false_alarm_errors;
   options.labels = command.labels == "held" ? train::LabelReading::held : train::LabelReading::observed;
   if (const std::string problem = options.architecture.problem(); !problem.empty()) {
     throw std::invalid_argument("--image-size: " + problem);
@@ -308,6 +310,11 @@ void add_train_command(CLI::App& app, int& exit_code) {
                    "frame's judgement held over the frames after it (the ablation)")
       ->check(CLI::IsMember({"observed", "held"}))
       ->capture_default_str();
+  command
+      ->add_option("--false-alarm-errors", options->false_alarm_errors,
+                   "Calibration: the false-alarm targets hold for the val rate plus this many standard errors of it "
+                   "across the normal drives (overrides the preset; 0: the val rate alone)")
+      ->check(CLI::Range(0.0, 10.0));
   command->add_flag("--resume", options->resume, "Continue from <out>.checkpoint when it is there");
   command
       ->add_option("--world-model", options->world_model,

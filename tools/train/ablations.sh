@@ -6,19 +6,24 @@
 # model is calibrated there). Nothing is chosen from these figures. The
 # paper's design (no semantic head, labels held, views unweighted, the
 # 90-degree rig) is one row too, and so is a change tried and not kept
-# (overshooting over V_t's whole horizon). Short runs rank the changes; they
-# do not reach the reference model's figures.
+# (overshooting over V_t's whole horizon). A change to calibration alone
+# (val-rate-calibration) reuses the reference row's world model, which a
+# fresh stage 1 with the same seed and options would repeat bit for bit.
+# Every row runs the preset's stage-1 steps unless --steps says otherwise:
+# shorter runs do not rank the changes (at 800 steps of the paper preset the
+# reference recipe's calibrated risk state found 6-14 % of the val hazards'
+# unsafe frames).
 #
 # Usage: tools/train/ablations.sh [--preset P] [--steps N] LSRE DATASET OUT [VARIANT...]
 #   --preset P  the training preset of every run (default paper)
-#   --steps N   stage-1 steps of every run (default 800)
+#   --steps N   stage-1 steps of every run (default: the preset's)
 #   LSRE        the lsre binary (build/tools/lsre)
 #   DATASET     the labelled dataset of that preset (data/paper)
 #   OUT         where each variant's model, eval report and ablations.md go
 #   VARIANT     only these rows (default: all of them); a row already in OUT is kept
 # The rig rows make and label a second dataset, DATASET-rig90, when missing.
 set -eu
-preset=paper steps=800
+preset=paper steps=
 while [ $# -gt 0 ]; do
   case $1 in
     --preset) preset=$2; shift 2 ;;
@@ -29,7 +34,7 @@ done
 [ $# -ge 3 ] || { sed -n '/^# Usage/,/^# The rig/p' "$0" >&2; exit 2; }
 lsre=$1 dataset=$2 out=$3
 shift 3
-variants=${*:-reference no-head no-overshoot overshoot-50 held-labels unweighted-views rig-90 paper-design}
+variants=${*:-reference no-head no-overshoot overshoot-50 held-labels unweighted-views rig-90 paper-design val-rate-calibration}
 flags_of() {
   case $1 in
     reference) echo "" ;;
@@ -40,6 +45,7 @@ flags_of() {
     unweighted-views) echo "--view-weights 1,1,1,1" ;;
     rig-90) echo "" ;;
     paper-design) echo "--semantic-weight 0 --labels held --view-weights 1,1,1,1" ;;
+    val-rate-calibration) echo "--false-alarm-errors 0" ;;
     *) echo "ablations: unknown variant $1" >&2; exit 2 ;;
   esac
 }
@@ -63,16 +69,22 @@ for variant in $variants; do
   run="$out/$variant"
   [ -f "$run/eval/report.json" ] && continue
   data=$(dataset_of "$variant")
+  stage1=""
+  case $variant in
+    val-rate-calibration)
+      [ -f "$out/reference/model.safetensors" ] || { echo "ablations: $variant recalibrates the reference row's model: name reference before it" >&2; exit 2; }
+      stage1="--world-model $out/reference/model.safetensors" ;;
+  esac
   mkdir -p "$run"
-  echo "ablations: $variant ($(flags_of "$variant")) on $data, $steps steps" >&2
-  # shellcheck disable=SC2046 # the flags are words
-  "$lsre" train --preset "$preset" --dataset "$data" --steps "$steps" --out "$run/model.safetensors" \
-    $(flags_of "$variant") > "$run/train.txt"
+  echo "ablations: $variant ($(flags_of "$variant")) on $data, ${steps:-the preset's} steps" >&2
+  # shellcheck disable=SC2046,SC2086 # the flags are words
+  "$lsre" train --preset "$preset" --dataset "$data" ${steps:+--steps "$steps"} --out "$run/model.safetensors" \
+    $(flags_of "$variant") $stage1 > "$run/train.txt"
   "$lsre" eval --dataset "$data" --split test --model "$run/model.safetensors" --out "$run/eval" --no-plots \
     > "$run/eval.txt"
 done
 
-python3 - "$out" "$steps" $variants <<'PYTHON'
+python3 - "$out" "${steps:-the preset's}" $variants <<'PYTHON'
 import json, sys
 out, steps, variants = sys.argv[1], sys.argv[2], sys.argv[3:]
 what = {
@@ -84,6 +96,7 @@ what = {
     "unweighted-views": "views weighted 1, 1, 1, 1",
     "rig-90": "the 90-degree rig",
     "paper-design": "the paper's design: no head, held labels, unweighted views, 90-degree rig",
+    "val-rate-calibration": "false-alarm targets for the val rate alone, not plus one standard error (the reference row's world model)",
 }
 def pct(x): return "—" if x is None else "%.1f %%" % (100 * x)
 rows = []
