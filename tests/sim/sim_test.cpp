@@ -66,10 +66,11 @@ Actor school_bus(double s, double d, bool arm_and_lights) {
 // The paper preset: the evaluation set (100 in-distribution clips per hazard,
 // 70 / 15 / 15; 10 few-shot clips to train on and 100 to test; 30 test
 // minutes of normal driving) plus 54 normal drives and 100 in-distribution
-// clips per hazard to train and calibrate with, every clip its own seed.
+// clips per hazard to train and calibrate with, and 54 more normal drives to
+// train on, every clip its own seed.
 TEST(DatasetPreset, ThePaperPresetHasTheEvaluationSetAndItsSeedsInOrder) {
   const std::vector<lsre::sim::PresetClip> clips = lsre::sim::dataset_preset_clips("paper", 1);
-  ASSERT_EQ(clips.size(), 1014U);
+  ASSERT_EQ(clips.size(), 1068U);
   std::map<std::string, std::map<std::string, int>> counts;  // category -> split -> clips
   std::set<std::string> names;
   for (std::size_t i = 0; i < clips.size(); ++i) {
@@ -86,9 +87,11 @@ TEST(DatasetPreset, ThePaperPresetHasTheEvaluationSetAndItsSeedsInOrder) {
               (std::map<std::string, int>{{"train", 70}, {"unlabelled", 70}, {"val", 45}, {"test", 15}}));
     EXPECT_EQ(counts[std::string(hazard) + "/fewshot"], (std::map<std::string, int>{{"train", 10}, {"test", 100}}));
   }
-  EXPECT_EQ(counts["normal/indist"], (std::map<std::string, int>{{"train", 18}, {"val", 36}, {"test", 30}}));
+  EXPECT_EQ(counts["normal/indist"], (std::map<std::string, int>{{"train", 72}, {"val", 36}, {"test", 30}}));
   EXPECT_EQ(clips.front().name, "emergency_vehicle_indist_0000");
   EXPECT_EQ(clips[714].name, "emergency_vehicle_indist_0100") << "the extra clips come last and continue the numbering";
+  EXPECT_EQ(clips[1014].name, "normal_indist_0084") << "the normal drives to train on come after them";
+  EXPECT_EQ(clips[1014].split, "train");
   EXPECT_EQ(lsre::sim::dataset_preset_clips("paper", 5000).front().spec.seed, 5000U);
 }
 

@@ -67,6 +67,19 @@ std::vector<PresetClip> dataset_preset_clips(const std::string& preset, std::uin
       clips.push_back({spec, clip_name(spec, indist_clips + i), i < indist_extra * 7 / 10 ? "unlabelled" : "val"});
     }
   }
+  // More labelled normal drives to train on, seeded last so that every clip
+  // above stays what it was. They are the hard negatives: each has one to
+  // three look-alikes (a yellow bus at the kerb, an unlit ambulance behind,
+  // cones on the shoulder), and the look-alikes' flags on the val drives set
+  // the false-alarm bands. A classifier on the same world model found 96.9 %
+  // of the val events with 72 drives to train on, 93.1 % with 18 and 96.2 %
+  // with 126. Normal driving is no hazard category: each category's labelled
+  // clips stay the paper's 70.
+  const int normal_train_extra = paper ? 54 : 0;
+  for (int i = 0; i < normal_train_extra; ++i) {
+    const ClipSpec spec{Scenario::normal, Variant::indist, seed++, 60.0};
+    clips.push_back({spec, clip_name(spec, normal_clips + normal_extra + i), "train"});
+  }
   return clips;
 }
 
