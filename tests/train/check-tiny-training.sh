@@ -10,7 +10,7 @@
 # CAUTION (a trigger of 0.3 s), one recording gets teacher labels (written
 # here as a labeller would), and `lsre train --recordings` takes that one and
 # says why it leaves the other out (and its calibration takes
-# --false-alarm-errors).
+# --false-alarm-errors and --warning-false-alarm-rate).
 # Usage: check-tiny-training.sh LSRE WORK_FOLDER
 set -eu
 lsre=$1
@@ -72,7 +72,7 @@ labelled=$(ls -d "$work"/spool/*-long_caution | head -1)
 awk 'BEGIN { print "frame,t_s,gt_unsafe,teacher_unsafe,teacher_conf,key_frame"; for (f = 0; f < 21; f++)
   printf "%d,%.3f,,0,0.900,%d\n", f, f / 10, f % 10 == 0 }' > "$labelled/labels.csv"
 "$lsre" train --dataset "$work/data" --preset tiny --recordings "$work/spool" --world-model "$work/model.safetensors" \
-  --epochs 1 --false-alarm-errors 2 --out "$work/with-recordings.safetensors" > "$work/recordings.txt" 2>&1 ||
+  --epochs 1 --false-alarm-errors 2 --warning-false-alarm-rate 0.03 --out "$work/with-recordings.safetensors" > "$work/recordings.txt" 2>&1 ||
   { cat "$work/recordings.txt"; exit 1; }
 grep -q 'lsre train: 1 recordings (21 frames, 21 with a teacher label) join the train split' "$work/recordings.txt" &&
   grep -q "left out: not labelled yet" "$work/recordings.txt" ||
@@ -81,4 +81,6 @@ grep -q '"train": 21' "$work/with-recordings.safetensors.report.json" ||
   { grep -A3 '"clips"' "$work/with-recordings.safetensors.report.json"; echo "the recording is not in the train split"; exit 1; }
 grep -Eq '"false_alarm_standard_errors": 2(\.0)?,?$' "$work/with-recordings.safetensors.report.json" ||
   { echo "calibration did not take --false-alarm-errors"; exit 1; }
+grep -Eq '"target_false_alarm_rate": 0\.03,?$' "$work/with-recordings.safetensors.report.json" ||
+  { echo "calibration did not take --warning-false-alarm-rate"; exit 1; }
 rm -rf "$work"

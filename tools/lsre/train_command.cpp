@@ -34,7 +34,7 @@ struct TrainCommandOptions {
   bool probe = false;
   std::optional<int> image_size, overshoot, overshoot_stride;
   std::optional<double> semantic_weight;
-  std::optional<double> false_alarm_errors;
+  std::optional<double> false_alarm_errors, warning_false_alarm_rate;
   std::vector<double> view_weights;
   std::string labels = "observed";
 };
@@ -218,6 +218,9 @@ int run_train(const TrainCommandOptions& command) {
   if (command.overshoot_stride) options.world_model.overshoot_stride = *command.overshoot_stride;
   if (!command.view_weights.empty()) options.world_model.view_weights = command.view_weights;
   if (command.false_alarm_errors) options.calibration.false_alarm_standard_errors = *command.false_alarm_errors;
+  if (command.warning_false_alarm_rate) {
+    options.calibration.warning_false_alarm_rate = *command.warning_false_alarm_rate;
+  }
   options.labels = command.labels == "held" ? train::LabelReading::held : train::LabelReading::observed;
   if (const std::string problem = options.architecture.problem(); !problem.empty()) {
     throw std::invalid_argument("--image-size: " + problem);
@@ -315,6 +318,11 @@ void add_train_command(CLI::App& app, int& exit_code) {
                    "Calibration: the false-alarm targets hold for the val rate plus this many standard errors of it "
                    "across the normal drives (overrides the preset; 0: the val rate alone)")
       ->check(CLI::Range(0.0, 10.0));
+  command
+      ->add_option("--warning-false-alarm-rate", options->warning_false_alarm_rate,
+                   "Calibration: the share of the normal val drives' frames the early warning may flag, e.g. 0.02 "
+                   "(overrides the preset)")
+      ->check(CLI::Range(0.0, 0.5));
   command->add_flag("--resume", options->resume, "Continue from <out>.checkpoint when it is there");
   command
       ->add_option("--world-model", options->world_model,

@@ -37,25 +37,29 @@ struct ClipSignals {
 };
 
 struct CalibrationOptions {
-  double state_false_alarm_rate = 0.01;    ///< of the normal drives' frames flagged by the state
-  double warning_false_alarm_rate = 0.01;  ///< of the normal drives' frames flagged by the warning
+  double state_false_alarm_rate = 0.01;  ///< of the normal drives' frames flagged by the state
+  /// Of the normal drives' frames flagged by the warning. Twice the state's:
+  /// a warning asks the planner to prepare, not to act, and the product
+  /// promises at most 2 % of it; on val the second percent buys 3 points of
+  /// events and 0.4 s of lead (tools/train/README.md).
+  double warning_false_alarm_rate = 0.02;
   /// The target must hold for the rate plus this many standard errors of
   /// it across the normal drives: false alarms come in bursts at a few
   /// look-alikes, so the val rate alone promises too little for new drives.
   double false_alarm_standard_errors = 0.0;
-  double lead_window_s = 3.0;              ///< as lsre eval's --lead-window
-  float margin = 1.0F;                     ///< delta: bands are fractions of it
-  int minimum_normal_drives = 10;          ///< fewer in val is refused: 1 % of 5 drives is noise
+  double lead_window_s = 3.0;      ///< as lsre eval's --lead-window
+  float margin = 1.0F;             ///< delta: bands are fractions of it
+  int minimum_normal_drives = 10;  ///< fewer in val is refused: 1 % of 5 drives is noise
 };
 
 /// What the state or the warning scores on the val clips.
 struct OutputScores {
-  double normal_false_alarm_rate = 0.0;  ///< flagged share of the normal drives' frames
+  double normal_false_alarm_rate = 0.0;   ///< flagged share of the normal drives' frames
   double normal_false_alarm_error = 0.0;  ///< its standard error across the normal drives
-  double frame_accuracy = 0.0;           ///< over the scenario clips' known frames
-  double event_recall = 0.0;             ///< 0 when there are no events
-  double mean_lead_s = 0.0;              ///< over detected events
-  double stray_share = 0.0;              ///< safe scenario frames flagged outside [onset - lead window, end)
+  double frame_accuracy = 0.0;            ///< over the scenario clips' known frames
+  double event_recall = 0.0;              ///< 0 when there are no events
+  double mean_lead_s = 0.0;               ///< over detected events
+  double stray_share = 0.0;               ///< safe scenario frames flagged outside [onset - lead window, end)
   int events = 0;
 };
 
@@ -63,8 +67,8 @@ struct Calibration {
   models::HysteresisBand state_band;
   int state_window = 1;
   models::HysteresisBand warning_band;
-  OutputScores state;     ///< the state alone
-  OutputScores combined;  ///< events and lead: state or warning; false alarms: the warning alone
+  OutputScores state;               ///< the state alone
+  OutputScores combined;            ///< events and lead: state or warning; false alarms: the warning alone
   bool state_target_met = false;    ///< false: no candidate met it; the one with the fewest false alarms
   bool warning_target_met = false;  ///< likewise
 };
