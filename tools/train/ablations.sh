@@ -7,8 +7,9 @@
 # paper's design (no semantic head, labels held, views unweighted, the
 # 90-degree rig) is one row too, and so is a change tried and not kept
 # (overshooting over V_t's whole horizon). A change to calibration alone
-# (val-rate-calibration) reuses the reference row's world model, which a
-# fresh stage 1 with the same seed and options would repeat bit for bit.
+# (val-rate-calibration, warning-1-percent) reuses the reference row's world
+# model, which a fresh stage 1 with the same seed and options would repeat
+# bit for bit.
 # Every row runs the preset's stage-1 steps unless --steps says otherwise:
 # shorter runs do not rank the changes (at 800 steps of the paper preset the
 # reference recipe's calibrated risk state found 6-14 % of the val hazards'
@@ -34,7 +35,7 @@ done
 [ $# -ge 3 ] || { sed -n '/^# Usage/,/^# The rig/p' "$0" >&2; exit 2; }
 lsre=$1 dataset=$2 out=$3
 shift 3
-variants=${*:-reference no-head no-overshoot overshoot-50 held-labels unweighted-views rig-90 paper-design val-rate-calibration}
+variants=${*:-reference no-head no-overshoot overshoot-50 held-labels unweighted-views rig-90 paper-design val-rate-calibration warning-1-percent}
 flags_of() {
   case $1 in
     reference) echo "" ;;
@@ -46,6 +47,7 @@ flags_of() {
     rig-90) echo "" ;;
     paper-design) echo "--semantic-weight 0 --labels held --view-weights 1,1,1,1" ;;
     val-rate-calibration) echo "--false-alarm-errors 0" ;;
+    warning-1-percent) echo "--warning-false-alarm-rate 0.01" ;;
     *) echo "ablations: unknown variant $1" >&2; exit 2 ;;
   esac
 }
@@ -71,7 +73,7 @@ for variant in $variants; do
   data=$(dataset_of "$variant")
   stage1=""
   case $variant in
-    val-rate-calibration)
+    val-rate-calibration | warning-1-percent)
       [ -f "$out/reference/model.safetensors" ] || { echo "ablations: $variant recalibrates the reference row's model: name reference before it" >&2; exit 2; }
       stage1="--world-model $out/reference/model.safetensors" ;;
   esac
@@ -97,6 +99,7 @@ what = {
     "rig-90": "the 90-degree rig",
     "paper-design": "the paper's design: no head, held labels, unweighted views, 90-degree rig",
     "val-rate-calibration": "false-alarm targets for the val rate alone, not plus one standard error (the reference row's world model)",
+    "warning-1-percent": "the warning calibrated for 1 % false alarms, not 2 % (the reference row's world model)",
 }
 def pct(x): return "—" if x is None else "%.1f %%" % (100 * x)
 rows = []
