@@ -412,7 +412,8 @@ TEST(PixelProbe, ScoresEveryValFramePerCategoryAgainstTheTruth) {
   options.architecture = small_architecture();
   options.epochs = 1;
   const nlohmann::json report = train::run_probe(options, {});
-  const nlohmann::json& scores = report["val_against_truth"];
+  EXPECT_EQ(report["scored_split"], "val");
+  const nlohmann::json& scores = report["against_truth"];
   // One val clip of 6 s (60 frames) per kind.
   EXPECT_EQ(scores["all"]["frames"].get<long>(), 180);
   for (const char* category : {"emergency_vehicle/indist", "school_bus/indist", "normal/indist"}) {
@@ -425,6 +426,46 @@ TEST(PixelProbe, ScoresEveryValFramePerCategoryAgainstTheTruth) {
   EXPECT_EQ(scores["normal/indist"]["always_safe_accuracy"].get<double>(), 1.0);
   EXPECT_EQ(report["rig"][0]["horizontal_fov_deg"].get<double>(), sim::kDefaultFieldsOfView[0]);
   EXPECT_GT(report["train_frames"].get<long>(), 0);
+}
+
+TEST(PixelProbe, ScoredOnTheTestSplitItScoresThoseClipsAndLearnsTheSame) {
+  // The small dataset's val clips as the test split of a second dataset (the
+  // same clip folders, linked): the same probe, scored on test there, must
+  // give the val scores of the first, and find nothing to score on its val.
+  const fs::path moved = fs::path(small_dataset()).string() + "_val_as_test";
+  fs::remove_all(moved);
+  fs::create_directories(moved);
+  nlohmann::json splits = nlohmann::json::parse(std::ifstream(fs::path(small_dataset()) / "splits.json"));
+  for (const auto& split : {"train", "val"}) {
+    for (const auto& clip : splits[split]) {
+      fs::create_directory_symlink(fs::path(small_dataset()) / clip.get<std::string>(),
+                                   moved / clip.get<std::string>());
+    }
+  }
+  splits["test"] = splits["val"];
+  splits["val"] = nlohmann::json::array();
+  std::ofstream(moved / "splits.json") << splits.dump();
+
+  train::ProbeOptions options;
+  options.dataset = small_dataset();
+  options.dbc_path = dbc();
+  options.architecture = small_architecture();
+  options.epochs = 1;
+  const nlohmann::json on_val = train::run_probe(options, {});
+  options.dataset = moved.string();
+  options.scored_split = "test";
+  const nlohmann::json on_test = train::run_probe(options, {});
+  EXPECT_EQ(on_test["scored_split"], "test");
+  EXPECT_EQ(on_test["against_truth"], on_val["against_truth"]);
+
+  options.scored_split = "val";
+  EXPECT_THROW((void)train::run_probe(options, {}), std::runtime_error) << "no val clip to score on";
+  options.scored_split = "train";
+  EXPECT_THROW((void)train::run_probe(options, {}), std::invalid_argument);
+  options.scored_split = "test";
+  options.frame_gap = -1;
+  EXPECT_THROW((void)train::run_probe(options, {}), std::invalid_argument);
+  fs::remove_all(moved);
 }
 
 TEST(WorldModelStage, ANaNStopsTrainingNamingTheStepAndTheLoss) {

@@ -32,6 +32,8 @@ struct TrainCommandOptions {
   std::string world_model;
   std::string recordings;  // lsred's spool: its labelled recordings join the train split
   bool probe = false;
+  std::string probe_split = "val";
+  int probe_frame_gap = 2;
   std::optional<int> image_size, overshoot, overshoot_stride;
   std::optional<double> semantic_weight;
   std::optional<double> false_alarm_errors, warning_false_alarm_rate;
@@ -118,11 +120,11 @@ void print_probe(const nlohmann::json& report) {
   for (const auto& view : report["rig"]) {
     std::printf(" %s %.0f deg", view["view"].get<std::string>().c_str(), view["horizontal_fov_deg"].get<double>());
   }
-  std::printf("; %zu training frames, %d epochs\n\n", report["train_frames"].get<std::size_t>(),
-              report["epochs"].get<int>());
-  std::printf(
-      "| val category | frames | accuracy | recall | false alarms | Always-Safe |\n|---|---|---|---|---|---|\n");
-  for (const auto& [category, s] : report["val_against_truth"].items()) {
+  std::printf("; %zu training frames, %d epochs, frames t and t - %d\n\n", report["train_frames"].get<std::size_t>(),
+              report["epochs"].get<int>(), report["frame_gap"].get<int>());
+  std::printf("| %s category | frames | accuracy | recall | false alarms | Always-Safe |\n|---|---|---|---|---|---|\n",
+              report["scored_split"].get<std::string>().c_str());
+  for (const auto& [category, s] : report["against_truth"].items()) {
     std::printf("| %s | %lld | %s | %s | %s | %s |\n", category.c_str(), s["frames"].get<long long>(),
                 percent(s["accuracy"]).c_str(), percent(s["recall"]).c_str(), percent(s["false_alarm_rate"]).c_str(),
                 percent(s["always_safe_accuracy"]).c_str());
@@ -163,6 +165,8 @@ int run_probe(const TrainCommandOptions& command) {
   if (command.epochs) options.epochs = *command.epochs;
   if (command.batch) options.batch = *command.batch;
   if (command.image_size) options.architecture.image_size = *command.image_size;
+  options.scored_split = command.probe_split;
+  options.frame_gap = command.probe_frame_gap;
   std::unique_ptr<ProgressLine> cache_progress, progress;
   train::ProbeObserver observer;
   observer.on_cache = cache_progress_line(cache_progress);
@@ -271,7 +275,17 @@ void add_train_command(CLI::App& app, int& exit_code) {
                       "The model file to write (.safetensors); with --probe, where to write its report (JSON)");
   command->add_flag("--probe", options->probe,
                     "Train the pixel probe instead (a supervised CNN on the labels): can this rig's pixels tell the "
-                    "hazards? Prints accuracy per val category");
+                    "hazards? Prints accuracy per category of --probe-split");
+  command
+      ->add_option("--probe-split", options->probe_split,
+                   "The split the probe is scored on: val, or test of a development dataset (another --seed)")
+      ->check(CLI::IsMember({"val", "test"}))
+      ->capture_default_str();
+  command
+      ->add_option("--probe-frame-gap", options->probe_frame_gap,
+                   "The probe's second frame is t minus this (0: frame t alone, no motion or flashing to see)")
+      ->check(CLI::Range(0, 50))
+      ->capture_default_str();
   command->add_option("--preset", options->preset, "tiny (CI, about a minute) or paper (the reference model)")
       ->check(CLI::IsMember({"tiny", "paper"}))
       ->capture_default_str();

@@ -112,15 +112,20 @@ nlohmann::json run_probe(const ProbeOptions& options, const ProbeObserver& obser
   const models::ModelArchitecture& a = options.architecture;
   at::set_num_threads(options.threads);
   torch::manual_seed(options.seed);
+  if (options.scored_split != "val" && options.scored_split != "test") {
+    throw std::invalid_argument("probe: scored split '" + options.scored_split + "': val or test");
+  }
+  if (options.frame_gap < 0) throw std::invalid_argument("probe: frame gap " + std::to_string(options.frame_gap));
   const dataset::DatasetSplits splits = dataset::load_splits(options.dataset);
+  const std::vector<std::string>& scored = options.scored_split == "val" ? splits.all.val : splits.all.test;
   std::vector<std::string> names = splits.all.train;
-  names.insert(names.end(), splits.all.val.begin(), splits.all.val.end());
-  const FrameCache cache(options.dataset, names,
-                         frame_cache_options(a.views, a.image_size, options.dbc_path, options.threads,
-                                             observer.on_cache));
+  names.insert(names.end(), scored.begin(), scored.end());
+  const FrameCache cache(
+      options.dataset, names,
+      frame_cache_options(a.views, a.image_size, options.dbc_path, options.threads, observer.on_cache));
 
   std::vector<std::size_t> train_clips;
-  std::vector<ProbeFrame> train, val;
+  std::vector<ProbeFrame> train, scored_frames;
   for (std::size_t c = 0; c < names.size(); ++c) {
     const CachedClip& clip = cache.clips()[c];
     if (c < splits.all.train.size()) {
@@ -132,7 +137,7 @@ nlohmann::json run_probe(const ProbeOptions& options, const ProbeObserver& obser
     } else {
       for (int t = 0; t < clip.meta.frames; ++t) {
         const auto& truth = clip.labels[static_cast<std::size_t>(t)].gt_unsafe;
-        if (truth) val.push_back({c, t, *truth});
+        if (truth) scored_frames.push_back({c, t, *truth});
       }
     }
   }
@@ -140,7 +145,10 @@ nlohmann::json run_probe(const ProbeOptions& options, const ProbeObserver& obser
   if (unsafe_count == 0 || unsafe_count == static_cast<long>(train.size())) {
     throw std::runtime_error("probe: the training labels hold one class only (run lsre label)");
   }
-  if (val.empty()) throw std::runtime_error("probe: no val frame has a ground truth (gt_unsafe) to score against");
+  if (scored_frames.empty()) {
+    throw std::runtime_error("probe: no " + options.scored_split +
+                             " frame has a ground truth (gt_unsafe) to score against");
+  }
   const double count = static_cast<double>(train.size());
   const auto unsafe_weight = static_cast<float>(count / (2.0 * static_cast<double>(unsafe_count)));
   const auto safe_weight = static_cast<float>(count / (2.0 * (count - static_cast<double>(unsafe_count))));
@@ -162,8 +170,8 @@ nlohmann::json run_probe(const ProbeOptions& options, const ProbeObserver& obser
         target[i] = train[first + i].unsafe ? 1.0F : 0.0F;
         weight[i] = train[first + i].unsafe ? unsafe_weight : safe_weight;
       }
-      const torch::Tensor loss = torch::binary_cross_entropy_with_logits(
-          net->forward(pixels, ego), torch::tensor(target), torch::tensor(weight));
+      const torch::Tensor loss = torch::binary_cross_entropy_with_logits(net->forward(pixels, ego),
+                                                                         torch::tensor(target), torch::tensor(weight));
       optimizer.zero_grad();
       loss.backward();
       optimizer.step();
@@ -179,12 +187,12 @@ nlohmann::json run_probe(const ProbeOptions& options, const ProbeObserver& obser
   torch::NoGradGuard no_grad;
   net->eval();
   std::map<std::string, Counts> by_category;
-  for (std::size_t first = 0; first < val.size(); first += 256) {
-    const std::size_t n = std::min<std::size_t>(256, val.size() - first);
-    const auto [pixels, ego] = probe_inputs(cache, a, normalisation, val, first, n, options.frame_gap);
+  for (std::size_t first = 0; first < scored_frames.size(); first += 256) {
+    const std::size_t n = std::min<std::size_t>(256, scored_frames.size() - first);
+    const auto [pixels, ego] = probe_inputs(cache, a, normalisation, scored_frames, first, n, options.frame_gap);
     const torch::Tensor logit = net->forward(pixels, ego);
     for (std::size_t i = 0; i < n; ++i) {
-      const ProbeFrame& f = val[first + i];
+      const ProbeFrame& f = scored_frames[first + i];
       const dataset::ClipMeta& meta = cache.clips()[f.clip].meta;
       const bool flagged = logit[static_cast<std::int64_t>(i)].item<float>() > 0.0F;
       by_category[meta.category + "/" + meta.variant].add(f.unsafe, flagged);
@@ -198,13 +206,9 @@ nlohmann::json run_probe(const ProbeOptions& options, const ProbeObserver& obser
   }
   nlohmann::json categories = nlohmann::json::object();
   for (const auto& [name, counts] : by_category) categories[name] = counts.json();
-  return {{"dataset", options.dataset},
-          {"image_size", a.image_size},
-          {"rig", rig},
-          {"train_frames", train.size()},
-          {"epochs", options.epochs},
-          {"frame_gap", options.frame_gap},
-          {"val_against_truth", categories}};
+  return {{"dataset", options.dataset},           {"image_size", a.image_size}, {"rig", rig},
+          {"train_frames", train.size()},         {"epochs", options.epochs},   {"frame_gap", options.frame_gap},
+          {"scored_split", options.scored_split}, {"against_truth", categories}};
 }
 
 }  // namespace lsre::train

@@ -23,7 +23,10 @@ struct ProbeOptions {
   models::ModelArchitecture architecture;  ///< views, image size and conv stack
   int epochs = 6;
   int batch = 64;
-  int frame_gap = 2;  ///< the second frame is t - frame_gap
+  int frame_gap = 2;  ///< the second frame is t - frame_gap; 0: frame t twice, the probe sees no motion
+  /// The split it is scored on: "val", or "test" of a development dataset (a
+  /// dataset made with another seed, whose test split nothing is chosen on).
+  std::string scored_split = "val";
   double learning_rate = 1e-3;
   int threads = 2;
   std::uint64_t seed = 1;
@@ -35,9 +38,11 @@ struct ProbeObserver {
   std::function<void(int, int, std::int64_t, std::int64_t, double)> on_progress;
 };
 
-/// Trains the probe and returns its report: per val category (and "all") the
-/// frames, accuracy, recall and false-alarm rate against the ground truth,
-/// with Always-Safe beside them, and the rig it saw (from the clips' meta.json).
+/// Trains the probe and returns its report: per category of the scored split
+/// (and "all") the frames, accuracy, recall and false-alarm rate against the
+/// ground truth, with Always-Safe beside them, and the rig it saw (from the
+/// clips' meta.json). Throws std::invalid_argument for a scored split other
+/// than val or test, or a frame gap below 0.
 nlohmann::json run_probe(const ProbeOptions& options, const ProbeObserver& observer);
 
 }  // namespace lsre::train
