@@ -405,12 +405,20 @@ TEST(LatentFilter, RolloutFeaturesAreTheStepsVtAverages) {
   EXPECT_THROW((void)train::rollout_values(margins, 4, 1.0F), std::invalid_argument);
 }
 
-TEST(PixelProbe, ScoresEveryValFramePerCategoryAgainstTheTruth) {
+namespace {
+/// The probe on the small dataset, one epoch.
+train::ProbeOptions small_probe_options() {
   train::ProbeOptions options;
   options.dataset = small_dataset();
   options.dbc_path = dbc();
   options.architecture = small_architecture();
   options.epochs = 1;
+  return options;
+}
+}  // namespace
+
+TEST(PixelProbe, ScoresEveryValFramePerCategoryAgainstTheTruth) {
+  train::ProbeOptions options = small_probe_options();
   const nlohmann::json report = train::run_probe(options, {});
   EXPECT_EQ(report["scored_split"], "val");
   const nlohmann::json& scores = report["against_truth"];
@@ -446,11 +454,7 @@ TEST(PixelProbe, ScoredOnTheTestSplitItScoresThoseClipsAndLearnsTheSame) {
   splits["val"] = nlohmann::json::array();
   std::ofstream(moved / "splits.json") << splits.dump();
 
-  train::ProbeOptions options;
-  options.dataset = small_dataset();
-  options.dbc_path = dbc();
-  options.architecture = small_architecture();
-  options.epochs = 1;
+  train::ProbeOptions options = small_probe_options();
   const nlohmann::json on_val = train::run_probe(options, {});
   options.dataset = moved.string();
   options.scored_split = "test";
