@@ -113,9 +113,13 @@ nlohmann::json run_probe(const ProbeOptions& options, const ProbeObserver& obser
   at::set_num_threads(options.threads);
   torch::manual_seed(options.seed);
   if (options.scored_split != "val" && options.scored_split != "test") {
-    throw std::invalid_argument("probe: scored split '" + options.scored_split + "': val or test");
+    throw std::invalid_argument("probe: scored split '" + options.scored_split +
+                                "': name val, or test of a development dataset");
   }
-  if (options.frame_gap < 0) throw std::invalid_argument("probe: frame gap " + std::to_string(options.frame_gap));
+  if (options.frame_gap < 0) {
+    throw std::invalid_argument("probe: frame gap " + std::to_string(options.frame_gap) +
+                                ": the second frame is t minus the gap, so it must be 0 or more");
+  }
   const dataset::DatasetSplits splits = dataset::load_splits(options.dataset);
   const std::vector<std::string>& scored = options.scored_split == "val" ? splits.all.val : splits.all.test;
   std::vector<std::string> names = splits.all.train;
@@ -146,8 +150,9 @@ nlohmann::json run_probe(const ProbeOptions& options, const ProbeObserver& obser
     throw std::runtime_error("probe: the training labels hold one class only (run lsre label)");
   }
   if (scored_frames.empty()) {
-    throw std::runtime_error("probe: no " + options.scored_split +
-                             " frame has a ground truth (gt_unsafe) to score against");
+    throw std::runtime_error("probe: no " + options.scored_split + " frame of " + options.dataset +
+                             " has a ground truth (gt_unsafe) to score against: does its splits.json list " +
+                             options.scored_split + " clips?");
   }
   const double count = static_cast<double>(train.size());
   const auto unsafe_weight = static_cast<float>(count / (2.0 * static_cast<double>(unsafe_count)));
