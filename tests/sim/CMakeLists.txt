@@ -1,6 +1,6 @@
 # tests/sim/: the simulator, and `lsre sim` as a user runs it.
 add_executable(sim_tests sim_test.cpp)
-target_link_libraries(sim_tests PRIVATE lsre::sim lsre::hal_can opencv_core opencv_imgcodecs opencv_imgproc GTest::gtest_main
+target_link_libraries(sim_tests PRIVATE lsre::sim lsre::hal_can opencv_core opencv_imgcodecs GTest::gtest_main
   lsre::project_flags)
 target_compile_definitions(sim_tests PRIVATE LSRE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 gtest_discover_tests(sim_tests PROPERTIES LABELS sim DISCOVERY_TIMEOUT 60)

@@ -10,7 +10,6 @@
 #include <fstream>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 #include <set>
 #include <sstream>
 
@@ -353,16 +352,13 @@ TEST_F(ClipFiles, TheCanLogDecodesToTheSimulatedEgoStateWithinQuantisation) {
   }
 }
 
-/// Pixels of a flashing light's colours, or of their glow: bright, and far
-/// redder or bluer than anything else in them.
+/// Pixels of a flashing light's colours: strong red or strong blue.
 int light_pixels(const cv::Mat& image) {
   int count = 0;
   for (int y = 0; y < image.rows; ++y) {
     for (int x = 0; x < image.cols; ++x) {
       const cv::Vec3b bgr = image.at<cv::Vec3b>(y, x);
-      const int blue = bgr[0], green = bgr[1], red = bgr[2];
-      if ((red > 170 && red - std::max(green, blue) > 110) || (blue > 170 && blue - std::max(green, red) > 110))
-        ++count;
+      if ((bgr[2] > 170 && bgr[1] < 90 && bgr[0] < 90) || (bgr[0] > 170 && bgr[1] < 120 && bgr[2] < 90)) ++count;
     }
   }
   return count;
@@ -387,56 +383,6 @@ TEST(Renderer, AnEmergencyVehiclesLightsShowInTheRearViewOnly) {
   world.actors[0].lights_on = false;
   renderer.render(world, mounts[3], 1, rear);
   EXPECT_EQ(light_pixels(rear), 0) << "lights off: a look-alike";
-}
-
-/// The largest change of any pixel's channel from `a` to `b`.
-double largest_change(const cv::Mat& a, const cv::Mat& b) {
-  cv::Mat difference;
-  cv::absdiff(a, b, difference);
-  double largest = 0.0;
-  cv::minMaxLoc(difference.reshape(1), nullptr, &largest);
-  return largest;
-}
-
-/// Pixels whose grey level moves by more than `threshold` from `a` to `b`.
-int changed_pixels(const cv::Mat& a, const cv::Mat& b, int threshold) {
-  cv::Mat difference;
-  cv::absdiff(a, b, difference);
-  cv::cvtColor(difference, difference, cv::COLOR_BGR2GRAY);
-  return cv::countNonZero(difference > threshold);
-}
-
-// A camera sees a bright light spread over the pixels round it, and so does
-// this one: at the dataset's 64 x 64, a light bar 50 or 70 m behind (a
-// quarter of a pixel tall) lights a blob of pixels, not a speck, and what is
-// nearer hides it.
-TEST(Renderer, ALitLightBarFarBehindGlowsOverThePixelsRoundIt) {
-  World world = plain_world();
-  world.lighting.noise_sigma = 0.0;
-  const Renderer renderer(64, 64);
-  const CameraMount rear = default_camera_mounts()[3];
-  auto rendered = [&]() {
-    cv::Mat image;
-    renderer.render(world, rear, 1, image);
-    return image;
-  };
-  for (const double behind : {50.0, 70.0}) {
-    SCOPED_TRACE(behind);
-    world.actors = {emergency_vehicle(world, behind, true)};
-    const cv::Mat lit = rendered();
-    world.actors[0].lights_on = false;
-    const cv::Mat unlit = rendered();
-    EXPECT_GT(largest_change(unlit, lit), 150.0) << "the lit bar stands out of the unlit one";
-    EXPECT_GE(changed_pixels(unlit, lit, 8), 12) << "over a blob of pixels, not a speck";
-  }
-  // An unlit truck, taller than the ambulance, 5 m nearer in the same lane.
-  world.actors = {emergency_vehicle(world, 50.0, true), emergency_vehicle(world, 45.0, false)};
-  world.actors[1].kind = ActorKind::truck;
-  world.actors[1].height = 3.4;
-  world.actors[1].body = {0.4, 0.4, 0.45};
-  const cv::Mat hidden_lit = rendered();
-  world.actors[0].lights_on = false;
-  EXPECT_EQ(changed_pixels(rendered(), hidden_lit, 2), 0) << "what is nearer hides the glow too";
 }
 
 TEST(Renderer, AStoppedSchoolBusAheadIsYellowInTheFrontViewOnly) {

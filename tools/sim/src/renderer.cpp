@@ -155,8 +155,7 @@ void draw_road(cv::Mat& canvas, const View& view, const World& world, const Ligh
 struct Box {
   std::array<Vector3, 8> corners;  // bottom 0-3, top 4-7, counter-clockwise from rear right
   Colour colour;
-  bool emissive = false;  ///< unshaded: a lamp, lit or not
-  bool glows = false;     ///< a lit lamp: it shines into the emission layer
+  bool emissive = false;
   double distance = 0.0;
 };
 
@@ -181,12 +180,7 @@ Box make_box(const Road& road, double s, double d, double length, double width, 
   return box;
 }
 
-/// Which picture draw_box paints: the image, or the emission layer where only
-/// lights shine and everything else is the black that hides them.
-enum class Layer { image, emission };
-
-void draw_box(cv::Mat& canvas, const View& view, const Box& box, const Lighting& lighting, const LightModel& model,
-              Layer layer) {
+void draw_box(cv::Mat& canvas, const View& view, const Box& box, const Lighting& lighting, const LightModel& model) {
   // Faces: 4 sides and the top, each with its outward normal, for culling and shading.
   static constexpr std::array<std::array<int, 4>, 5> kFaces = {
       {{0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}, {4, 5, 6, 7}}};
@@ -203,15 +197,11 @@ void draw_box(cv::Mat& canvas, const View& view, const Box& box, const Lighting&
     const Vector3 to_camera_vector{view.position.x - a.x, view.position.y - a.y, view.position.z - a.z};
     if (normal.x * to_camera_vector.x + normal.y * to_camera_vector.y + normal.z * to_camera_vector.z <= 0.0) continue;
     Colour colour = box.colour;
-    if (layer == Layer::emission && !box.glows) {
-      colour = {0.0, 0.0, 0.0};
-    } else {
-      if (!box.emissive) {
-        const double diffuse = std::max(0.0, normal.x * sun.x + normal.y * sun.y + normal.z * sun.z);
-        colour = scale(colour, model.daylight * (0.55 + 0.45 * diffuse));
-      }
-      colour = fogged(colour, box.distance, lighting, model);
+    if (!box.emissive) {
+      const double diffuse = std::max(0.0, normal.x * sun.x + normal.y * sun.y + normal.z * sun.z);
+      colour = scale(colour, model.daylight * (0.55 + 0.45 * diffuse));
     }
+    colour = fogged(colour, box.distance, lighting, model);
     std::vector<Vector3> points;
     for (int index : face) points.push_back(box.corners[static_cast<std::size_t>(index)]);
     fill_polygon(canvas, view, points, to_bgr(colour));
@@ -271,10 +261,8 @@ void attached_boxes(const World& world, const Actor& actor, const View& view, st
     const double along = actor.s + direction * 0.25 * actor.length;
     boxes.push_back(make_box(road, along, actor.d - 0.25 * actor.width, 0.35, 0.45 * actor.width, 0.22, actor.height,
                              reversed, red, actor.lights_on, view));
-    boxes.back().glows = actor.lights_on && flash_phase;
     boxes.push_back(make_box(road, along, actor.d + 0.25 * actor.width, 0.35, 0.45 * actor.width, 0.22, actor.height,
                              reversed, blue, actor.lights_on, view));
-    boxes.back().glows = actor.lights_on && !flash_phase;
   }
   if (actor.kind == ActorKind::school_bus) {
     // Red warning lights on the front and rear faces, near the top,
@@ -288,7 +276,6 @@ void attached_boxes(const World& world, const Actor& actor, const View& view, st
         const double across = actor.d + (side == 0 ? -0.35 : 0.35) * actor.width;
         free_boxes.push_back(make_box(road, along, across, 0.1, 0.35, 0.25, actor.height - 0.45, reversed,
                                       lit ? Colour{1.0, 0.05, 0.05} : off, lit, view));
-        free_boxes.back().glows = lit;
       }
     }
     if (actor.stop_arm_out) {  // the stop sign swung out on the driver's side
@@ -302,7 +289,6 @@ void attached_boxes(const World& world, const Actor& actor, const View& view, st
     const Colour arrow = actor.lights_on && flash_phase ? Colour{1.0, 0.85, 0.1} : Colour{0.25, 0.22, 0.05};
     boxes.push_back(make_box(road, actor.s - 0.22, actor.d, 0.05, 0.7 * actor.width, 0.5, 1.6, false, arrow,
                              actor.lights_on && flash_phase, view));
-    boxes.back().glows = actor.lights_on && flash_phase;
   }
 }
 
@@ -310,26 +296,6 @@ void actor_boxes(const World& world, const Actor& actor, const View& view, std::
   std::vector<Box> free_boxes;  // parts sorted by their own distance: the body may hide them
   attached_boxes(world, actor, view, boxes, free_boxes);
   boxes.insert(boxes.end(), free_boxes.begin(), free_boxes.end());
-}
-
-/// A real camera spreads a bright light over the pixels around it (the
-/// lens's point-spread function, veiling glare, a saturated sensor's
-/// blooming): a flashing light bar 50 m behind, a fifth of a pixel tall, still
-/// lights a few pixels, as an emergency light does in any dashcam's footage,
-/// while an unlit one is a grey speck. The lights shine into an emission layer
-/// in the painter's order (what is nearer hides them); it is blurred by the
-/// spread and added to the image, the gain standing for how much brighter a
-/// light is than a lit surface the exposure is set for.
-constexpr double kGlowSpreadPixels = 1.0;  // the spread's standard deviation, in output pixels
-constexpr double kGlowGain = 4.0;
-
-void add_glow(cv::Mat& canvas, const cv::Mat& emission) {
-  cv::Mat glow;
-  cv::GaussianBlur(emission, glow, cv::Size(0, 0), kGlowSpreadPixels * kSupersample);
-  cv::Mat lit;
-  canvas.convertTo(lit, CV_32FC3);
-  lit += glow * kGlowGain;
-  lit.convertTo(canvas, CV_8UC3);  // saturates: a light's core clips to white-hot colour
 }
 
 void draw_sky_and_ground(cv::Mat& canvas, const View& view, const LightModel& model) {
@@ -402,13 +368,7 @@ void Renderer::render(const World& world, const CameraMount& mount, std::uint64_
   }
   // Painter's algorithm: far boxes first, near ones over them.
   std::stable_sort(boxes.begin(), boxes.end(), [](const Box& a, const Box& b) { return a.distance > b.distance; });
-  cv::Mat emission;  // made at the first light: most views hold none
-  for (const Box& box : boxes) {
-    draw_box(canvas, view, box, world.lighting, model, Layer::image);
-    if (box.glows && emission.empty()) emission = cv::Mat::zeros(canvas.size(), CV_32FC3);
-    if (!emission.empty()) draw_box(emission, view, box, world.lighting, model, Layer::emission);
-  }
-  if (!emission.empty()) add_glow(canvas, emission);
+  for (const Box& box : boxes) draw_box(canvas, view, box, world.lighting, model);
   cv::resize(canvas, image, cv::Size(width_, height_), 0.0, 0.0, cv::INTER_AREA);
   add_weather_and_noise(image, world.lighting, noise_seed);
 }
