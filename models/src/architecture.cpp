@@ -112,12 +112,16 @@ std::vector<TensorSpec> inference_tensors(const ModelArchitecture& a) {
   linear("rssm.prior_out", 2 * a.stoch, a.hidden);
   linear("rssm.posterior_hidden", a.hidden, a.deter + a.embed);
   linear("rssm.posterior_out", 2 * a.stoch, a.hidden);
-  int inputs = a.feature_size();
-  for (std::size_t i = 0; i < a.classifier_hidden.size(); ++i) {
-    linear("classifier.layer" + std::to_string(i + 1), a.classifier_hidden[i], inputs);
-    inputs = a.classifier_hidden[i];
-  }
-  linear("classifier.layer" + std::to_string(a.classifier_hidden.size() + 1), 1, inputs);
+  const auto classifier = [&](const std::string& prefix) {
+    int inputs = a.feature_size();
+    for (std::size_t i = 0; i < a.classifier_hidden.size(); ++i) {
+      linear(prefix + ".layer" + std::to_string(i + 1), a.classifier_hidden[i], inputs);
+      inputs = a.classifier_hidden[i];
+    }
+    linear(prefix + ".layer" + std::to_string(a.classifier_hidden.size() + 1), 1, inputs);
+  };
+  classifier("classifier");
+  if (a.state_classifier) classifier("state_classifier");
   return tensors;
 }
 

@@ -87,6 +87,7 @@ struct CpuEngine::Weights {
   const float* gru_norm_weight = nullptr;
   const float* gru_norm_bias = nullptr;
   std::vector<Linear> classifier;
+  std::vector<Linear> state_classifier;  ///< empty: the risk state uses `classifier`
 };
 
 struct CpuEngine::Buffers {
@@ -259,6 +260,11 @@ CpuEngine::CpuEngine(const Model& model, int max_batch)
     for (Linear& layer : w.classifier) layout.pack(layer);
   }
   w.convs = layout.convs(a);
+  if (a.state_classifier) {
+    for (std::size_t i = 0; i <= a.classifier_hidden.size(); ++i) {
+      w.state_classifier.push_back(layout.linear("state_classifier.layer" + std::to_string(i + 1)));
+    }
+  }
   w.embed = layout.linear("encoder.embed");
   w.posterior_hidden = layout.linear("rssm.posterior_hidden");
   w.posterior_out = layout.linear("rssm.posterior_out");
@@ -403,12 +409,21 @@ void CpuEngine::posterior(const float* h, const float* embed, float* mean_out, f
 }
 
 void CpuEngine::margin(const float* h, const float* z, float* g_out, int batch) noexcept {
+  run_classifier(false, h, z, g_out, batch);
+}
+
+void CpuEngine::state_margin(const float* h, const float* z, float* g_out) noexcept {
+  run_classifier(true, h, z, g_out, 1);
+}
+
+void CpuEngine::run_classifier(bool for_state, const float* h, const float* z, float* g_out, int batch) noexcept {
+  const std::vector<Linear>& own = weights_->state_classifier;
+  const std::vector<Linear>& layers = for_state && !own.empty() ? own : weights_->classifier;
   const ModelArchitecture& a = architecture();
   Buffers& b = *buffers_;
   concatenate(h, a.deter, z, a.stoch, b.concat, batch);
   const float* input = b.concat;
   float* output = b.classifier_a;
-  const std::vector<Linear>& layers = weights_->classifier;
   for (std::size_t i = 0; i + 1 < layers.size(); ++i) {
     apply(layers[i], input, output, batch);
     elu(output, static_cast<std::size_t>(layers[i].outputs) * batch);

@@ -13,7 +13,10 @@ namespace {
 
 using nlohmann::json;
 
-constexpr int kFormatVersion = 2;  // 2: the rig, and two bands (state, warning) for one
+// 2: the rig, and two bands (state, warning) for one; 3: architecture.state_classifier.
+// Version 2 files still load: they hold one classifier, so nothing is guessed.
+constexpr int kFormatVersion = 3;
+constexpr int kOneClassifierVersion = 2;
 
 [[noreturn]] void fail(const std::string& key, const std::string& problem) {
   throw ModelFileError("metadata: " + key + " " + problem);
@@ -73,7 +76,7 @@ std::vector<T> list_of(const json& object, const std::string& parent, const std:
   return values;
 }
 
-ModelArchitecture architecture_from(const json& node) {
+ModelArchitecture architecture_from(const json& node, int version) {
   const std::string at = "architecture";
   ModelArchitecture a;
   a.views = list_of<std::string>(node, at, "views", 0);
@@ -88,6 +91,11 @@ ModelArchitecture architecture_from(const json& node) {
   a.stoch = value_of<int>(node, at, "stoch");
   a.hidden = value_of<int>(node, at, "hidden");
   a.classifier_hidden = list_of<int>(node, at, "classifier_hidden", 0);
+  if (version > kOneClassifierVersion) {
+    const json& state_classifier = member(node, at, "state_classifier");
+    if (!state_classifier.is_boolean()) fail(at + ".state_classifier", "must be true or false");
+    a.state_classifier = state_classifier.get<bool>();
+  }
   if (const std::string problem = a.problem(); !problem.empty()) fail(at, "is not a valid model: " + problem);
   return a;
 }
@@ -137,7 +145,8 @@ std::string metadata_to_json(const ModelMetadata& m) {
                            {"deter", a.deter},
                            {"stoch", a.stoch},
                            {"hidden", a.hidden},
-                           {"classifier_hidden", a.classifier_hidden}}},
+                           {"classifier_hidden", a.classifier_hidden},
+                           {"state_classifier", a.state_classifier}}},
                          {"normalisation",
                           {{"ego_mean", m.normalisation.ego_mean},
                            {"ego_std", m.normalisation.ego_std},
@@ -166,12 +175,14 @@ ModelMetadata metadata_from_json(const std::string& text) {
   }
   if (!document.is_object()) fail("(top level)", "must be an object");
   if (value_of<std::string>(document, "", "format") != "lsre-model") fail("format", "must be \"lsre-model\"");
-  if (const int version = value_of<int>(document, "", "version"); version != kFormatVersion) {
-    fail("version", "is " + std::to_string(version) + "; this build reads version " + std::to_string(kFormatVersion));
+  const int version = value_of<int>(document, "", "version");
+  if (version != kFormatVersion && version != kOneClassifierVersion) {
+    fail("version", "is " + std::to_string(version) + "; this build reads versions " +
+                        std::to_string(kOneClassifierVersion) + " and " + std::to_string(kFormatVersion));
   }
   ModelMetadata m;
   m.name = value_of<std::string>(document, "", "name");
-  m.architecture = architecture_from(member(document, "", "architecture"));
+  m.architecture = architecture_from(member(document, "", "architecture"), version);
   const auto ego = static_cast<std::size_t>(m.architecture.ego_dim);
   const auto action = static_cast<std::size_t>(m.architecture.action_dim);
   const json& normalisation = member(document, "", "normalisation");

@@ -153,11 +153,15 @@ bool Monitor::run_model(const Observation& observation, std::span<const std::uin
   engine.transition(h_.data(), z_.data(), action_.data(), h_next_.data(), 1);
   h_.swap(h_next_);
   engine.posterior(h_.data(), embed_.data(), z_.data(), nullptr);
-  engine.margin(h_.data(), z_.data(), &report.margin, 1);
+  engine.state_margin(h_.data(), z_.data(), &report.margin);
+  // V_t's first term is the rollout classifier's margin now, which is the
+  // state's own only when the model has one classifier.
+  float rollout_margin = report.margin;
+  if (metadata_.architecture.state_classifier) engine.margin(h_.data(), z_.data(), &rollout_margin, 1);
   const std::int64_t filtered = rt::monotonic_now_ns();
 
   const RolloutResult rollout =
-      rollout_->run(h_.data(), z_.data(), report.margin, observation.action.data(), observation.planned_actions,
+      rollout_->run(h_.data(), z_.data(), rollout_margin, observation.action.data(), observation.planned_actions,
                     metadata_.horizon, observation.rollout_deadline_ns);
   const std::int64_t rolled_out = rt::monotonic_now_ns();
   report.value = rollout.value;

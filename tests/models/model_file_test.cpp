@@ -273,7 +273,7 @@ TEST_F(ModelFileTest, RefusesBadMetadataNamingTheKey) {
               m["architecture"]["image_size"] = 8;
             }).find("architecture is not a valid model"),
             std::string::npos);
-  EXPECT_NE(message_for([](nlohmann::json& m) { m["version"] = 1; }).find("is 1; this build reads version 2"),
+  EXPECT_NE(message_for([](nlohmann::json& m) { m["version"] = 1; }).find("is 1; this build reads versions 2 and 3"),
             std::string::npos);
   EXPECT_NE(message_for([](nlohmann::json& m) {
               m["hysteresis"]["state"]["theta_low"] = -1e39;

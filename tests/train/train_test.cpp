@@ -659,7 +659,7 @@ TEST(ClassifierStage, LearnsASeparableProblemAndKeepsTheBestEpoch) {
   train::ClassifierOptions options;
   options.epochs = 25;
   int epochs_seen = 0;
-  const train::ClassifierEpoch best = train::train_classifier(model, training, validation, options,
+  const train::ClassifierEpoch best = train::train_classifier(model->classifier, training, validation, options,
                                                               [&](const train::ClassifierEpoch&) { ++epochs_seen; });
   EXPECT_EQ(epochs_seen, 25);
   EXPECT_GT(best.against_teacher.accuracy, 0.95);

@@ -29,6 +29,7 @@ struct TrainCommandOptions {
   std::optional<std::int64_t> steps;
   std::optional<int> batch, length, epochs;
   bool resume = false;
+  bool one_classifier = false;
   std::string world_model;
   std::string recordings;  // lsred's spool: its labelled recordings join the train split
   bool probe = false;
@@ -225,6 +226,7 @@ int run_train(const TrainCommandOptions& command) {
   if (command.warning_false_alarm_rate) {
     options.calibration.warning_false_alarm_rate = *command.warning_false_alarm_rate;
   }
+  if (command.one_classifier) options.architecture.state_classifier = false;
   options.labels = command.labels == "held" ? train::LabelReading::held : train::LabelReading::observed;
   if (const std::string problem = options.architecture.problem(); !problem.empty()) {
     throw std::invalid_argument("--image-size: " + problem);
@@ -337,6 +339,9 @@ void add_train_command(CLI::App& app, int& exit_code) {
                    "Calibration: the share of the normal val drives' frames the early warning may flag, e.g. 0.02 "
                    "(overrides the preset)")
       ->check(CLI::Range(0.0, 0.5));
+  command->add_flag("--one-classifier", options->one_classifier,
+                    "One classifier for the risk state and V_t's rollout (the paper's design; the ablation) instead "
+                    "of a state classifier learnt on the filter's posterior features alone beside it");
   command->add_flag("--resume", options->resume, "Continue from <out>.checkpoint when it is there");
   command
       ->add_option("--world-model", options->world_model,

@@ -67,13 +67,14 @@ struct CudaEngine::State {
   const float* gru_norm_weight = nullptr;
   const float* gru_norm_bias = nullptr;
   std::vector<DeviceLinear> classifier;
+  std::vector<DeviceLinear> state_classifier;  // empty: the risk state uses `classifier`
 
   // Device buffers, one allocation.
   float* device = nullptr;
   std::uint8_t* pixels = nullptr;
   float *image, *activation_a, *activation_b, *encoder_input, *embedding, *ego, *action, *rollout_actions;
   float *h, *h_next, *z, *concat, *hidden, *gates, *head, *classifier_a, *classifier_b;
-  float *margin, *rollout_h, *rollout_h_next, *rollout_z, *margins, *sums, *values;
+  float *margin, *rollout_margin, *rollout_h, *rollout_h_next, *rollout_z, *margins, *sums, *values;
   int* finite = nullptr;
 
   // Pinned host staging: what a tick uploads and downloads.
@@ -100,7 +101,8 @@ struct CudaEngine::State {
   void allocate_buffers();
   void record_step();
   void record_transition(const float* h_in, const float* z_in, const float* actions, float* h_out, int columns);
-  void record_margin(const float* h_in, const float* z_in, float* g_out, int columns);
+  void record_margin(const std::vector<DeviceLinear>& layers, const float* h_in, const float* z_in, float* g_out,
+                     int columns);
   void record_linear(const DeviceLinear& layer, const float* x, float* y, int columns, bool elu);
 };
 
@@ -144,6 +146,12 @@ void CudaEngine::State::upload_weights(const Model& model) {
   classifier.resize(a.classifier_hidden.size() + 1);
   for (std::size_t i = 0; i < classifier.size(); ++i) {
     linear(classifier[i], "classifier.layer" + std::to_string(i + 1), true);
+  }
+  if (a.state_classifier) {
+    state_classifier.resize(classifier.size());
+    for (std::size_t i = 0; i < state_classifier.size(); ++i) {
+      linear(state_classifier[i], "state_classifier.layer" + std::to_string(i + 1), true);
+    }
   }
   const std::size_t norm_weight = pack.add(model.tensor("rssm.gru_norm.weight").values);
   const std::size_t norm_bias = pack.add(model.tensor("rssm.gru_norm.bias").values);
@@ -202,6 +210,7 @@ void CudaEngine::State::allocate_buffers() {
       {&rollout_h_next, static_cast<std::size_t>(a.deter) * b},
       {&rollout_z, static_cast<std::size_t>(a.stoch) * b},
       {&margins, b},
+      {&rollout_margin, 1},
       {&sums, b},
       {&margin, 1 + b + 1},  // margin, values[batch], finite: one download
   };
@@ -239,17 +248,18 @@ void CudaEngine::State::record_transition(const float* h_in, const float* z_in, 
   cuda::launch_gru_gates(gates, gru_norm_weight, gru_norm_bias, h_in, h_out, a.deter, columns, stream);
 }
 
-void CudaEngine::State::record_margin(const float* h_in, const float* z_in, float* g_out, int columns) {
+void CudaEngine::State::record_margin(const std::vector<DeviceLinear>& layers, const float* h_in, const float* z_in,
+                                      float* g_out, int columns) {
   const ModelArchitecture& a = architecture;
   cuda::launch_concatenate(h_in, a.deter, z_in, a.stoch, concat, columns, stream);
   const float* x = concat;
   float* y = classifier_a;
-  for (std::size_t i = 0; i + 1 < classifier.size(); ++i) {
-    record_linear(classifier[i], x, y, columns, true);
+  for (std::size_t i = 0; i + 1 < layers.size(); ++i) {
+    record_linear(layers[i], x, y, columns, true);
     x = y;
     y = y == classifier_a ? classifier_b : classifier_a;
   }
-  record_linear(classifier.back(), x, g_out, columns, false);
+  record_linear(layers.back(), x, g_out, columns, false);
 }
 
 void CudaEngine::State::record_step() {
@@ -278,11 +288,18 @@ void CudaEngine::State::record_step() {
   record_linear(posterior_hidden, concat, hidden, 1, true);
   record_linear(posterior_out, hidden, head, 1, false);
   cuda::launch_gaussian_mean(head, z, a.stoch, 1, stream);
-  record_margin(h, z, margin, 1);
-  // Rollout: every column from the posterior, K steps of the prior.
+  record_margin(state_classifier.empty() ? classifier : state_classifier, h, z, margin, 1);
+  // Rollout: every column from the posterior, K steps of the prior. V_t's
+  // first term is the rollout classifier's margin now (the state's own only
+  // when the model has one classifier).
+  const float* margin_now = margin;
+  if (!state_classifier.empty()) {
+    record_margin(classifier, h, z, rollout_margin, 1);
+    margin_now = rollout_margin;
+  }
   cuda::launch_broadcast_column(h, a.deter, rollout_h, batch, stream);
   cuda::launch_broadcast_column(z, a.stoch, rollout_z, batch, stream);
-  cuda::launch_broadcast_column(margin, 1, margins, batch, stream);
+  cuda::launch_broadcast_column(margin_now, 1, margins, batch, stream);
   cuda::launch_accumulate(margins, sums, 1.0F, true, batch, stream);
   float discount = 1.0F, discount_sum = 1.0F;
   for (int step = 0; step < horizon; ++step) {
@@ -293,7 +310,7 @@ void CudaEngine::State::record_step() {
     record_linear(prior_hidden, rollout_h, hidden, batch, true);
     record_linear(prior_out, hidden, head, batch, false);
     cuda::launch_gaussian_mean(head, rollout_z, a.stoch, batch, stream);
-    record_margin(rollout_h, rollout_z, margins, batch);
+    record_margin(classifier, rollout_h, rollout_z, margins, batch);
     discount *= gamma;
     discount_sum += discount;
     cuda::launch_accumulate(margins, sums, discount, false, batch, stream);

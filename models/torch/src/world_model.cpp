@@ -78,7 +78,18 @@ torch::Tensor ClassifierImpl::forward(const torch::Tensor& feature) {
 WorldModelImpl::WorldModelImpl(const ModelArchitecture& a) {
   encoder = register_module("encoder", Encoder(a));
   rssm = register_module("rssm", Rssm(a));
+  // The state classifier draws the classifier's own initial weights from a
+  // copy of the generator's state, so that adding it changes no other draw
+  // (stage 1 learns the same world model) and both classifiers start alike.
+  at::Generator generator = at::detail::getDefaultCPUGenerator();
+  const at::Tensor before_classifier = generator.get_state();
   classifier = register_module("classifier", Classifier(a));
+  if (a.state_classifier) {
+    const at::Tensor after_classifier = generator.get_state();
+    generator.set_state(before_classifier);
+    state_classifier = register_module("state_classifier", Classifier(a));
+    generator.set_state(after_classifier);
+  }
 }
 
 torch::Tensor normalise_views(const torch::Tensor& views_uint8) {

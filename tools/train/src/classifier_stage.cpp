@@ -38,7 +38,7 @@ DetectionScores detection_scores(const torch::Tensor& margin, const torch::Tenso
   return scores;
 }
 
-ClassifierEpoch train_classifier(models::torch_reference::WorldModel& world_model, const LabelledFeatures& train,
+ClassifierEpoch train_classifier(models::torch_reference::Classifier& classifier, const LabelledFeatures& train,
                                  const LabelledFeatures& validation, const ClassifierOptions& options,
                                  const std::function<void(const ClassifierEpoch&)>& on_epoch) {
   const torch::Tensor labelled = (train.teacher != 0).nonzero().squeeze(1);
@@ -62,7 +62,6 @@ ClassifierEpoch train_classifier(models::torch_reference::WorldModel& world_mode
   if ((validation.teacher != 0).sum().item<long>() == 0) {
     throw std::runtime_error("stage 2: no val frame has a teacher label (run lsre label on the val clips)");
   }
-  auto& classifier = world_model->classifier;
   torch::optim::Adam optimizer(classifier->parameters(), torch::optim::AdamOptions(options.learning_rate));
   torch::manual_seed(options.seed);
   ClassifierEpoch best;

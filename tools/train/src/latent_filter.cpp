@@ -45,7 +45,7 @@ ClipLatents filter_clip(models::torch_reference::WorldModel& world_model, const 
 
 torch::Tensor clip_margins(models::torch_reference::WorldModel& world_model, const ClipLatents& latents) {
   torch::NoGradGuard no_grad;
-  return world_model->classifier->forward(latents.feature);
+  return world_model->risk_state_classifier()->forward(latents.feature);
 }
 
 std::vector<torch::Tensor> rollout_features(models::torch_reference::WorldModel& world_model,

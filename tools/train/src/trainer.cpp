@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <stdexcept>
 
 #include "lsre/dataset/splits.hpp"
@@ -80,7 +81,8 @@ float signed_label(const std::optional<bool>& unsafe) { return unsafe ? (*unsafe
 
 struct ClipResults {
   std::vector<ClipLatents> latents;
-  LabelledFeatures features;
+  LabelledFeatures features;            ///< posterior features, then the rollout's
+  LabelledFeatures posterior_features;  ///< the posterior features alone (the state classifier's)
 };
 
 /// Whole-clip features of `clips` with their observed labels and the truth;
@@ -92,6 +94,7 @@ ClipResults filter_clips(WorldModel& model, const TrainingOptions& options, cons
                          const std::vector<int>& rollout_steps) {
   ClipResults results;
   std::vector<torch::Tensor> features, teacher, truth, weight;
+  std::vector<torch::Tensor> posterior_features, posterior_teacher, posterior_truth, posterior_weight;
   const auto prior_weight = rollout_steps.empty() ? 0.0F : 1.0F / static_cast<float>(rollout_steps.size());
   std::vector<ClipGroup> groups;
   for (const std::size_t index : clips) {
@@ -113,6 +116,10 @@ ClipResults filter_clips(WorldModel& model, const TrainingOptions& options, cons
     teacher.push_back(observed);
     truth.push_back(ground);
     weight.push_back(torch::full({observed.size(0)}, clip_weight));
+    posterior_features.push_back(features.back());
+    posterior_teacher.push_back(observed);
+    posterior_truth.push_back(ground);
+    posterior_weight.push_back(weight.back());
     const std::vector<torch::Tensor> ahead =
         rollout_features(model, options.architecture, results.latents.back(), rollout_steps);
     for (std::size_t i = 0; i < ahead.size(); ++i) {
@@ -124,6 +131,8 @@ ClipResults filter_clips(WorldModel& model, const TrainingOptions& options, cons
     }
   }
   results.features = {torch::cat(features), torch::cat(teacher), torch::cat(truth), torch::cat(weight)};
+  results.posterior_features = {torch::cat(posterior_features), torch::cat(posterior_teacher),
+                                torch::cat(posterior_truth), torch::cat(posterior_weight)};
   return results;
 }
 
@@ -207,19 +216,22 @@ Stage1Result run_stage1(WorldModel& model, const TrainingOptions& options, const
 /// trained with.
 models::Normalisation reuse_world_model(WorldModel& model, const TrainingOptions& options) {
   const models::Model source = models::load_model(options.world_model_file);
-  if (models::metadata_to_json(models::ModelMetadata::with_identity_normalisation(source.metadata.architecture)) !=
+  // Whether it had a state classifier does not matter: only the world model is taken.
+  models::ModelArchitecture source_architecture = source.metadata.architecture;
+  source_architecture.state_classifier = options.architecture.state_classifier;
+  if (models::metadata_to_json(models::ModelMetadata::with_identity_normalisation(source_architecture)) !=
       models::metadata_to_json(models::ModelMetadata::with_identity_normalisation(options.architecture))) {
     throw std::runtime_error(options.world_model_file + ": its architecture is not the one being trained");
   }
-  // The classifier starts from the weights `model` was initialised with from
-  // the seed, as in a full run, so that both give the same stage 2.
-  torch::NoGradGuard no_grad;
-  std::vector<torch::Tensor> initial;
-  for (const torch::Tensor& parameter : model->classifier->parameters()) initial.push_back(parameter.clone());
-  models::torch_reference::load_weights(model, source);
+  // The classifiers keep the weights `model` was initialised with from the
+  // seed, as in a full run, so that both give the same stage 2.
+  models::Model merged = models::torch_reference::export_weights(
+      model, models::ModelMetadata::with_identity_normalisation(options.architecture));
+  for (const auto& [name, tensor] : source.tensors) {
+    if (!name.starts_with("classifier.") && !name.starts_with("state_classifier.")) merged.tensors.at(name) = tensor;
+  }
+  models::torch_reference::load_weights(model, merged);
   use_channels_last(*model->encoder);
-  auto target = model->classifier->parameters();
-  for (std::size_t i = 0; i < target.size(); ++i) target[i].copy_(initial[i]);
   return source.metadata.normalisation;
 }
 
@@ -259,26 +271,39 @@ RolloutChoice choose_rollout(std::vector<ClipSignals>& signals, const std::vecto
   return choice;
 }
 
-/// Shifts the classifier's output so that the state's band sits around zero:
+/// What recentre() subtracted from each classifier's output.
+struct OutputShifts {
+  float state = 0.0F;    ///< from the risk state's classifier
+  float warning = 0.0F;  ///< from the rollout's (the same classifier without a state classifier)
+};
+
+/// Shifts the classifiers' outputs so that each band sits around zero:
 /// decisions stay the same (the state signal and V_t are weighted means of
-/// g, so they shift alike and both bands move with them), but g_t < 0 means
-/// unsafe again and the risk r_t = (delta - signal) / 2 delta is 0.5 at the
-/// band's centre. Returns the shift subtracted.
-float recentre(WorldModel& model, const models::ModelArchitecture& a, Calibration& calibration,
-               std::vector<ClipSignals>& signals) {
-  const float centre = 0.5F * (calibration.state_band.theta_low + calibration.state_band.theta_high);
+/// their g, so they shift with it, and the bands move alike), but g_t < 0
+/// means unsafe again and the risk r_t = (delta - signal) / 2 delta is 0.5 at
+/// the state band's centre. With one classifier both follow the state's band;
+/// with a state classifier, V_t's classifier centres the warning's band.
+OutputShifts recentre(WorldModel& model, const models::ModelArchitecture& a, Calibration& calibration,
+                      std::vector<ClipSignals>& signals) {
+  const auto centre_of = [](const models::HysteresisBand& band) { return 0.5F * (band.theta_low + band.theta_high); };
+  const auto shift = [](models::HysteresisBand& band, float by) {
+    band.theta_low -= by;
+    band.theta_high -= by;
+  };
+  OutputShifts shifts;
+  shifts.state = centre_of(calibration.state_band);
+  shifts.warning = model->state_classifier ? centre_of(calibration.warning_band) : shifts.state;
   torch::NoGradGuard no_grad;
   const std::string last_bias = "layer" + std::to_string(a.classifier_hidden.size() + 1) + ".bias";
-  model->classifier->named_parameters()[last_bias].sub_(centre);
-  for (models::HysteresisBand* band : {&calibration.state_band, &calibration.warning_band}) {
-    band->theta_low -= centre;
-    band->theta_high -= centre;
-  }
+  model->classifier->named_parameters()[last_bias].sub_(shifts.warning);
+  if (model->state_classifier) model->state_classifier->named_parameters()[last_bias].sub_(shifts.state);
+  shift(calibration.state_band, shifts.state);
+  shift(calibration.warning_band, shifts.warning);
   for (ClipSignals& clip : signals) {
-    for (float& g : clip.margin) g -= centre;
-    for (float& v : clip.value) v -= centre;
+    for (float& g : clip.margin) g -= shifts.state;
+    for (float& v : clip.value) v -= shifts.warning;
   }
-  return centre;
+  return shifts;
 }
 
 /// Each view's horizontal field of view, in the model's view order, from the
@@ -322,6 +347,7 @@ TrainingOptions preset_options(const std::string& preset) {
     options.calibration.minimum_normal_drives = 2;
     options.world_model.semantic_weight = 100.0;
     options.world_model.overshoot = 8;
+    options.architecture.state_classifier = true;
   } else if (preset == "paper") {
     options.batch = 16;
     options.length = 32;
@@ -330,6 +356,7 @@ TrainingOptions preset_options(const std::string& preset) {
     options.classifier.epochs = 40;
     options.world_model.semantic_weight = 100.0;
     options.world_model.overshoot = 20;
+    options.architecture.state_classifier = true;
     options.world_model.view_weights = {1.0, 0.3, 0.3, 1.0};
     options.calibration.false_alarm_standard_errors = 1.0;
     options.classifier.variant_balance = 1.0;
@@ -473,22 +500,32 @@ nlohmann::json stage1_json(const TrainingOptions& options, const Stage1Result& s
           {"image_size", options.architecture.image_size}};
 }
 
-nlohmann::json stage2_json(const ClassifierEpoch& best, double seconds, const ClipResults& val) {
+/// The rollout's classifier at the top level; the state classifier, when
+/// there is one, under "state_classifier".
+nlohmann::json stage2_json(const ClassifierEpoch& best, const std::optional<ClassifierEpoch>& state_best,
+                           double seconds, const ClipResults& val) {
   const auto always_safe = [](const torch::Tensor& labels) {
     return detection_scores(torch::ones_like(labels), labels).accuracy;
   };
-  return {{"best_epoch", best.epoch},
-          {"seconds", seconds},
-          {"val_against_teacher", scores_json(best.against_teacher)},
-          {"val_against_truth", scores_json(best.against_truth)},
-          {"val_always_safe_accuracy_against_truth", always_safe(val.features.truth)},
-          {"val_always_safe_accuracy_against_teacher", always_safe(val.features.teacher)}};
+  const auto epoch_json = [](const ClassifierEpoch& epoch) {
+    return nlohmann::json{{"best_epoch", epoch.epoch},
+                          {"val_against_teacher", scores_json(epoch.against_teacher)},
+                          {"val_against_truth", scores_json(epoch.against_truth)}};
+  };
+  nlohmann::json json = epoch_json(best);
+  json["state_classifier"] = state_best ? epoch_json(*state_best) : nlohmann::json(nullptr);
+  json["seconds"] = seconds;
+  json["val_always_safe_accuracy_against_truth"] = always_safe(val.features.truth);
+  json["val_always_safe_accuracy_against_teacher"] = always_safe(val.features.teacher);
+  return json;
 }
 
 nlohmann::json calibration_json(const RolloutChoice& rollout, const Calibration& calibration,
-                                const CalibrationOptions& calibration_options, float centre, double seconds) {
+                                const CalibrationOptions& calibration_options, const OutputShifts& shifts,
+                                bool state_classifier, double seconds) {
   return {{"state",
-           {{"signal", "g_t averaged over " + std::to_string(calibration.state_window) + " ticks"},
+           {{"signal", std::string(state_classifier ? "the state classifier's g_t" : "g_t") + " averaged over " +
+                           std::to_string(calibration.state_window) + " ticks"},
             {"window", calibration.state_window},
             {"theta_low", calibration.state_band.theta_low},
             {"theta_high", calibration.state_band.theta_high},
@@ -506,7 +543,9 @@ nlohmann::json calibration_json(const RolloutChoice& rollout, const Calibration&
             {"target_met", calibration.warning_target_met},
             {"scores_with_state", outputs_json(calibration.combined)}}},
           {"false_alarm_standard_errors", calibration_options.false_alarm_standard_errors},
-          {"classifier_output_shifted_by", -centre},
+          {"classifier_output_shifted_by", -shifts.warning},
+          {"state_classifier_output_shifted_by",
+           state_classifier ? nlohmann::json(-shifts.state) : nlohmann::json(nullptr)},
           {"seconds", seconds}};
 }
 
@@ -560,7 +599,13 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
   ClassifierOptions classifier_options = options.classifier;
   classifier_options.seed = options.seed;
   const ClassifierEpoch best =
-      train_classifier(model, train.features, val.features, classifier_options, observer.on_epoch);
+      train_classifier(model->classifier, train.features, val.features, classifier_options, observer.on_epoch);
+  std::optional<ClassifierEpoch> state_best;
+  if (model->state_classifier) {
+    observer.on_message("stage 2: the state classifier, on the posterior features alone");
+    state_best = train_classifier(model->state_classifier, train.posterior_features, val.features, classifier_options,
+                                  observer.on_epoch);
+  }
   const double stage2_seconds = seconds_since(stage2_started);
 
   // Calibration on the val clips.
@@ -571,7 +616,7 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
   const RolloutChoice rollout =
       choose_rollout(signals.clips, signals.rollout_margins, options.rollout_shapes, calibration_options);
   Calibration calibration = rollout.calibration;
-  const float centre = recentre(model, options.architecture, calibration, signals.clips);
+  const OutputShifts shifts = recentre(model, options.architecture, calibration, signals.clips);
   const double calibration_seconds = seconds_since(calibration_started);
 
   // Export, and read back through the loader the daemon uses.
@@ -593,8 +638,9 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
       {"clips", {{"train", clips.train.size()}, {"unlabelled", clips.unlabelled.size()}, {"val", clips.val.size()}}},
       {"frame_cache", {{"rebuilt", cache.rebuilt()}, {"frames", cache.frame_count()}, {"seconds", cache_seconds}}},
       {"stage1", stage1_json(options, stage1)},
-      {"stage2", stage2_json(best, stage2_seconds, val)},
-      {"calibration", calibration_json(rollout, calibration, calibration_options, centre, calibration_seconds)},
+      {"stage2", stage2_json(best, state_best, stage2_seconds, val)},
+      {"calibration", calibration_json(rollout, calibration, calibration_options, shifts,
+                                       static_cast<bool>(model->state_classifier), calibration_seconds)},
       {"val_by_category", val_by_category_json(signals, calibration, calibration_options)},
       {"total_seconds", seconds_since(started)}};
   write_report(report, options.report_path());

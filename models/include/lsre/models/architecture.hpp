@@ -23,6 +23,10 @@ struct ModelArchitecture {
   int stoch = 32;      ///< Gaussian state z
   int hidden = 128;    ///< width of the RSSM's input projection and prior/posterior heads
   std::vector<int> classifier_hidden = {128, 128};
+  /// A second classifier of the same shape for the risk state, learnt on the
+  /// filter's posterior features alone; `classifier` then serves V_t's rollout
+  /// only. Without it (the paper's design) one g serves both.
+  bool state_classifier = false;
 
   /// Side of the square feature map after conv layer `layer` (valid padding).
   [[nodiscard]] int conv_output_side(std::size_t layer) const;

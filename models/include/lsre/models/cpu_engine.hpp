@@ -57,8 +57,12 @@ class CpuEngine {
   /// Posterior mean (and std when `std_out` is not null) from one h and embedding.
   void posterior(const float* h, const float* embed, float* mean_out, float* std_out) noexcept;
 
-  /// Margin g([h, z]) for `batch` columns.
+  /// Margin g([h, z]) of the classifier V_t's rollout uses, for `batch` columns.
   void margin(const float* h, const float* z, float* g_out, int batch) noexcept;
+
+  /// The risk state's margin g_t of one posterior state: the state
+  /// classifier's where the model has one, else margin()'s.
+  void state_margin(const float* h, const float* z, float* g_out) noexcept;
 
   /// (raw - mean) / std for the ego state and the action.
   void normalise_ego(const float* raw, float* out) const noexcept;
@@ -67,6 +71,9 @@ class CpuEngine {
  private:
   struct Weights;
   struct Buffers;
+
+  /// The state classifier's layers when `for_state` and the model has them, else the classifier's.
+  void run_classifier(bool for_state, const float* h, const float* z, float* g_out, int batch) noexcept;
 
   ModelMetadata metadata_;
   int max_batch_;

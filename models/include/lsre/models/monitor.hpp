@@ -50,7 +50,7 @@ inline constexpr std::size_t kMaxCounterfactualPlans = 8;
 
 struct RiskReport {
   std::uint64_t sequence = 0;  ///< steps since construction or reset()
-  float margin = 0.0F;         ///< g_t
+  float margin = 0.0F;         ///< g_t of the risk state (the state classifier's where the model has one)
   float value = 0.0F;          ///< V_t
   float state_signal = 0.0F;   ///< what the risk state's hysteresis watched: g_t averaged over the state window
   float risk = 1.0F;           ///< in [0, 1]: 0 at state_signal >= margin delta, 1 at <= -delta

@@ -64,8 +64,9 @@ struct ClassifierEpoch {
   DetectionScores against_teacher, against_truth;
 };
 
-/// Trains `world_model->classifier` (the rest is not touched) and leaves it at the best epoch.
-ClassifierEpoch train_classifier(models::torch_reference::WorldModel& world_model, const LabelledFeatures& train,
+/// Trains `classifier` (a world model's classifier or state classifier; the
+/// world model is not touched) and leaves it at the best epoch.
+ClassifierEpoch train_classifier(models::torch_reference::Classifier& classifier, const LabelledFeatures& train,
                                  const LabelledFeatures& validation, const ClassifierOptions& options,
                                  const std::function<void(const ClassifierEpoch&)>& on_epoch);
 

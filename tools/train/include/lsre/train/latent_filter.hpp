@@ -25,7 +25,7 @@ struct ClipLatents {
 ClipLatents filter_clip(models::torch_reference::WorldModel& world_model, const models::ModelArchitecture& architecture,
                         const FrameCache& cache, const CachedClip& clip, const models::Normalisation& normalisation);
 
-/// g_t of every frame: [frames].
+/// The risk state's g_t of every frame (the state classifier's where the model has one): [frames].
 torch::Tensor clip_margins(models::torch_reference::WorldModel& world_model, const ClipLatents& latents);
 
 /// The features V_t's rollout reaches: for each of `steps` (ascending, each
@@ -35,8 +35,8 @@ std::vector<torch::Tensor> rollout_features(models::torch_reference::WorldModel&
                                             const models::ModelArchitecture& architecture, const ClipLatents& latents,
                                             const std::vector<int>& steps);
 
-/// g of every frame's rollout, a_t held: [frames, horizon + 1], column k the
-/// margin k steps ahead (column 0 is g_t).
+/// The rollout classifier's g along every frame's rollout, a_t held:
+/// [frames, horizon + 1], column k the margin k steps ahead (column 0: now).
 torch::Tensor clip_rollout_margins(models::torch_reference::WorldModel& world_model,
                                    const models::ModelArchitecture& architecture, const ClipLatents& latents,
                                    int horizon);

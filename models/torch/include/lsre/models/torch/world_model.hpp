@@ -63,7 +63,11 @@ class WorldModelImpl : public torch::nn::Module {
   explicit WorldModelImpl(const ModelArchitecture& architecture);
   Encoder encoder{nullptr};
   Rssm rssm{nullptr};
-  Classifier classifier{nullptr};
+  Classifier classifier{nullptr};        ///< g of V_t's rollout (and of the state without a state classifier)
+  Classifier state_classifier{nullptr};  ///< the risk state's g; null unless the architecture has one
+
+  /// The classifier whose g_t is the risk state's.
+  Classifier& risk_state_classifier() { return state_classifier ? state_classifier : classifier; }
 };
 TORCH_MODULE(WorldModel);
 
