@@ -228,5 +228,38 @@ TEST_F(CpuEngineParity, AMonitorStepMatchesLibtorchEndToEnd) {
   EXPECT_TRUE(test::within_relative(std::span<const float>(&report.value, 1), span_of(value))) << "V_t";
 }
 
+TEST(CpuEngineStateClassifierParity, TheStateTakesItsOwnClassifierAndVtTheRollouts) {
+  ModelArchitecture architecture;
+  architecture.state_classifier = true;
+  const Model model = random_model(ModelMetadata::with_identity_normalisation(architecture), 12);
+  reference::WorldModel module(architecture);
+  reference::load_weights(module, model);
+  module->eval();
+  torch::NoGradGuard no_grad;
+  torch::manual_seed(6);
+  const torch::Tensor views = torch::randint(0, 256, {1, 4, 64, 64, 3}, torch::kUInt8);
+  const torch::Tensor ego = torch::randn({1, architecture.ego_dim});
+  const torch::Tensor action = torch::randn({1, architecture.action_dim});
+
+  const torch::Tensor h =
+      module->rssm->transition(torch::zeros({1, architecture.deter}), torch::zeros({1, architecture.stoch}), action);
+  const torch::Tensor z =
+      module->rssm->posterior(h, module->encoder->forward(reference::normalise_views(views), ego)).mean;
+  const torch::Tensor state_margin = module->state_classifier->forward(torch::cat({h, z}, 1));
+  const torch::Tensor rollout_margin = module->classifier->forward(torch::cat({h, z}, 1));
+  ASSERT_GT(std::abs(state_margin.item<float>() - rollout_margin.item<float>()), 1e-3)
+      << "random weights: the two classifiers must differ for the test to tell them apart";
+  const torch::Tensor value = reference_value(module, h, z, action, model.metadata.horizon, model.metadata.gamma);
+
+  Monitor monitor(model);
+  std::vector<const std::uint8_t*> view_pointers;
+  for (int view = 0; view < 4; ++view) view_pointers.push_back(views[0][view].data_ptr<std::uint8_t>());
+  const RiskReport report = monitor.step({view_pointers, span_of(ego), span_of(action), {}, 0});
+  EXPECT_TRUE(test::within_relative(std::span<const float>(&report.margin, 1), span_of(state_margin)))
+      << "g_t is the state classifier's";
+  EXPECT_TRUE(test::within_relative(std::span<const float>(&report.value, 1), span_of(value)))
+      << "V_t is the rollout classifier's, its first term included";
+}
+
 }  // namespace
 }  // namespace lsre::models

@@ -86,6 +86,55 @@ TEST_F(ModelFileTest, SavedModelLoadsBackIdentical) {
   }
 }
 
+TEST_F(ModelFileTest, AStateClassifierIsKeptAndAVersion2FileHasOne) {
+  Model with_state = [] {
+    Model small = small_model();
+    ModelMetadata metadata = small.metadata;
+    metadata.architecture.state_classifier = true;
+    return random_model(metadata, 7);
+  }();
+  EXPECT_EQ(with_state.tensor("state_classifier.layer2.weight").shape, (std::vector<std::int64_t>{1, 6}));
+  save_model(path("model.safetensors"), with_state);
+  const Model loaded = load_model(path("model.safetensors"));
+  EXPECT_TRUE(loaded.metadata.architecture.state_classifier);
+  EXPECT_EQ(loaded.tensor("state_classifier.layer1.weight").values,
+            with_state.tensor("state_classifier.layer1.weight").values);
+
+  // Version 2 knew one classifier: its files load as such, and say nothing of a state classifier.
+  const Model one = small_model();
+  const auto as_version_2 = [](nlohmann::json& m) {
+    m["version"] = 2;
+    m["architecture"].erase("state_classifier");
+  };
+  const std::vector<std::byte> old_file = bytes_of(one, no_change, as_version_2);
+  const Model old_model = model_from_safetensors(parse_safetensors(old_file, "old.safetensors"), "old.safetensors");
+  EXPECT_FALSE(old_model.metadata.architecture.state_classifier);
+  // A version-2 file holding a state classifier's tensors is refused: version 2 cannot say what they are.
+  const auto state_tensors_as_version_2 = [&] {
+    std::vector<Float32Tensor> tensors;
+    for (const TensorSpec& spec : inference_tensors(with_state.metadata.architecture)) {
+      tensors.push_back({spec.name, spec.shape, with_state.tensor(spec.name).values});
+    }
+    nlohmann::json metadata = nlohmann::json::parse(metadata_to_json(with_state.metadata));
+    as_version_2(metadata);
+    return serialise_safetensors({{"lsre", metadata.dump()}}, tensors);
+  }();
+  EXPECT_NE(refusal(state_tensors_as_version_2).find("'state_classifier.layer1."), std::string::npos)
+      << refusal(state_tensors_as_version_2);
+  EXPECT_NE(refusal(state_tensors_as_version_2).find("is not part of the architecture"), std::string::npos);
+  // Version 3 must say whether it has one.
+  EXPECT_NE(refusal(bytes_of(one, no_change, [](nlohmann::json& m) { m["architecture"].erase("state_classifier"); }))
+                .find("architecture.state_classifier is missing"),
+            std::string::npos);
+  EXPECT_NE(refusal(bytes_of(one, no_change, [](nlohmann::json& m) { m["architecture"]["state_classifier"] = 1; }))
+                .find("architecture.state_classifier must be true or false"),
+            std::string::npos);
+  // Saying it has one without its tensors names the first missing tensor.
+  EXPECT_NE(refusal(bytes_of(one, no_change, [](nlohmann::json& m) { m["architecture"]["state_classifier"] = true; }))
+                .find("state_classifier.layer1.weight"),
+            std::string::npos);
+}
+
 TEST_F(ModelFileTest, TheDefaultArchitectureHasTheDesignSizes) {
   const ModelArchitecture architecture;
   EXPECT_EQ(architecture.conv_output_side(3), 2);  // 64 -> 31 -> 14 -> 6 -> 2

@@ -92,6 +92,7 @@ train::TrainingOptions small_options(const std::string& out) {
   options.out = out;
   options.dbc_path = dbc();
   options.architecture = small_architecture();
+  options.architecture.state_classifier = true;  // as the presets train
   options.world_model.decoder_side = 8;
   options.batch = 4;
   options.length = 8;
@@ -682,6 +683,10 @@ TEST(Training, ExportedModelRunsInMonitorAsInTraining) {
   EXPECT_LT(state_band.theta_low, state_band.theta_high);
   EXPECT_NEAR(state_band.theta_low + state_band.theta_high, 0.0F, 1e-5F) << "the state's band is recentred on zero";
   EXPECT_LT(model.metadata.warning_band.theta_low, model.metadata.warning_band.theta_high);
+  EXPECT_NEAR(model.metadata.warning_band.theta_low + model.metadata.warning_band.theta_high, 0.0F, 1e-5F)
+      << "with a state classifier, V_t's classifier is recentred on the warning's band";
+  EXPECT_TRUE(model.metadata.architecture.state_classifier);
+  EXPECT_TRUE(report["stage2"]["state_classifier"].is_object()) << report["stage2"].dump();
   const std::vector<float> rig(sim::kDefaultFieldsOfView.begin(), sim::kDefaultFieldsOfView.end());
   EXPECT_EQ(model.metadata.horizontal_fov_deg, rig) << "the rig of the clips' meta.json";
   EXPECT_EQ(model.metadata.horizon, 10);
@@ -721,6 +726,35 @@ TEST(Training, ExportedModelRunsInMonitorAsInTraining) {
     EXPECT_EQ(r.unsafe, state[static_cast<std::size_t>(t)]) << "the state calibration scored, frame " << t;
     EXPECT_EQ(r.warning, warning[static_cast<std::size_t>(t)]) << "the warning calibration scored, frame " << t;
   }
+}
+
+// The state classifier is a stage-2 addition: the world model learnt beside it
+// is the one-classifier design's bit for bit, and stage 2 on a saved world
+// model (--world-model) gives the full run's model.
+TEST(Training, TheStateClassifierLeavesStage1AsItWasAndAReusedWorldModelGivesTheSameModel) {
+  const fs::path out = scratch("state-classifier");
+  const train::TrainingOptions with_state = small_options((out / "with.safetensors").string());
+  train::TrainingOptions one = small_options((out / "one.safetensors").string());
+  one.architecture.state_classifier = false;
+  (void)train::run_training(with_state, quiet());
+  (void)train::run_training(one, quiet());
+  const models::Model full = models::load_model(with_state.out);
+  const models::Model one_classifier = models::load_model(one.out);
+  ASSERT_TRUE(full.tensors.contains("state_classifier.layer1.weight"));
+  ASSERT_FALSE(one_classifier.tensors.contains("state_classifier.layer1.weight"));
+  for (const auto& [name, tensor] : one_classifier.tensors) {
+    if (name.starts_with("classifier.")) continue;  // recentred on another band
+    EXPECT_EQ(tensor.values, full.tensor(name).values) << name;
+  }
+
+  train::TrainingOptions reused = with_state;
+  reused.out = (out / "reused.safetensors").string();
+  reused.world_model_file = one.out;
+  (void)train::run_training(reused, quiet());
+  const models::Model again = models::load_model(reused.out);
+  ASSERT_EQ(again.tensors.size(), full.tensors.size());
+  for (const auto& [name, tensor] : full.tensors) EXPECT_EQ(tensor.values, again.tensor(name).values) << name;
+  EXPECT_EQ(models::metadata_to_json(again.metadata), models::metadata_to_json(full.metadata));
 }
 
 // Six steps in one run, or three and then three more resumed from the

@@ -76,6 +76,15 @@ void print_summary(const nlohmann::json& report) {
       100 * s2["val_against_teacher"]["recall"].get<double>(), 100 * s2["val_against_truth"]["accuracy"].get<double>(),
       100 * s2["val_against_truth"]["recall"].get<double>(),
       100 * s2["val_always_safe_accuracy_against_truth"].get<double>());
+  if (const auto& own = s2["state_classifier"]; own.is_object()) {
+    std::printf(
+        "         the state classifier (posterior features alone): epoch %d kept; val accuracy %.1f %% / recall "
+        "%.1f %% against the teacher, %.1f %% / %.1f %% against the truth\n",
+        own["best_epoch"].get<int>(), 100 * own["val_against_teacher"]["accuracy"].get<double>(),
+        100 * own["val_against_teacher"]["recall"].get<double>(),
+        100 * own["val_against_truth"]["accuracy"].get<double>(),
+        100 * own["val_against_truth"]["recall"].get<double>());
+  }
   const auto& state = c["state"];
   const auto& warning = c["warning"];
   std::printf(

@@ -133,7 +133,8 @@ json header(const EvaluationTally& tally, const models::ModelMetadata& model, co
           {"model_sha256", context.model_sha256},
           {"model_source_revision", model.source_revision},
           {"model_data_hash", model.data_hash},
-          {"state", "g_t averaged over " + std::to_string(model.state_window) + " ticks"},
+          {"state", std::string(model.architecture.state_classifier ? "the state classifier's g_t" : "g_t") +
+                        " averaged over " + std::to_string(model.state_window) + " ticks"},
           {"state_band", {model.state_band.theta_low, model.state_band.theta_high}},
           {"warning", "V_t"},
           {"warning_band", {model.warning_band.theta_low, model.warning_band.theta_high}},
