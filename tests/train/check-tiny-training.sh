@@ -3,8 +3,9 @@
 # emulated teacher, train, inspect. Passes when stage 1 at least halves its
 # loss, the classifier's val accuracy against the ground truth beats
 # Always-Safe by 5 points, and the model file carries its calibration. Then
-# tools/train/ablations.sh on the same data, two rows of 4 steps each: its
-# table holds both, and the held-labels run read its labels held. Last,
+# tools/train/ablations.sh on the same data, four rows of 4 steps each: its
+# table holds them, the held-labels run read its labels held, and the
+# one-classifier row has no state classifier where the reference has one. Last,
 # lsred's recordings join the train split: lsred replays two of the clips in
 # lockstep with the model just trained, its recorder keeps each warm-up's
 # CAUTION (a trigger of 0.3 s), one recording gets teacher labels (written
@@ -39,10 +40,13 @@ grep -q "\"source_revision\": \"$revision" "$work/inspect.txt" ||
   { grep source_revision "$work/inspect.txt"; echo "the model does not record revision $revision"; exit 1; }
 
 sh "$(dirname "$0")/../../tools/train/ablations.sh" --preset tiny --steps 4 "$lsre" "$work/data" "$work/ablations" \
-  reference held-labels val-rate-calibration > "$work/ablations.txt" 2>&1 || { tail -5 "$work/ablations.txt"; exit 1; }
-rows=$(grep -Ec '^\| (the reference recipe|labels held over ten frames, not observed|false-alarm targets for the val rate alone.*) \| [0-9.]+ % \|' \
+  reference held-labels one-classifier val-rate-calibration > "$work/ablations.txt" 2>&1 || { tail -5 "$work/ablations.txt"; exit 1; }
+rows=$(grep -Ec '^\| (the reference recipe|labels held over ten frames, not observed|one classifier for the state and V_t.*|false-alarm targets for the val rate alone.*) \| [0-9.]+ % \|' \
   "$work/ablations/ablations.md")
-[ "$rows" = 3 ] || { cat "$work/ablations/ablations.md"; echo "the ablation table lacks a row"; exit 1; }
+[ "$rows" = 4 ] || { cat "$work/ablations/ablations.md"; echo "the ablation table lacks a row"; exit 1; }
+grep -q '"state_classifier": null' "$work/ablations/one-classifier/model.safetensors.report.json" &&
+  grep -q '"state_classifier": {' "$work/ablations/reference/model.safetensors.report.json" ||
+  { echo "the one-classifier row has a state classifier, or the reference none"; exit 1; }
 grep -q '"labels": "held"' "$work/ablations/held-labels/model.safetensors.report.json" &&
   grep -q '"labels": "observed"' "$work/ablations/reference/model.safetensors.report.json" ||
   { echo "the ablation runs did not read their labels as asked"; exit 1; }
