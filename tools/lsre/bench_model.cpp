@@ -60,7 +60,7 @@ double step_flops(const models::ModelArchitecture& a, int horizon, int batch) {
   }
   classifier += inputs;
   const double posterior = (a.deter + a.embed) * a.hidden + a.hidden * 2.0 * a.stoch;
-  macs += transition + posterior + classifier;
+  macs += transition + posterior + classifier * (a.state_classifier ? 2 : 1);  // the state's own classifier too
   macs += static_cast<double>(horizon) * batch * (transition + prior_mean + classifier);
   return 2.0 * macs;
 }
@@ -164,6 +164,7 @@ void run_torch(const models::Model& model, const ModelBenchOptions& options, con
     h = module->rssm->transition(h, z, action);
     z = module->rssm->posterior(h, embed).mean;
     const torch::Tensor margin = module->classifier->forward(torch::cat({h, z}, 1));
+    if (module->state_classifier) (void)module->state_classifier->forward(torch::cat({h, z}, 1)).data_ptr<float>();
     const std::int64_t filtered = rt::monotonic_now_ns();
     torch::Tensor rollout_h = h.repeat({batch, 1});
     torch::Tensor rollout_z = z.repeat({batch, 1});
