@@ -231,7 +231,10 @@ TEST_F(CpuEngineParity, AMonitorStepMatchesLibtorchEndToEnd) {
 TEST(CpuEngineStateClassifierParity, TheStateTakesItsOwnClassifierAndVtTheRollouts) {
   ModelArchitecture architecture;
   architecture.state_classifier = true;
-  const Model model = random_model(ModelMetadata::with_identity_normalisation(architecture), 12);
+  Model model = random_model(ModelMetadata::with_identity_normalisation(architecture), 12);
+  // A short rollout, so that V_t's first term weighs a third of it: a wrong
+  // classifier there moves V_t far beyond the tolerance.
+  model.metadata.horizon = 2;
   reference::WorldModel module(architecture);
   reference::load_weights(module, model);
   module->eval();
@@ -247,7 +250,7 @@ TEST(CpuEngineStateClassifierParity, TheStateTakesItsOwnClassifierAndVtTheRollou
       module->rssm->posterior(h, module->encoder->forward(reference::normalise_views(views), ego)).mean;
   const torch::Tensor state_margin = module->state_classifier->forward(torch::cat({h, z}, 1));
   const torch::Tensor rollout_margin = module->classifier->forward(torch::cat({h, z}, 1));
-  ASSERT_GT(std::abs(state_margin.item<float>() - rollout_margin.item<float>()), 1e-3)
+  ASSERT_GT(std::abs(state_margin.item<float>() - rollout_margin.item<float>()), 0.01)
       << "random weights: the two classifiers must differ for the test to tell them apart";
   const torch::Tensor value = reference_value(module, h, z, action, model.metadata.horizon, model.metadata.gamma);
 

@@ -78,17 +78,15 @@ torch::Tensor ClassifierImpl::forward(const torch::Tensor& feature) {
 WorldModelImpl::WorldModelImpl(const ModelArchitecture& a) {
   encoder = register_module("encoder", Encoder(a));
   rssm = register_module("rssm", Rssm(a));
-  // The state classifier draws the classifier's own initial weights from a
-  // copy of the generator's state, so that adding it changes no other draw
-  // (stage 1 learns the same world model) and both classifiers start alike.
+  // The state classifier draws the classifier's draws again from the same
+  // generator state: both start alike, and the generator ends where it would
+  // without it, so no later draw (stage 1's) changes.
   at::Generator generator = at::detail::getDefaultCPUGenerator();
   const at::Tensor before_classifier = generator.get_state();
   classifier = register_module("classifier", Classifier(a));
   if (a.state_classifier) {
-    const at::Tensor after_classifier = generator.get_state();
     generator.set_state(before_classifier);
     state_classifier = register_module("state_classifier", Classifier(a));
-    generator.set_state(after_classifier);
   }
 }
 
