@@ -757,6 +757,34 @@ TEST(Training, TheStateClassifierLeavesStage1AsItWasAndAReusedWorldModelGivesThe
   EXPECT_EQ(models::metadata_to_json(again.metadata), models::metadata_to_json(full.metadata));
 }
 
+// The rollout's weight is V_t's classifier's alone: leaning on the rollout's
+// features changes that classifier and leaves the state classifier, which
+// learns on the posterior features alone, as it was.
+TEST(Training, TheRolloutWeightMovesVtsClassifierAndLeavesTheStateClassifier) {
+  const fs::path out = scratch("rollout-weight");
+  const train::TrainingOptions even = small_options((out / "even.safetensors").string());
+  const nlohmann::json even_report = train::run_training(even, quiet());
+  train::TrainingOptions leaning = even;
+  leaning.out = (out / "leaning.safetensors").string();
+  leaning.world_model_file = even.out;
+  leaning.classifier.rollout_weight = 10.0F;
+  const nlohmann::json leaning_report = train::run_training(leaning, quiet());
+  EXPECT_FLOAT_EQ(even_report["stage2"]["rollout_weight"].get<float>(), 1.0F);
+  EXPECT_FLOAT_EQ(leaning_report["stage2"]["rollout_weight"].get<float>(), 10.0F);
+
+  const models::Model a = models::load_model(even.out);
+  const models::Model b = models::load_model(leaning.out);
+  bool classifier_moved = false;
+  for (const auto& [name, tensor] : a.tensors) {
+    if (name.starts_with("classifier.")) {
+      classifier_moved = classifier_moved || tensor.values != b.tensor(name).values;
+    } else {
+      EXPECT_EQ(tensor.values, b.tensor(name).values) << name;
+    }
+  }
+  EXPECT_TRUE(classifier_moved) << "V_t's classifier learnt the same with the rollout weighing 10 times as much";
+}
+
 // Six steps in one run, or three and then three more resumed from the
 // checkpoint: the same model, bit for bit (same machine, same threads).
 TEST(Training, ResumingGivesTheSameModelAsOneRun) {

@@ -36,7 +36,7 @@ struct TrainCommandOptions {
   std::string probe_split = "val";
   int probe_frame_gap = 2;
   std::optional<int> image_size, overshoot, overshoot_stride;
-  std::optional<double> semantic_weight;
+  std::optional<double> semantic_weight, rollout_weight;
   std::optional<double> false_alarm_errors, warning_false_alarm_rate;
   std::vector<double> view_weights;
   std::string labels = "observed";
@@ -226,6 +226,7 @@ int run_train(const TrainCommandOptions& command) {
   if (command.batch) options.batch = *command.batch;
   if (command.length) options.length = *command.length;
   if (command.epochs) options.classifier.epochs = *command.epochs;
+  if (command.rollout_weight) options.classifier.rollout_weight = static_cast<float>(*command.rollout_weight);
   if (command.image_size) options.architecture.image_size = *command.image_size;
   if (command.semantic_weight) options.world_model.semantic_weight = *command.semantic_weight;
   if (command.overshoot) options.world_model.overshoot = *command.overshoot;
@@ -313,6 +314,11 @@ void add_train_command(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(2, 1000));
   command->add_option("--epochs", options->epochs, "Stage-2 epochs (overrides the preset)")
       ->check(CLI::Range(1, 10000));
+  command
+      ->add_option("--rollout-weight", options->rollout_weight,
+                   "Stage 2: what the rollout's features weigh together in V_t's classifier, the posterior "
+                   "features weighing 1 (overrides the preset)")
+      ->check(CLI::Range(0.01, 1000.0));
   command->add_option("--image-size", options->image_size, "Side of the model's square views (default 64)")
       ->check(CLI::Range(16, 512));
   command

@@ -87,15 +87,16 @@ struct ClipResults {
 
 /// Whole-clip features of `clips` with their observed labels and the truth;
 /// with `rollout_steps`, also the rollout's prior features k steps ahead,
-/// labelled with frame t + k's labels, weighing together as much as the
-/// posterior features.
+/// labelled with frame t + k's labels, weighing together `rollout_weight`
+/// times the posterior features.
 ClipResults filter_clips(WorldModel& model, const TrainingOptions& options, const FrameCache& cache,
                          const std::vector<std::size_t>& clips, const models::Normalisation& normalisation,
                          const std::vector<int>& rollout_steps) {
   ClipResults results;
   std::vector<torch::Tensor> features, teacher, truth, weight;
   std::vector<torch::Tensor> posterior_features, posterior_teacher, posterior_truth, posterior_weight;
-  const auto prior_weight = rollout_steps.empty() ? 0.0F : 1.0F / static_cast<float>(rollout_steps.size());
+  const auto prior_weight =
+      rollout_steps.empty() ? 0.0F : options.classifier.rollout_weight / static_cast<float>(rollout_steps.size());
   std::vector<ClipGroup> groups;
   for (const std::size_t index : clips) {
     groups.push_back({cache.clips()[index].meta.category, cache.clips()[index].meta.variant});
@@ -360,6 +361,7 @@ TrainingOptions preset_options(const std::string& preset) {
     options.world_model.view_weights = {1.0, 0.3, 0.3, 1.0};
     options.calibration.false_alarm_standard_errors = 1.0;
     options.classifier.variant_balance = 1.0;
+    options.classifier.rollout_weight = 10.0F;
     options.rollout_shapes.clear();
     for (const int horizon : {10, 20, 30, 50}) {
       for (const float gamma : {0.9F, 0.95F, 0.97F, 1.0F}) options.rollout_shapes.push_back({horizon, gamma});
@@ -503,7 +505,7 @@ nlohmann::json stage1_json(const TrainingOptions& options, const Stage1Result& s
 /// The rollout's classifier at the top level; the state classifier, when
 /// there is one, under "state_classifier".
 nlohmann::json stage2_json(const ClassifierEpoch& best, const std::optional<ClassifierEpoch>& state_best,
-                           double seconds, const ClipResults& val) {
+                           float rollout_weight, double seconds, const ClipResults& val) {
   const auto always_safe = [](const torch::Tensor& labels) {
     return detection_scores(torch::ones_like(labels), labels).accuracy;
   };
@@ -514,6 +516,7 @@ nlohmann::json stage2_json(const ClassifierEpoch& best, const std::optional<Clas
   };
   nlohmann::json json = epoch_json(best);
   json["state_classifier"] = state_best ? epoch_json(*state_best) : nlohmann::json(nullptr);
+  json["rollout_weight"] = rollout_weight;
   json["seconds"] = seconds;
   json["val_always_safe_accuracy_against_truth"] = always_safe(val.features.truth);
   json["val_always_safe_accuracy_against_teacher"] = always_safe(val.features.teacher);
@@ -638,7 +641,7 @@ nlohmann::json run_training(const TrainingOptions& options, const TrainingObserv
       {"clips", {{"train", clips.train.size()}, {"unlabelled", clips.unlabelled.size()}, {"val", clips.val.size()}}},
       {"frame_cache", {{"rebuilt", cache.rebuilt()}, {"frames", cache.frame_count()}, {"seconds", cache_seconds}}},
       {"stage1", stage1_json(options, stage1)},
-      {"stage2", stage2_json(best, state_best, stage2_seconds, val)},
+      {"stage2", stage2_json(best, state_best, options.classifier.rollout_weight, stage2_seconds, val)},
       {"calibration", calibration_json(rollout, calibration, calibration_options, shifts,
                                        static_cast<bool>(model->state_classifier), calibration_seconds)},
       {"val_by_category", val_by_category_json(signals, calibration, calibration_options)},

@@ -32,9 +32,11 @@ struct ClassifierOptions {
   float margin = 1.0F;  ///< delta
   std::uint64_t seed = 1;
   /// Rollout steps k whose prior features also train the classifier (against
-  /// the label at t + k), together weighing as much as the posterior features;
-  /// empty: posterior features only (the paper's stage 2).
+  /// the label at t + k); empty: posterior features only (the paper's stage 2).
   std::vector<int> rollout_steps = {5, 10, 20, 30, 40};
+  /// What the rollout's features weigh together, the posterior features
+  /// weighing 1: a classifier that reads V_t's rollout learns mostly on it.
+  float rollout_weight = 1.0F;
   /// How far each scenario's variants are balanced in the loss: a clip weighs
   /// (its category's clips / (variants x its variant's clips))^balance; 0: every clip alike.
   double variant_balance = 0.0;
