@@ -7,9 +7,12 @@
 # paper's design (no semantic head, labels held, views unweighted, the
 # 90-degree rig, one classifier) is one row too, and so is a change tried and not kept
 # (overshooting over V_t's whole horizon). A change to calibration alone
-# or to stage 2 (one-classifier, val-rate-calibration, warning-1-percent) reuses the reference row's world
+# or to stage 2 (rollout-weight-1, one-classifier, val-rate-calibration,
+# warning-1-percent) reuses the reference row's world
 # model, which a fresh stage 1 with the same seed and options would repeat
-# bit for bit.
+# bit for bit. One classifier serves the state too, so it learns with the
+# rollout's features weighing as much as the posterior ones (the recipe
+# before the state classifier), not the preset's 10 times.
 # Every row runs the preset's stage-1 steps unless --steps says otherwise:
 # shorter runs do not rank the changes (at 800 steps of the paper preset the
 # reference recipe's calibrated risk state found 6-14 % of the val hazards'
@@ -35,18 +38,19 @@ done
 [ $# -ge 3 ] || { sed -n '/^# Usage/,/^# The rig/p' "$0" >&2; exit 2; }
 lsre=$1 dataset=$2 out=$3
 shift 3
-variants=${*:-reference one-classifier no-head no-overshoot overshoot-50 held-labels unweighted-views rig-90 paper-design val-rate-calibration warning-1-percent}
+variants=${*:-reference rollout-weight-1 one-classifier no-head no-overshoot overshoot-50 held-labels unweighted-views rig-90 paper-design val-rate-calibration warning-1-percent}
 flags_of() {
   case $1 in
     reference) echo "" ;;
-    one-classifier) echo "--one-classifier" ;;
+    rollout-weight-1) echo "--rollout-weight 1" ;;
+    one-classifier) echo "--one-classifier --rollout-weight 1" ;;
     no-head) echo "--semantic-weight 0" ;;
     no-overshoot) echo "--overshoot 0" ;;
     overshoot-50) echo "--overshoot 50 --overshoot-stride 4" ;;
     held-labels) echo "--labels held" ;;
     unweighted-views) echo "--view-weights 1,1,1,1" ;;
     rig-90) echo "" ;;
-    paper-design) echo "--semantic-weight 0 --labels held --view-weights 1,1,1,1 --one-classifier" ;;
+    paper-design) echo "--semantic-weight 0 --labels held --view-weights 1,1,1,1 --one-classifier --rollout-weight 1" ;;
     val-rate-calibration) echo "--false-alarm-errors 0" ;;
     warning-1-percent) echo "--warning-false-alarm-rate 0.01" ;;
     *) echo "ablations: unknown variant $1" >&2; exit 2 ;;
@@ -74,7 +78,7 @@ for variant in $variants; do
   data=$(dataset_of "$variant")
   stage1=""
   case $variant in
-    one-classifier | val-rate-calibration | warning-1-percent)
+    rollout-weight-1 | one-classifier | val-rate-calibration | warning-1-percent)
       [ -f "$out/reference/model.safetensors" ] || { echo "ablations: $variant recalibrates the reference row's model: name reference before it" >&2; exit 2; }
       stage1="--world-model $out/reference/model.safetensors" ;;
   esac
@@ -99,6 +103,7 @@ what = {
     "unweighted-views": "views weighted 1, 1, 1, 1",
     "rig-90": "the 90-degree rig",
     "paper-design": "the paper's design: no head, held labels, unweighted views, 90-degree rig, one classifier",
+    "rollout-weight-1": "V_t's classifier with the rollout's features weighing as much as the posterior ones, not 10 times (the reference row's world model)",
     "one-classifier": "one classifier for the state and V_t, no state classifier (the reference row's world model)",
     "val-rate-calibration": "false-alarm targets for the val rate alone, not plus one standard error (the reference row's world model)",
     "warning-1-percent": "the warning calibrated for 1 % false alarms, not 2 % (the reference row's world model)",
