@@ -78,8 +78,8 @@ torch::Tensor ClassifierImpl::forward(const torch::Tensor& feature) {
 WorldModelImpl::WorldModelImpl(const ModelArchitecture& a) {
   encoder = register_module("encoder", Encoder(a));
   rssm = register_module("rssm", Rssm(a));
-  // The state classifier draws the classifier's draws again from the same
-  // generator state: both start alike, and the generator ends where it would
+  // The state classifier is drawn from the generator state the classifier was
+  // drawn from: both start alike, and the generator ends where it would
   // without it, so no later draw (stage 1's) changes.
   at::Generator generator = at::detail::getDefaultCPUGenerator();
   const at::Tensor before_classifier = generator.get_state();

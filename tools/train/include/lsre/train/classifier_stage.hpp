@@ -35,7 +35,9 @@ struct ClassifierOptions {
   /// the label at t + k); empty: posterior features only (the paper's stage 2).
   std::vector<int> rollout_steps = {5, 10, 20, 30, 40};
   /// What the rollout's features weigh together, the posterior features
-  /// weighing 1: a classifier that reads V_t's rollout learns mostly on it.
+  /// weighing 1. Above 1 the classifier learns mostly on the rollout, which is
+  /// all it reads when a state classifier judges the frame now (the paper
+  /// preset: 10). The loss is not renormalised, so its printed scale grows with it.
   float rollout_weight = 1.0F;
   /// How far each scenario's variants are balanced in the loss: a clip weighs
   /// (its category's clips / (variants x its variant's clips))^balance; 0: every clip alike.
