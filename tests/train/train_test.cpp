@@ -210,12 +210,36 @@ TEST(ObservedLabels, KeyFramesAreObservationsAndOnlyAgreeingNeighboursCarry) {
 // holds its judgement, across a change too; the observed reading is the default.
 TEST(ObservedLabels, HeldLabelsAreTheFileAsWritten) {
   const auto labels = held_labels({false, true, std::nullopt}, 30);
-  const auto held = train::training_labels(labels, train::LabelReading::held);
+  const auto held = train::training_labels(labels, train::LabelReading{train::LabelHolding::held});
   for (int t = 0; t < 10; ++t) EXPECT_EQ(held[t], std::optional<bool>(false)) << t;
   for (int t = 10; t < 20; ++t) EXPECT_EQ(held[t], std::optional<bool>(true)) << t;
   for (int t = 20; t < 30; ++t) EXPECT_FALSE(held[t].has_value()) << t << ": a failed key frame holds nothing";
-  EXPECT_EQ(train::training_labels(labels, train::LabelReading::observed), train::observed_labels(labels));
-  EXPECT_FALSE(train::training_labels(labels, train::LabelReading::observed)[5].has_value());
+  EXPECT_EQ(train::training_labels(labels, train::LabelReading{}), train::observed_labels(labels));
+  EXPECT_FALSE(train::training_labels(labels, train::LabelReading{})[5].has_value());
+}
+
+// A judgement the teacher was unsure of is read as no answer, in both
+// readings: nothing is carried across it, and it holds nothing; a judgement
+// without a confidence, and every one at the default, is kept.
+TEST(ObservedLabels, UnsureJudgementsAreReadAsNoAnswer) {
+  //                  key frame 0      10    20    30
+  auto labels = held_labels({false, true, true, true}, 40);
+  const float confidence[] = {0.9F, 0.6F, 0.95F, 0.0F};
+  for (int t = 0; t < 40; ++t) {
+    if (t / 10 < 3) labels[static_cast<std::size_t>(t)].teacher_conf = confidence[t / 10];
+  }
+  const train::LabelReading unsure_left_out{train::LabelHolding::observed, 0.7F};
+  const auto observed = train::training_labels(labels, unsure_left_out);
+  EXPECT_EQ(observed[0], std::optional<bool>(false));
+  for (int t = 1; t < 20; ++t) EXPECT_FALSE(observed[t].has_value()) << t << ": the unsure key frame 10 carries nothing";
+  for (int t = 20; t <= 30; ++t) EXPECT_EQ(observed[t], std::optional<bool>(true)) << t << ": no confidence: kept";
+  EXPECT_EQ(train::training_labels(labels, train::LabelReading{}), train::observed_labels(labels));
+  EXPECT_EQ(train::training_labels(labels, train::LabelReading{})[10], std::optional<bool>(true));
+
+  const auto held = train::training_labels(labels, train::LabelReading{train::LabelHolding::held, 0.7F});
+  for (int t = 0; t < 10; ++t) EXPECT_EQ(held[t], std::optional<bool>(false)) << t;
+  for (int t = 10; t < 20; ++t) EXPECT_FALSE(held[t].has_value()) << t << ": held from the unsure key frame";
+  for (int t = 20; t < 40; ++t) EXPECT_EQ(held[t], std::optional<bool>(true)) << t;
 }
 
 TEST(SequenceLoader, BatchIDependsOnlyOnTheSeedAndI) {
@@ -223,15 +247,15 @@ TEST(SequenceLoader, BatchIDependsOnlyOnTheSeedAndI) {
   const auto normalisation = models::ModelMetadata::with_identity_normalisation(small_architecture()).normalisation;
   std::vector<train::SequenceBatch> first;
   {
-    train::SequenceLoader loader(cache, {0, 1}, {}, normalisation, train::LabelReading::observed, 3, 5, 4, 11, 0);
+    train::SequenceLoader loader(cache, {0, 1}, {}, normalisation, train::LabelReading{}, 3, 5, 4, 11, 0);
     for (int i = 0; i < 3; ++i) first.push_back(loader.next());
   }
   EXPECT_EQ(first[0].views.sizes(), (std::vector<std::int64_t>{5, 3, 4 * 16 * 16 * 3}));
-  train::SequenceLoader resumed(cache, {0, 1}, {}, normalisation, train::LabelReading::observed, 3, 5, 4, 11, 2);
+  train::SequenceLoader resumed(cache, {0, 1}, {}, normalisation, train::LabelReading{}, 3, 5, 4, 11, 2);
   const train::SequenceBatch third = resumed.next();
   EXPECT_TRUE(torch::equal(third.views, first[2].views));
   EXPECT_TRUE(torch::equal(third.action, first[2].action));
-  train::SequenceLoader other(cache, {0, 1}, {}, normalisation, train::LabelReading::observed, 3, 5, 4, 12, 0);
+  train::SequenceLoader other(cache, {0, 1}, {}, normalisation, train::LabelReading{}, 3, 5, 4, 12, 0);
   EXPECT_FALSE(torch::equal(other.next().views, first[0].views));
   // Each sequence is consecutive frames of one clip, views and ego state aligned:
   // find where the first sequence starts in the cache and compare every step.
@@ -267,7 +291,7 @@ TEST(SequenceLoader, BatchIDependsOnlyOnTheSeedAndI) {
 TEST(SequenceLoader, FramesAheadPastTheClipsEndAreUnknown) {
   const train::FrameCache cache(small_dataset(), {"normal_1", "emergency_vehicle_0"}, cache_options());
   const auto normalisation = models::ModelMetadata::with_identity_normalisation(small_architecture()).normalisation;
-  train::SequenceLoader loader(cache, {0, 1}, {}, normalisation, train::LabelReading::observed, 6, 5, 60, 3, 0);
+  train::SequenceLoader loader(cache, {0, 1}, {}, normalisation, train::LabelReading{}, 6, 5, 60, 3, 0);
   const train::SequenceBatch batch = loader.next();
   EXPECT_EQ(batch.views.size(0), 5);
   EXPECT_EQ(batch.action.size(0), 65);
@@ -283,8 +307,8 @@ TEST(SequenceLoader, FramesAheadPastTheClipsEndAreUnknown) {
 TEST(SequenceLoader, AnUnlabelledDrivesFramesComeWithoutLabels) {
   const train::FrameCache cache(small_dataset(), {"normal_1", "emergency_vehicle_0"}, cache_options());
   const auto normalisation = models::ModelMetadata::with_identity_normalisation(small_architecture()).normalisation;
-  train::SequenceLoader labelled(cache, {0, 1}, {}, normalisation, train::LabelReading::observed, 4, 5, 4, 7, 0);
-  train::SequenceLoader unlabelled(cache, {0}, {1}, normalisation, train::LabelReading::observed, 4, 5, 4, 7, 0);
+  train::SequenceLoader labelled(cache, {0, 1}, {}, normalisation, train::LabelReading{}, 4, 5, 4, 7, 0);
+  train::SequenceLoader unlabelled(cache, {0}, {1}, normalisation, train::LabelReading{}, 4, 5, 4, 7, 0);
   const std::size_t bytes = cache.frame_bytes();
   const std::size_t second_clip = cache.clips()[1].first_frame;
   int sequences_of_the_unlabelled_drive = 0;

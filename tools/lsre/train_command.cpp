@@ -36,7 +36,7 @@ struct TrainCommandOptions {
   std::string probe_split = "val";
   int probe_frame_gap = 2;
   std::optional<int> image_size, overshoot, overshoot_stride;
-  std::optional<double> semantic_weight, rollout_weight;
+  std::optional<double> semantic_weight, rollout_weight, min_teacher_confidence;
   std::optional<double> false_alarm_errors, warning_false_alarm_rate;
   std::vector<double> view_weights;
   std::string labels = "observed";
@@ -237,7 +237,10 @@ int run_train(const TrainCommandOptions& command) {
     options.calibration.warning_false_alarm_rate = *command.warning_false_alarm_rate;
   }
   if (command.one_classifier) options.architecture.state_classifier = false;
-  options.labels = command.labels == "held" ? train::LabelReading::held : train::LabelReading::observed;
+  options.labels.holding = command.labels == "held" ? train::LabelHolding::held : train::LabelHolding::observed;
+  if (command.min_teacher_confidence) {
+    options.labels.min_confidence = static_cast<float>(*command.min_teacher_confidence);
+  }
   if (const std::string problem = options.architecture.problem(); !problem.empty()) {
     throw std::invalid_argument("--image-size: " + problem);
   }
@@ -344,6 +347,11 @@ void add_train_command(CLI::App& app, int& exit_code) {
                    "frame's judgement held over the frames after it (the ablation)")
       ->check(CLI::IsMember({"observed", "held"}))
       ->capture_default_str();
+  command
+      ->add_option("--min-teacher-confidence", options->min_teacher_confidence,
+                   "Both stages read a judgement the teacher gave with less confidence than this as no answer "
+                   "(overrides the preset; 0: every judgement)")
+      ->check(CLI::Range(0.0, 1.0));
   command
       ->add_option("--false-alarm-errors", options->false_alarm_errors,
                    "Calibration: the false-alarm targets hold for the val rate plus this many standard errors of it "

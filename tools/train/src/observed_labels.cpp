@@ -34,10 +34,24 @@ std::vector<std::optional<bool>> observed_labels(const std::vector<dataset::Fram
   return observed;
 }
 
-std::vector<std::optional<bool>> training_labels(const std::vector<dataset::FrameLabel>& labels, LabelReading reading) {
-  if (reading == LabelReading::observed) return observed_labels(labels);
-  std::vector<std::optional<bool>> held(labels.size());
-  for (std::size_t t = 0; t < labels.size(); ++t) held[t] = labels[t].teacher_unsafe;
+std::vector<dataset::FrameLabel> confident_judgements(std::vector<dataset::FrameLabel> labels, float min_confidence) {
+  for (dataset::FrameLabel& label : labels) {
+    // A judgement without a confidence (a teacher that gives none) is kept:
+    // nothing says it is unsure.
+    if (label.teacher_conf && *label.teacher_conf < min_confidence) {
+      label.teacher_unsafe.reset();
+      label.teacher_conf.reset();
+    }
+  }
+  return labels;
+}
+
+std::vector<std::optional<bool>> training_labels(const std::vector<dataset::FrameLabel>& labels,
+                                                 const LabelReading& reading) {
+  const std::vector<dataset::FrameLabel> confident = confident_judgements(labels, reading.min_confidence);
+  if (reading.holding == LabelHolding::observed) return observed_labels(confident);
+  std::vector<std::optional<bool>> held(confident.size());
+  for (std::size_t t = 0; t < confident.size(); ++t) held[t] = confident[t].teacher_unsafe;
   return held;
 }
 

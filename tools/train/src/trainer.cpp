@@ -42,7 +42,8 @@ std::string fingerprint_of(const TrainingOptions& o, const std::string& data_has
          std::to_string(o.length) + "/decoder " + std::to_string(o.world_model.decoder_side) + "/views" + weights +
          "/semantic " + std::to_string(o.world_model.semantic_weight) + " overshoot " +
          std::to_string(o.world_model.overshoot) + " every " + std::to_string(o.world_model.overshoot_stride) +
-         (o.labels == LabelReading::held ? "/labels held" : "");
+         (o.labels.holding == LabelHolding::held ? "/labels held" : "") +
+         (o.labels.min_confidence > 0.0F ? "/confidence " + std::to_string(o.labels.min_confidence) : "");
 }
 
 void save_checkpoint(const TrainingOptions& options, const std::string& fingerprint, std::int64_t step,
@@ -166,7 +167,7 @@ struct TrainingClips {
 };
 
 /// Share of the observed labels of `clips` that are unsafe (0 when none is labelled).
-double unsafe_share(const FrameCache& cache, const std::vector<std::size_t>& clips, LabelReading reading) {
+double unsafe_share(const FrameCache& cache, const std::vector<std::size_t>& clips, const LabelReading& reading) {
   double labelled = 0.0, unsafe = 0.0;
   for (const std::size_t index : clips) {
     for (const std::optional<bool>& label : training_labels(cache.clips()[index].labels, reading)) {
@@ -497,7 +498,8 @@ nlohmann::json stage1_json(const TrainingOptions& options, const Stage1Result& s
           {"semantic_weight", options.world_model.semantic_weight},
           {"overshoot", options.world_model.overshoot},
           {"overshoot_stride", options.world_model.overshoot_stride},
-          {"labels", options.labels == LabelReading::held ? "held" : "observed"},
+          {"labels", options.labels.holding == LabelHolding::held ? "held" : "observed"},
+          {"labels_min_confidence", options.labels.min_confidence},
           {"view_weights", options.world_model.view_weights},
           {"image_size", options.architecture.image_size}};
 }

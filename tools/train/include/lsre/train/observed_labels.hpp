@@ -6,7 +6,8 @@
 // frames that agree carries their label; a frame between key frames that
 // disagree, or after the last key frame, is unknown. Reading them held (as
 // labels.csv has them, the paper's assumption of a label stable over each
-// ten-frame window) stays as the ablation.
+// ten-frame window) stays as the ablation. Either reading may also leave out
+// the judgements the teacher was unsure of (LabelReading::min_confidence).
 #pragma once
 
 #include <optional>
@@ -21,12 +22,29 @@ namespace lsre::train {
 /// as they are.
 std::vector<std::optional<bool>> observed_labels(const std::vector<dataset::FrameLabel>& labels);
 
-enum class LabelReading {
+enum class LabelHolding {
   observed,  ///< observed_labels: key frames, and frames between agreeing key frames
   held,      ///< labels.csv as written: each key frame's judgement held over the frames after it (the ablation)
 };
 
+/// How both training stages read labels.csv.
+struct LabelReading {
+  LabelHolding holding = LabelHolding::observed;
+  /// A judgement the teacher gave with a confidence below this is read as no
+  /// answer (as a failed VLM answer is: nothing is carried across it). A
+  /// VLM's wrong answers come with lower confidence than its right ones, and
+  /// a wrong label near a change teaches the classifier that change late;
+  /// 0 reads every judgement.
+  float min_confidence = 0.0F;
+};
+
+/// `labels` with each judgement whose teacher_conf is below `min_confidence`
+/// removed (its teacher_unsafe and teacher_conf empty); the truth and the key
+/// frames stay.
+std::vector<dataset::FrameLabel> confident_judgements(std::vector<dataset::FrameLabel> labels, float min_confidence);
+
 /// The labels training uses, read as `reading` says.
-std::vector<std::optional<bool>> training_labels(const std::vector<dataset::FrameLabel>& labels, LabelReading reading);
+std::vector<std::optional<bool>> training_labels(const std::vector<dataset::FrameLabel>& labels,
+                                                 const LabelReading& reading);
 
 }  // namespace lsre::train

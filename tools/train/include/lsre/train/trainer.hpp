@@ -47,7 +47,7 @@ struct TrainingOptions {
   /// each and keeps the one whose warning scores best on val (events, lead,
   /// then stray warnings); its horizon K and discount go into the model file.
   std::vector<RolloutShape> rollout_shapes = {{50, 0.97F}};
-  LabelReading labels = LabelReading::observed;  ///< how both stages read labels.csv
+  LabelReading labels;  ///< how both stages read labels.csv
   WorldModelOptions world_model;
   ClassifierOptions classifier;
   CalibrationOptions calibration;
