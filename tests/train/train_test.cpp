@@ -224,10 +224,8 @@ TEST(ObservedLabels, HeldLabelsAreTheFileAsWritten) {
 TEST(ObservedLabels, UnsureJudgementsAreReadAsNoAnswer) {
   //                  key frame 0      10    20    30
   auto labels = held_labels({false, true, true, true}, 40);
-  const float confidence[] = {0.9F, 0.6F, 0.95F, 0.0F};
-  for (int t = 0; t < 40; ++t) {
-    if (t / 10 < 3) labels[static_cast<std::size_t>(t)].teacher_conf = confidence[t / 10];
-  }
+  const float confidence[] = {0.9F, 0.6F, 0.95F};  // key frame 30's judgement comes without one
+  for (int t = 0; t < 30; ++t) labels[static_cast<std::size_t>(t)].teacher_conf = confidence[t / 10];
   const train::LabelReading unsure_left_out{train::LabelHolding::observed, 0.7F};
   const auto observed = train::training_labels(labels, unsure_left_out);
   EXPECT_EQ(observed[0], std::optional<bool>(false));
@@ -834,4 +832,9 @@ TEST(Training, ResumingGivesTheSameModelAsOneRun) {
   } catch (const std::runtime_error& error) {
     EXPECT_NE(std::string(error.what()).find("made for another dataset or other options"), std::string::npos);
   }
+  // Nor one whose labels were read to another confidence.
+  halves.seed = whole.seed;
+  halves.labels.min_confidence = 0.8F;
+  EXPECT_THROW((void)train::run_training(halves, quiet()), std::runtime_error)
+      << "a checkpoint of labels read to another confidence must be refused";
 }

@@ -34,6 +34,10 @@ std::vector<std::optional<bool>> observed_labels(const std::vector<dataset::Fram
   return observed;
 }
 
+namespace {
+
+/// `labels` with each judgement under `min_confidence` removed; the truth and
+/// the key frames stay.
 std::vector<dataset::FrameLabel> confident_judgements(std::vector<dataset::FrameLabel> labels, float min_confidence) {
   for (dataset::FrameLabel& label : labels) {
     // A judgement without a confidence (a teacher that gives none) is kept:
@@ -45,6 +49,8 @@ std::vector<dataset::FrameLabel> confident_judgements(std::vector<dataset::Frame
   }
   return labels;
 }
+
+}  // namespace
 
 std::vector<std::optional<bool>> training_labels(const std::vector<dataset::FrameLabel>& labels,
                                                  const LabelReading& reading) {

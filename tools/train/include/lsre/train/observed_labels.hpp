@@ -31,17 +31,11 @@ enum class LabelHolding {
 struct LabelReading {
   LabelHolding holding = LabelHolding::observed;
   /// A judgement the teacher gave with a confidence below this is read as no
-  /// answer (as a failed VLM answer is: nothing is carried across it). A
-  /// VLM's wrong answers come with lower confidence than its right ones, and
-  /// a wrong label near a change teaches the classifier that change late;
-  /// 0 reads every judgement.
+  /// answer (as a failed VLM answer is: nothing is carried across it); 0 reads
+  /// every judgement, as the presets do: leaving the unsure ones out sharpens
+  /// the risk state and costs the warning its lead (tools/train/README.md).
   float min_confidence = 0.0F;
 };
-
-/// `labels` with each judgement whose teacher_conf is below `min_confidence`
-/// removed (its teacher_unsafe and teacher_conf empty); the truth and the key
-/// frames stay.
-std::vector<dataset::FrameLabel> confident_judgements(std::vector<dataset::FrameLabel> labels, float min_confidence);
 
 /// The labels training uses, read as `reading` says.
 std::vector<std::optional<bool>> training_labels(const std::vector<dataset::FrameLabel>& labels,
