@@ -14,7 +14,7 @@ trap 'git -C "$root" worktree remove --force "$scratch" >/dev/null 2>&1 || rm -r
 git -C "$root" worktree add --detach --quiet "$scratch" HEAD
 cd "$scratch"
 cmake -S . -B build -G Ninja -DLSRE_WITH_TORCH=OFF -DLSRE_WITH_CUDA=OFF > build.log 2>&1
-cmake --build build --target models_tests daemon_tests daemon_wiring_tests eval_tests >> build.log 2>&1
+cmake --build build --target models_tests daemon_tests daemon_wiring_tests eval_tests sim_tests >> build.log 2>&1
 
 # file % sed expression % test binary % gtest filter % what the mutation breaks
 while IFS='%' read -r file expression binary filter what; do
@@ -46,10 +46,12 @@ daemon/src/sensor_inputs.cpp%s/snapshot.faults |= kFaultCanDisconnected;/snapsho
 daemon/src/sensor_inputs.cpp%s/snapshot.faults |= kFaultSensorSnapshot;/;/%daemon_tests%MonitorTickInputs.*%a torn ego read taken as sound
 daemon/src/sensor_inputs.cpp%s/if ((camera_faults \& hal::kCameraNoFrame) != 0) faults |= kFaultCameraNoFrame;/;/%daemon_tests%MonitorTickInputs.*%no-frame reason lost
 daemon/src/sensor_inputs.cpp%s/(kFaultCameraFront << view)/kFaultCameraFront/%daemon_tests%MonitorTickInputs.*%every camera fault blamed on the front view
-tools/eval/src/report.cpp%s/flags.push_back(!(signal\[t\] >= centre) || faults\[t\] != 0);/flags.push_back(!(signal[t] >= centre) || (faults[t] != 0 \&\& false));/%eval_tests%Report.*%unfiltered rows skip FAULT frames
-tools/eval/src/report.cpp%s/flags.push_back(hysteresis.update(signal\[t\]) || faults\[t\] != 0);/flags.push_back(hysteresis.update(signal[t]) || (faults[t] != 0 \&\& false));/%eval_tests%Report.*%ablations skip FAULT frames
-tools/eval/src/report.cpp%s/return state_or_warning(clip.shipped);/return clip.shipped.flagged;/%eval_tests%Report.*%events without the warning
-tools/eval/src/report.cpp%s/if (clip.shipped.faults\[t\] != 0) continue;/;/%eval_tests%Report.*%counterfactuals count FAULT frames
+tools/eval/src/evaluation_tally.cpp%s/flags.push_back(!(signal\[t\] >= centre) || faults\[t\] != 0);/flags.push_back(!(signal[t] >= centre) || (faults[t] != 0 \&\& false));/%eval_tests%Report.*%unfiltered rows skip FAULT frames
+tools/eval/src/evaluation_tally.cpp%s/flags.push_back(hysteresis.update(signal\[t\]) || faults\[t\] != 0);/flags.push_back(hysteresis.update(signal[t]) || (faults[t] != 0 \&\& false));/%eval_tests%Report.*%ablations skip FAULT frames
+tools/eval/src/evaluation_tally.cpp%s/for_events ? state_or_warning(clip.shipped) :/for_events ? clip.shipped.flagged :/%eval_tests%Report.*%events without the warning
+tools/eval/src/evaluation_tally.cpp%s/if (clip.shipped.faults\[t\] != 0) continue;/;/%eval_tests%Report.*%counterfactuals count FAULT frames
+tools/eval/src/evaluation_tally.cpp%s/row.agreed += warned == broken/row.agreed += warned != broken/%eval_tests%Report.*%the branch check counts disagreement as agreement
+tools/sim/src/plan_branch.cpp%s/^  if (judge(world).unsafe) return true;$/  ;/%sim_tests%PlanBranches.*%a branch not judged at its own frame
 tools/eval/src/clip_evaluation.cpp%s/  changed.metadata.horizon = variant.horizon;/  ;/%eval_tests%ClipEvaluator.*%rollout variants keep the model's K
 tools/eval/src/clip_evaluation.cpp%s/return limits.school_bus_range;/return 0.5 * limits.school_bus_range;/%eval_tests%ClipEvaluator.*%the heuristic's school-bus range halved
 tools/eval/src/clip_evaluation.cpp%s/teacher_flags(meta, result.truth, teacher_.errors)/teacher_flags(meta, result.truth, label::EmulatedTeacherErrors{})/%eval_tests%ClipEvaluator.*%VLM-Only asks the default teacher, not the labeller

@@ -2,9 +2,10 @@
 // (accuracy, recall, false alarms, F1, event recall, lead time with flags
 // before the onset, events never detected, clips without events), and the
 // clip evaluator's refusals of clips the model cannot judge, its trace against
-// Monitor run directly on a clip and its heuristic baseline; and the report's
-// tables (I-IV, the ablations, the counterfactuals) built from two hand-made
-// clip traces, each figure against its value counted by hand.
+// Monitor run directly on a clip, its heuristic baseline and its simulator
+// branches; and the report's tables (I-IV, the ablations, the counterfactuals
+// by category, the branch check) built from two hand-made clip traces, each
+// figure against its value counted by hand.
 #include <gtest/gtest.h>
 
 #include <array>
@@ -85,6 +86,11 @@ std::vector<lsre::eval::ClipResult> hand_made_clips() {
       clip.shipped.counterfactual_values.push_back(values);
     }
   }
+  // The simulator's branches at frames 0 and 5, the held action then "brake":
+  // on the bus clip the held action breaks the rule from both, braking only
+  // from frame 5 (the bus already passed within range); on the normal drive nothing.
+  bus.branches = {{0, 5}, {{true, false}, {true, true}}};
+  normal.branches = {{0, 5}, {{false, false}, {false, false}}};
   normal.shipped.faults[0] = lsre::models::kFaultMissingView;
   normal.shipped.counterfactual_values[0][0] = 100.0F;  // a FAULT frame's values mean nothing
   normal.shipped.step_ns[0] = 0;
@@ -335,11 +341,41 @@ TEST(Report, TablesOfHandMadeTracesHoldTheHandCountedFigures) {
 
   // Counterfactuals: +0.5 on the 5 unsafe frames, -0.1 on the 14 safe frames
   // that are not FAULT.
-  const nlohmann::json& plan = report["counterfactuals"][0];
-  EXPECT_EQ(plan["plan"], "brake");
+  const nlohmann::json& plan = row_where(report["counterfactuals"], "plan", "brake", "category", "overall");
   EXPECT_NEAR(plan["mean_change_unsafe"].get<double>(), 0.5, 1e-6);
   EXPECT_NEAR(plan["mean_change_safe"].get<double>(), -0.1, 1e-6);
   EXPECT_DOUBLE_EQ(plan["raised_on_unsafe"].get<double>(), 1.0);
+  EXPECT_EQ(plan["unsafe_frames"], 5);
+  EXPECT_EQ(plan["safe_frames"], 14);
+  // By category: the bus clip's 5 unsafe and 5 safe frames; the normal drive's 9 safe ones.
+  const nlohmann::json& on_bus = row_where(report["counterfactuals"], "plan", "brake", "category", "school_bus");
+  EXPECT_EQ(on_bus["unsafe_frames"], 5);
+  EXPECT_EQ(on_bus["safe_frames"], 5);
+  const nlohmann::json& on_normal = row_where(report["counterfactuals"], "plan", "brake", "category", "normal");
+  EXPECT_EQ(on_normal["unsafe_frames"], 0);
+  EXPECT_EQ(on_normal["safe_frames"], 9);
+  EXPECT_NEAR(on_normal["mean_change_safe"].get<double>(), -0.1, 1e-6);
+  EXPECT_EQ(row_where(report["counterfactuals"], "plan", "brake", "category", "emergency_vehicle")["safe_frames"], 0);
+
+  // The branch check, V below the warning band's centre (0) against the
+  // branches. Bus, held action: V 1 at frame 0 (the rule will break: wrong),
+  // -0.5 at frame 5 (right); brake: V 0.9 at frame 0 (not broken: right),
+  // 0.0 at frame 5 (broken: wrong). Normal drive: frame 0 is a FAULT and left
+  // out; at frame 5 V 1 and 0.9, nothing broken: right twice.
+  const nlohmann::json& checks = report["branch_checks"];
+  const nlohmann::json& held_bus = row_where(checks, "plan", "held action", "category", "school_bus");
+  EXPECT_EQ(held_bus["pairs"], 2);
+  EXPECT_DOUBLE_EQ(held_bus["agreement"].get<double>(), 0.5);
+  EXPECT_DOUBLE_EQ(held_bus["broken_share"].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(held_bus["warned_share"].get<double>(), 0.5);
+  const nlohmann::json& brake_bus = row_where(checks, "plan", "brake", "category", "school_bus");
+  EXPECT_DOUBLE_EQ(brake_bus["agreement"].get<double>(), 0.5);
+  EXPECT_DOUBLE_EQ(brake_bus["broken_share"].get<double>(), 0.5);
+  EXPECT_DOUBLE_EQ(brake_bus["warned_share"].get<double>(), 0.0);
+  EXPECT_EQ(row_where(checks, "plan", "held action", "category", "normal")["pairs"], 1);
+  const nlohmann::json& held_all = row_where(checks, "plan", "held action", "category", "overall");
+  EXPECT_EQ(held_all["pairs"], 3);
+  EXPECT_DOUBLE_EQ(held_all["agreement"].get<double>(), 2.0 / 3.0);
 }
 
 // ClipEvaluator's trace is Monitor's, run directly on the clip's images and
@@ -399,6 +435,19 @@ TEST(ClipEvaluator, ItsTraceIsMonitorOnTheClipAndItsBaselinesFollowTheirRules) {
     }
   }
   EXPECT_GT(unsafe_frames, 5) << "the clip needs its event";
+  // The clip's world branched at every tenth frame with the held action and
+  // each plan: where the rule is broken at the branch itself, every plan's branch is.
+  ASSERT_EQ(result.branches.frames.size(), 8U);
+  ASSERT_EQ(result.branches.broken.size(), 8U);
+  int broken_at_branch = 0;
+  for (std::size_t b = 0; b < 8; ++b) {
+    EXPECT_EQ(result.branches.frames[b], static_cast<int>(10 * b));
+    ASSERT_EQ(result.branches.broken[b].size(), 1 + lsre::models::default_counterfactual_plans().size());
+    if (!result.truth[10 * b]) continue;
+    ++broken_at_branch;
+    for (const bool broken : result.branches.broken[b]) EXPECT_TRUE(broken) << "branch at frame " << 10 * b;
+  }
+  EXPECT_GT(broken_at_branch, 0);
   ASSERT_EQ(result.teacher_every_frame.size(), 80U);
   std::filesystem::remove_all(root);
 }

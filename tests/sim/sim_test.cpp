@@ -1,11 +1,12 @@
 // The simulator: each rule on both sides of each boundary, look-alikes
 // included; events that agree with the labels; byte-identical output for
 // the same seed; a can.log that decodes, through the project's DBC decoder,
-// to the simulated ego state within quantisation; and hazards visible in the
-// camera they should be in.
+// to the simulated ego state within quantisation; hazards visible in the
+// camera they should be in; and branches that drive on with a plan.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -19,6 +20,7 @@
 #include "lsre/sim/clip_writer.hpp"
 #include "lsre/sim/dataset_preset.hpp"
 #include "lsre/sim/dynamics.hpp"
+#include "lsre/sim/plan_branch.hpp"
 #include "lsre/sim/renderer.hpp"
 #include "lsre/sim/rules.hpp"
 #include "lsre/sim/scenario.hpp"
@@ -190,6 +192,40 @@ TEST(Rules, ASchoolBusRoundACornerCountsOnceTheTurnIsMade) {
   EXPECT_TRUE(judge(world).unsafe) << "in sight after the turn";
 }
 
+TEST(PlanBranches, BrakingHardShortOfAStoppedSchoolBusKeepsTheRuleTheHeldActionBreaks) {
+  World world = plain_world();  // 12 m/s, its command 0 m/s^2: held, it reaches 40 m of the bus after 2.5 s
+  world.actors.push_back(school_bus(70.0, world.ego.d, true));
+  world.actors.back().stop_from = 0.0;  // stopped on its script, so that its arm stays out
+  const std::vector<EgoPlan> plans = {EgoPlan{}, EgoPlan{-5.0}, EgoPlan{1.0}};
+  const std::vector<int> frames = {0};
+  const std::vector<std::vector<bool>> broken = branch_outcomes(world, 10.0, frames, plans, 50);
+  ASSERT_EQ(broken.size(), 1U);
+  EXPECT_TRUE(broken[0][0]) << "the held action drives on toward the bus";
+  EXPECT_FALSE(broken[0][1]) << "braking hard stops about 18 m on, short of 40 m from the bus";
+  EXPECT_TRUE(broken[0][2]) << "speeding up";
+  EXPECT_FALSE(branch_outcomes(world, 10.0, frames, plans, 20)[0][0]) << "2 s of the held action stay beyond 40 m";
+  EXPECT_THROW((void)branch_outcomes(world, 10.0, std::vector<int>{5, 5}, plans, 10), std::invalid_argument);
+  EXPECT_THROW((void)branch_outcomes(world, 10.0, std::vector<int>{-1}, plans, 10), std::invalid_argument);
+}
+
+TEST(PlanBranches, ABranchIsJudgedAtTheFramesTheClipsLabelsWereJudgedAt) {
+  // With no horizon a branch is its frame's judgement: the labels of the
+  // clip, onsets and ends in the same frames, for every frame of the clip.
+  for (const Scenario scenario : {Scenario::emergency_vehicle, Scenario::construction_zone, Scenario::school_bus}) {
+    const ClipSpec spec{scenario, Variant::indist, 4, 12.0};
+    const ClipLabels labels = simulate_labels(spec);
+    ASSERT_FALSE(labels.events.empty()) << scenario_name(scenario);
+    std::vector<int> frames(labels.unsafe.size());
+    for (std::size_t i = 0; i < frames.size(); ++i) frames[i] = static_cast<int>(i);
+    const std::vector<EgoPlan> held = {EgoPlan{}};
+    const std::vector<std::vector<bool>> broken = branch_outcomes(spec, 10.0, frames, held, 0);
+    ASSERT_EQ(broken.size(), labels.unsafe.size());
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      EXPECT_EQ(broken[i][0], labels.unsafe[i]) << scenario_name(scenario) << " frame " << i;
+    }
+  }
+}
+
 TEST(Scenarios, NormalDrivingNeverBreaksARuleAndHazardClipsHaveTheirEvents) {
   for (std::uint64_t seed = 1; seed <= 12; ++seed) {
     for (Variant variant : {Variant::indist, Variant::fewshot}) {
@@ -250,6 +286,67 @@ TEST(Scenarios, NothingDrivesThroughAnythingAndTheEgoTurnsLikeACar) {
       }
     }
   }
+}
+
+// The world model's drives, their ego varied: its stretches of constant
+// commands end when traffic comes close, but the other drivers' rules were
+// made for a scripted ego, and a rare drive still meets one (an emergency
+// vehicle cutting back in front of an ego that slowed; a yield onto a
+// shoulder where a look-alike is parked): at most 1 in 100 may.
+TEST(Scenarios, AVariedEgoRarelyDrivesIntoAnything) {
+  for (const Scenario scenario :
+       {Scenario::emergency_vehicle, Scenario::construction_zone, Scenario::school_bus, Scenario::normal}) {
+    int problems = 0;
+    for (std::uint64_t seed = 1; seed <= 400; ++seed) {
+      const std::string problem = physical_problem({scenario, Variant::indist, seed, 10.0, EgoDriving::varied});
+      if (problem.empty()) continue;
+      ++problems;
+      std::printf("%s varied seed %llu: %s\n", std::string(scenario_name(scenario)).c_str(),
+                  static_cast<unsigned long long>(seed), problem.c_str());
+    }
+    EXPECT_LE(problems, 4) << scenario_name(scenario) << ": of 400 varied drives";
+  }
+}
+
+TEST(Scenarios, AVariedEgoDrivesTheScriptedScenesOwnWorldAndFollowsItsStretches) {
+  int episodes_seen = 0;
+  for (const Scenario scenario : {Scenario::emergency_vehicle, Scenario::construction_zone, Scenario::school_bus}) {
+    for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+      SCOPED_TRACE(std::string(scenario_name(scenario)) + " seed " + std::to_string(seed));
+      const World scripted = build_world({scenario, Variant::indist, seed, 10.0});
+      World varied = build_world({scenario, Variant::indist, seed, 10.0, EgoDriving::varied});
+      // The same scene: road, actors and the ego's start; only its driving differs.
+      ASSERT_EQ(varied.actors.size(), scripted.actors.size());
+      for (std::size_t i = 0; i < varied.actors.size(); ++i) {
+        EXPECT_EQ(varied.actors[i].kind, scripted.actors[i].kind);
+        EXPECT_EQ(varied.actors[i].s, scripted.actors[i].s);
+        EXPECT_EQ(varied.actors[i].d, scripted.actors[i].d);
+      }
+      EXPECT_EQ(varied.ego.s, scripted.ego.s);
+      EXPECT_EQ(varied.ego.speed, scripted.ego.speed);
+      EXPECT_TRUE(scripted.ego.episodes.empty());
+      ASSERT_GE(varied.ego.episodes.size(), 1U);
+      ASSERT_LE(varied.ego.episodes.size(), 3U);
+      // Halfway through each stretch the ego gives the stretch's commands,
+      // unless it ended early for a vehicle close ahead.
+      const std::vector<EgoEpisode> episodes = varied.ego.episodes;
+      for (const EgoEpisode& episode : episodes) {
+        const double middle = 0.5 * (episode.start_time + episode.end_time);
+        while (varied.time < middle) step(varied, 0.02);
+        if (!varied.ego.plan) continue;
+        ++episodes_seen;
+        if (!std::isnan(episode.acceleration)) {
+          EXPECT_EQ(varied.ego.acceleration_command, episode.acceleration);
+        }
+        if (!std::isnan(episode.steering)) {
+          EXPECT_EQ(varied.ego.steering_command, episode.steering);
+        }
+      }
+      while (varied.time < 10.1) step(varied, 0.02);
+      EXPECT_FALSE(varied.ego.plan.has_value()) << "every stretch ends within the clip";
+    }
+  }
+  EXPECT_GT(episodes_seen, 30);
 }
 
 class ClipFiles : public ::testing::Test {

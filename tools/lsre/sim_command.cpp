@@ -35,6 +35,7 @@ namespace fs = std::filesystem;
 struct SimOptions {
   std::string scenario = "normal";
   std::string variant = "indist";
+  std::string ego_driving = "scripted";
   int clips = 1;
   std::uint64_t seed = 1;
   std::string size = "64";  // "64" or "384x216"
@@ -143,6 +144,8 @@ int run_scenario(const SimOptions& options) {
                                 ": expected emergency_vehicle, construction_zone, school_bus or normal");
   }
   if (!variant) throw std::invalid_argument("--variant " + options.variant + ": expected indist or fewshot");
+  const auto driving = sim::ego_driving_named(options.ego_driving);
+  if (!driving) throw std::invalid_argument("--ego " + options.ego_driving + ": expected scripted or varied");
   const int frames = static_cast<int>(std::lround(options.duration_s * 10.0));
   for (int frame : options.preview_frames) {
     if (!options.preview.empty() && (frame < 0 || frame >= frames)) {
@@ -156,7 +159,8 @@ int run_scenario(const SimOptions& options) {
   prepare_output(options);
   std::vector<Job> jobs;
   for (int i = 0; i < options.clips; ++i) {
-    const sim::ClipSpec spec{*scenario, *variant, options.seed + static_cast<std::uint64_t>(i), options.duration_s};
+    const sim::ClipSpec spec{*scenario, *variant, options.seed + static_cast<std::uint64_t>(i), options.duration_s,
+                             *driving};
     jobs.push_back({spec, sim::clip_name(spec, i), ""});
   }
   const std::vector<sim::ClipSummary> summaries = run_jobs(jobs, options);
@@ -226,6 +230,10 @@ void add_sim_command(CLI::App& app, int& exit_code) {
   command->add_option("--scenario", options->scenario, "emergency_vehicle, construction_zone, school_bus or normal")
       ->capture_default_str();
   command->add_option("--variant", options->variant, "indist or fewshot")->capture_default_str();
+  command->add_option("--ego", options->ego_driving,
+                      "scripted (complies late or never, as the evaluation's clips) or varied (other moments, and "
+                      "stretches of braking, steering right or holding speed: the world model's drives)")
+      ->capture_default_str();
   command->add_option("--clips", options->clips, "How many clips")->check(CLI::Range(1, 100000))->capture_default_str();
   command->add_option("--duration", options->duration_s, "Seconds per clip")
       ->check(CLI::Range(1.0, 3600.0))

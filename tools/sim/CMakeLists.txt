@@ -7,6 +7,7 @@ add_library(lsre_sim
   src/dataset_preset.cpp
   src/dynamics.cpp
   src/perception_cues.cpp
+  src/plan_branch.cpp
   src/preview.cpp
   src/renderer.cpp
   src/road.cpp

@@ -109,6 +109,8 @@ ClipMeta load_clip_meta(const std::string& folder) {
   const bool simulated = clip.source == "lsre sim";
   clip.variant = simulated || meta.contains("variant") ? required<std::string>(meta, "variant", file) : "indist";
   clip.seed = simulated || meta.contains("seed") ? required_integer<std::uint64_t>(meta, "seed", file) : 0;
+  // Clips made before the simulator could vary its ego drove as scripted.
+  clip.ego_driving = meta.contains("ego_driving") ? required<std::string>(meta, "ego_driving", file) : "scripted";
   for (const nlohmann::json& camera : required<nlohmann::json::array_t>(meta, "cameras", file)) {
     clip.views.push_back(required<std::string>(camera, "name", file + ": cameras[]"));
     clip.horizontal_fov_deg.push_back(camera.contains("horizontal_fov_deg")

@@ -9,6 +9,7 @@
 #include "lsre/hal/rgb_image.hpp"
 #include "lsre/label/emulated_teacher.hpp"
 #include "lsre/sim/clip_writer.hpp"
+#include "lsre/sim/plan_branch.hpp"
 #include "lsre/sim/rules.hpp"
 
 namespace lsre::eval {
@@ -133,6 +134,28 @@ std::vector<bool> teacher_flags(const dataset::ClipMeta& meta, const std::vector
   return flags;
 }
 
+/// The plans as the simulator's ego follows them: the held action (NaN holds
+/// both commands), then each counterfactual plan's acceleration and steering.
+std::vector<sim::EgoPlan> simulator_plans(const std::vector<models::ActionPlan>& plans) {
+  std::vector<sim::EgoPlan> simulated = {sim::EgoPlan{}};
+  for (const models::ActionPlan& plan : plans) {
+    if (plan.action.size() != 2) {
+      throw std::invalid_argument("counterfactual plan '" + plan.name + "' has " + std::to_string(plan.action.size()) +
+                                  " action values; the simulator's ego takes 2 (acceleration, steering command)");
+    }
+    simulated.push_back({plan.action[0], plan.action[1]});
+  }
+  return simulated;
+}
+
+PlanBranches plan_branches(const dataset::ClipMeta& meta, const std::vector<sim::EgoPlan>& plans, int horizon) {
+  PlanBranches branches;
+  for (int frame = 0; frame < meta.frames; frame += kBranchEvery) branches.frames.push_back(frame);
+  branches.broken =
+      sim::branch_outcomes(label::simulated_clip_spec(meta), meta.fps, branches.frames, plans, horizon);
+  return branches;
+}
+
 }  // namespace
 
 std::vector<bool> state_or_warning(const MonitorTrace& trace) {
@@ -152,7 +175,12 @@ double heuristic_range_m(const std::string& category) {
 ClipEvaluator::ClipEvaluator(const models::Model& model, const std::vector<models::ActionPlan>& plans,
                              const std::vector<RolloutVariant>& variants, std::string dbc_path,
                              TeacherBaseline teacher)
-    : model_(model), dbc_path_(std::move(dbc_path)), teacher_(teacher), shipped_(model, with_plans(plans)) {
+    : model_(model),
+      dbc_path_(std::move(dbc_path)),
+      teacher_(teacher),
+      shipped_(model, with_plans(plans)),
+      plans_(plans) {
+  (void)simulator_plans(plans_);  // refuses a plan the simulator cannot drive now, not at the first clip
   for (const RolloutVariant& variant : variants) variant_monitors_.push_back(variant_monitor(model, variant));
 }
 
@@ -169,6 +197,7 @@ ClipResult ClipEvaluator::evaluate(const std::string& clip_folder) {
   if (teacher_.labelled_the_clips) check_key_frames(meta, labels, result.teacher_every_frame);
   const std::vector<dataset::EgoSample> ego = dataset::read_clip_ego(meta, dbc_path_);
   result.heuristic = heuristic_flags(meta, ego);
+  result.branches = plan_branches(meta, simulator_plans(plans_), model_.metadata.horizon);
 
   shipped_.reset();
   for (auto& monitor : variant_monitors_) monitor->reset();

@@ -105,7 +105,7 @@ void add_normal_drive(EvaluationTally& tally, const ClipResult& clip, const mode
 
 void add_counterfactuals(EvaluationTally& tally, const ClipResult& clip) {
   for (std::size_t plan = 0; plan < tally.counterfactuals.size(); ++plan) {
-    CounterfactualTally& row = tally.counterfactuals[plan];
+    ValueChangeCounts& row = tally.counterfactuals[plan].by_category[clip.meta.category];
     for (std::size_t t = 0; t < clip.truth.size(); ++t) {
       if (clip.shipped.faults[t] != 0) continue;  // no values on a FAULT frame
       const double change = clip.shipped.counterfactual_values[t][plan] - clip.shipped.value[t];
@@ -118,6 +118,27 @@ void add_counterfactuals(EvaluationTally& tally, const ClipResult& clip) {
         row.safe_change_nano += nano;
         ++row.safe_frames;
       }
+    }
+  }
+}
+
+/// Each branch frame's V of each plan against the simulator's branch. V is
+/// read as the warning reads it without its filter: unsafe below the band's centre.
+void add_branch_checks(EvaluationTally& tally, const ClipResult& clip, const models::HysteresisBand& band) {
+  const float centre = 0.5F * (band.theta_low + band.theta_high);
+  const PlanBranches& branches = clip.branches;
+  for (std::size_t b = 0; b < branches.frames.size(); ++b) {
+    const auto frame = static_cast<std::size_t>(branches.frames[b]);
+    if (clip.shipped.faults.at(frame) != 0) continue;
+    for (std::size_t plan = 0; plan < tally.branch_checks.size(); ++plan) {
+      const float value = plan == 0 ? clip.shipped.value[frame] : clip.shipped.counterfactual_values[frame][plan - 1];
+      const bool warned = !(value >= centre);
+      const bool broken = branches.broken.at(b).at(plan);
+      BranchAgreementCounts& row = tally.branch_checks[plan].by_category[clip.meta.category];
+      ++row.pairs;
+      row.agreed += warned == broken ? 1 : 0;
+      row.broken += broken ? 1 : 0;
+      row.warned += warned ? 1 : 0;
     }
   }
 }
@@ -215,10 +236,44 @@ std::map<std::string, Value> map_from_json(const json& object, const std::string
   return values;
 }
 
+std::string plan_name(const json& row, const std::string& where) {
+  const json& plan = member(row, "plan", where);
+  if (!plan.is_string()) throw std::runtime_error(where + ": plan: not a name");
+  return plan.get<std::string>();
+}
+
+/// A plan row's counts by category, each an object.
+const json& categories(const json& row, const std::string& where) {
+  const json& by_category = member(row, "by_category", where);
+  if (!by_category.is_object()) throw std::runtime_error(where + ": by_category: not an object");
+  for (const auto& [category, counts] : by_category.items()) {
+    if (!counts.is_object()) throw std::runtime_error(where + ": by_category." + category + ": not an object");
+  }
+  return by_category;
+}
+
 }  // namespace
 
+ValueChangeCounts& ValueChangeCounts::operator+=(const ValueChangeCounts& other) noexcept {
+  unsafe_change_nano += other.unsafe_change_nano;
+  safe_change_nano += other.safe_change_nano;
+  unsafe_frames += other.unsafe_frames;
+  safe_frames += other.safe_frames;
+  unsafe_raised += other.unsafe_raised;
+  return *this;
+}
+
+BranchAgreementCounts& BranchAgreementCounts::operator+=(const BranchAgreementCounts& other) noexcept {
+  pairs += other.pairs;
+  agreed += other.agreed;
+  broken += other.broken;
+  warned += other.warned;
+  return *this;
+}
+
 EvaluationTally& EvaluationTally::operator+=(const EvaluationTally& other) {
-  if (ablations.size() != other.ablations.size() || counterfactuals.size() != other.counterfactuals.size()) {
+  if (ablations.size() != other.ablations.size() || counterfactuals.size() != other.counterfactuals.size() ||
+      branch_checks.size() != other.branch_checks.size()) {
     throw std::invalid_argument("tallies of different ablations or counterfactual plans cannot be added");
   }
   for (std::size_t i = 0; i < ablations.size(); ++i) {
@@ -237,11 +292,16 @@ EvaluationTally& EvaluationTally::operator+=(const EvaluationTally& other) {
       throw std::invalid_argument("counterfactual plan " + std::to_string(i) + " is \"" + mine.plan +
                                   "\" in one tally and \"" + theirs.plan + "\" in the other");
     }
-    mine.unsafe_change_nano += theirs.unsafe_change_nano;
-    mine.safe_change_nano += theirs.safe_change_nano;
-    mine.unsafe_frames += theirs.unsafe_frames;
-    mine.safe_frames += theirs.safe_frames;
-    mine.unsafe_raised += theirs.unsafe_raised;
+    for (const auto& [category, counts] : theirs.by_category) mine.by_category[category] += counts;
+  }
+  for (std::size_t i = 0; i < branch_checks.size(); ++i) {
+    BranchCheckTally& mine = branch_checks[i];
+    const BranchCheckTally& theirs = other.branch_checks[i];
+    if (mine.plan != theirs.plan) {
+      throw std::invalid_argument("branch-check plan " + std::to_string(i) + " is \"" + mine.plan +
+                                  "\" in one tally and \"" + theirs.plan + "\" in the other");
+    }
+    for (const auto& [category, counts] : theirs.by_category) mine.by_category[category] += counts;
   }
   clips += other.clips;
   frames += other.frames;
@@ -264,7 +324,11 @@ EvaluationTally empty_tally(const TallySettings& settings) {
   for (const AblationSignal& signal : ablation_signals(settings)) {
     tally.ablations.push_back({signal.name, signal.hysteresis, {}, {}, {}});
   }
-  for (const models::ActionPlan& plan : settings.plans) tally.counterfactuals.push_back({plan.name});
+  tally.branch_checks.push_back({kHeldActionPlan, {}});
+  for (const models::ActionPlan& plan : settings.plans) {
+    tally.counterfactuals.push_back({plan.name, {}});
+    tally.branch_checks.push_back({plan.name, {}});
+  }
   return tally;
 }
 
@@ -291,6 +355,7 @@ void add_clip(EvaluationTally& tally, const ClipResult& clip, const TallySetting
     if (!normal) row.events.add(score_events(clip.meta.events, flags, clip.meta.fps, settings.lead_window_s));
   }
   add_counterfactuals(tally, clip);
+  add_branch_checks(tally, clip, settings.model.warning_band);
   for (const std::int64_t step_ns : clip.shipped.step_ns) ++tally.step_us[step_ns / 1000];
 }
 
@@ -323,12 +388,24 @@ json tally_to_json(const EvaluationTally& tally) {
                          {"events", events_to_json(row.events)}});
   }
   for (const CounterfactualTally& row : tally.counterfactuals) {
-    counterfactuals.push_back({{"plan", row.plan},
-                               {"unsafe_change_nano", row.unsafe_change_nano},
-                               {"safe_change_nano", row.safe_change_nano},
-                               {"unsafe_frames", row.unsafe_frames},
-                               {"safe_frames", row.safe_frames},
-                               {"unsafe_raised", row.unsafe_raised}});
+    json by_category = json::object();
+    for (const auto& [category, counts] : row.by_category) {
+      by_category[category] = {{"unsafe_change_nano", counts.unsafe_change_nano},
+                               {"safe_change_nano", counts.safe_change_nano},
+                               {"unsafe_frames", counts.unsafe_frames},
+                               {"safe_frames", counts.safe_frames},
+                               {"unsafe_raised", counts.unsafe_raised}};
+    }
+    counterfactuals.push_back({{"plan", row.plan}, {"by_category", by_category}});
+  }
+  json branch_checks = json::array();
+  for (const BranchCheckTally& row : tally.branch_checks) {
+    json by_category = json::object();
+    for (const auto& [category, counts] : row.by_category) {
+      by_category[category] = {
+          {"pairs", counts.pairs}, {"agreed", counts.agreed}, {"broken", counts.broken}, {"warned", counts.warned}};
+    }
+    branch_checks.push_back({{"plan", row.plan}, {"by_category", by_category}});
   }
   for (const auto& [micros, count] : tally.step_us) steps.push_back({micros, count});
   return {{"clips", tally.clips},
@@ -342,6 +419,7 @@ json tally_to_json(const EvaluationTally& tally) {
           {"false_alarms", false_alarms},
           {"ablations", ablations},
           {"counterfactuals", counterfactuals},
+          {"branch_checks", branch_checks},
           {"step_us", steps}};
 }
 
@@ -380,12 +458,25 @@ EvaluationTally tally_from_json(const json& object, const std::string& where) {
   }
   for (const json& row : member(object, "counterfactuals", where)) {
     const std::string place = where + ": counterfactuals";
-    const json& plan = member(row, "plan", place);
-    if (!plan.is_string()) throw std::runtime_error(place + ": plan: not a name");
-    tally.counterfactuals.push_back({plan.get<std::string>(), integer_field(row, "unsafe_change_nano", place),
-                                     integer_field(row, "safe_change_nano", place),
-                                     count_field(row, "unsafe_frames", place), count_field(row, "safe_frames", place),
-                                     count_field(row, "unsafe_raised", place)});
+    CounterfactualTally& plan = tally.counterfactuals.emplace_back();
+    plan.plan = plan_name(row, place);
+    for (const auto& [category, counts] : categories(row, place).items()) {
+      const std::string at = place + "." + plan.plan + "." + category;
+      plan.by_category[category] = {integer_field(counts, "unsafe_change_nano", at),
+                                    integer_field(counts, "safe_change_nano", at),
+                                    count_field(counts, "unsafe_frames", at), count_field(counts, "safe_frames", at),
+                                    count_field(counts, "unsafe_raised", at)};
+    }
+  }
+  for (const json& row : member(object, "branch_checks", where)) {
+    const std::string place = where + ": branch_checks";
+    BranchCheckTally& plan = tally.branch_checks.emplace_back();
+    plan.plan = plan_name(row, place);
+    for (const auto& [category, counts] : categories(row, place).items()) {
+      const std::string at = place + "." + plan.plan + "." + category;
+      plan.by_category[category] = {count_field(counts, "pairs", at), count_field(counts, "agreed", at),
+                                    count_field(counts, "broken", at), count_field(counts, "warned", at)};
+    }
   }
   for (const json& entry : member(object, "step_us", where)) {
     if (!entry.is_array() || entry.size() != 2 || !entry[0].is_number_integer() || !entry[1].is_number_integer() ||

@@ -106,18 +106,59 @@ json ablations(const EvaluationTally& tally) {
   return rows;
 }
 
+/// The categories of the counterfactual and branch-check rows, in the report's
+/// order: all clips first, then each scenario, then the normal drives.
+std::vector<std::string> plan_row_categories() {
+  std::vector<std::string> categories = {"overall"};
+  categories.insert(categories.end(), kReportCategories.begin(), kReportCategories.end());
+  categories.emplace_back("normal");
+  return categories;
+}
+
+/// A row's counts for `category` ("overall": every category added).
+template <typename Counts>
+Counts counts_of(const std::map<std::string, Counts>& by_category, const std::string& category) {
+  Counts sum;
+  for (const auto& [name, counts] : by_category) {
+    if (category == "overall" || name == category) sum += counts;
+  }
+  return sum;
+}
+
+double share(long part, long whole) { return whole > 0 ? static_cast<double>(part) / static_cast<double>(whole) : 0.0; }
+
 json counterfactuals(const EvaluationTally& tally) {
   const auto mean = [](std::int64_t nano, long frames) {
     return frames > 0 ? static_cast<double>(nano) / 1e9 / static_cast<double>(frames) : 0.0;
   };
   json rows = json::array();
-  for (const CounterfactualTally& row : tally.counterfactuals) {
-    rows.push_back({{"plan", row.plan},
-                    {"mean_change_unsafe", mean(row.unsafe_change_nano, row.unsafe_frames)},
-                    {"mean_change_safe", mean(row.safe_change_nano, row.safe_frames)},
-                    {"raised_on_unsafe", row.unsafe_frames > 0 ? static_cast<double>(row.unsafe_raised) /
-                                                                     static_cast<double>(row.unsafe_frames)
-                                                               : 0.0}});
+  for (const std::string& category : plan_row_categories()) {
+    for (const CounterfactualTally& plan : tally.counterfactuals) {
+      const ValueChangeCounts row = counts_of(plan.by_category, category);
+      rows.push_back({{"plan", plan.plan},
+                      {"category", category},
+                      {"unsafe_frames", row.unsafe_frames},
+                      {"safe_frames", row.safe_frames},
+                      {"mean_change_unsafe", mean(row.unsafe_change_nano, row.unsafe_frames)},
+                      {"mean_change_safe", mean(row.safe_change_nano, row.safe_frames)},
+                      {"raised_on_unsafe", share(row.unsafe_raised, row.unsafe_frames)}});
+    }
+  }
+  return rows;
+}
+
+json branch_checks(const EvaluationTally& tally) {
+  json rows = json::array();
+  for (const std::string& category : plan_row_categories()) {
+    for (const BranchCheckTally& plan : tally.branch_checks) {
+      const BranchAgreementCounts row = counts_of(plan.by_category, category);
+      rows.push_back({{"plan", plan.plan},
+                      {"category", category},
+                      {"pairs", row.pairs},
+                      {"agreement", share(row.agreed, row.pairs)},
+                      {"broken_share", share(row.broken, row.pairs)},
+                      {"warned_share", share(row.warned, row.pairs)}});
+    }
   }
   return rows;
 }
@@ -157,7 +198,8 @@ json build_report(const EvaluationTally& tally, const models::ModelMetadata& mod
   return {{"header", header(tally, model, context)},   {"frame_detection", frame_detection(tally)},
           {"event_warning", event_warning(tally)},     {"false_alarms", false_alarms(tally)},
           {"latency", latency(tally, context)},        {"ablations", ablations(tally)},
-          {"counterfactuals", counterfactuals(tally)}, {"paper", paper_figures()}};
+          {"counterfactuals", counterfactuals(tally)}, {"branch_checks", branch_checks(tally)},
+          {"paper", paper_figures()}};
 }
 
 json build_report(const std::vector<ClipResult>& clips, const models::ModelMetadata& model,

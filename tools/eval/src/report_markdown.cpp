@@ -150,12 +150,27 @@ void ablation_section(std::string& out, const json& rows) {
 
 void counterfactual_section(std::string& out, const json& rows) {
   out += "## Counterfactual rollouts: V of each plan minus V of the held action\n\n";
-  out += "| plan | mean change on unsafe frames | on safe frames | unsafe frames where the plan raises V |\n";
-  out += "|---|---|---|---|\n";
+  out += "| category | plan | mean change on unsafe frames | on safe frames | unsafe frames where the plan raises V |\n";
+  out += "|---|---|---|---|---|\n";
   for (const json& row : rows) {
-    out += "| " + row["plan"].get<std::string>() + " | " + number(row["mean_change_unsafe"].get<double>(), "%+.4f") +
-           " | " + number(row["mean_change_safe"].get<double>(), "%+.4f") + " | " + percent(row["raised_on_unsafe"]) +
-           " |\n";
+    const bool any_unsafe = row["unsafe_frames"].get<long>() > 0;
+    out += "| " + row["category"].get<std::string>() + " | " + row["plan"].get<std::string>() + " | " +
+           (any_unsafe ? number(row["mean_change_unsafe"].get<double>(), "%+.4f") : "-") + " | " +
+           number(row["mean_change_safe"].get<double>(), "%+.4f") + " | " +
+           (any_unsafe ? percent(row["raised_on_unsafe"]) : "-") + " |\n";
+  }
+  out += "\n";
+}
+
+void branch_check_section(std::string& out, const json& rows, int horizon) {
+  out += "## The plans against the simulator: V below the warning band's centre, against a rule broken within " +
+         std::to_string(horizon) + " frames of the branch with the ego following the plan\n\n";
+  out += "| category | plan | branches | agreement | rule broken | V says unsafe |\n";
+  out += "|---|---|---|---|---|---|\n";
+  for (const json& row : rows) {
+    out += "| " + row["category"].get<std::string>() + " | " + row["plan"].get<std::string>() + " | " +
+           std::to_string(row["pairs"].get<long>()) + " | " + percent(row["agreement"]) + " | " +
+           percent(row["broken_share"]) + " | " + percent(row["warned_share"]) + " |\n";
   }
   out += "\n";
 }
@@ -171,6 +186,7 @@ std::string report_markdown(const json& report) {
   latency_section(out, report["latency"], report["paper"]);
   ablation_section(out, report["ablations"]);
   counterfactual_section(out, report["counterfactuals"]);
+  branch_check_section(out, report["branch_checks"], report["header"]["horizon"].get<int>());
   return out;
 }
 

@@ -43,7 +43,12 @@ sim::ClipSpec simulated_clip_spec(const dataset::ClipMeta& clip) {
     throw std::runtime_error(clip.folder + "/meta.json: unknown category or variant \"" + clip.category + "/" +
                              clip.variant + "\"");
   }
-  return {*scenario, *variant, clip.seed, clip.duration_s};
+  const auto driving = sim::ego_driving_named(clip.ego_driving);
+  if (!driving) {
+    throw std::runtime_error(clip.folder + "/meta.json: ego_driving \"" + clip.ego_driving +
+                             "\": expected scripted or varied");
+  }
+  return {*scenario, *variant, clip.seed, clip.duration_s, *driving};
 }
 
 nlohmann::json EmulatedTeacherErrors::to_json() const {

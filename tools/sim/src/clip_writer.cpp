@@ -13,24 +13,23 @@
 #include "lsre/sim/dynamics.hpp"
 #include "lsre/sim/renderer.hpp"
 #include "lsre/sim/rules.hpp"
+#include "frame_clock.hpp"
 
 namespace lsre::sim {
 namespace {
 
-constexpr double kCanPeriod = 0.02;                                 // 50 Hz
 constexpr std::int64_t kClipEpochNs = 1'700'000'000'000'000'000LL;  // the log's clock at t = 0
 
 /// Frames of the clip, and what each step of the world does.
 template <typename OnFrame, typename OnCanStep>
 void run_world(World& world, const ClipSpec& spec, double fps, OnFrame&& on_frame, OnCanStep&& on_can_step) {
   const int frames = static_cast<int>(std::lround(spec.duration_s * fps));
-  const int steps_per_frame = std::max(1, static_cast<int>(std::lround(1.0 / (fps * kCanPeriod))));
-  const double dt = 1.0 / (fps * steps_per_frame);
+  const FrameClock clock = frame_clock(fps);
   for (int frame = 0; frame < frames; ++frame) {
     on_frame(frame);
-    for (int step_index = 0; step_index < steps_per_frame; ++step_index) {
+    for (int step_index = 0; step_index < clock.steps_per_frame; ++step_index) {
       on_can_step();
-      step(world, dt);
+      step(world, clock.dt);
     }
   }
 }
@@ -190,6 +189,7 @@ nlohmann::json clip_meta(const ClipSpec& spec, const ClipOptions& options, const
   meta["category"] = std::string(scenario_name(spec.scenario));
   meta["variant"] = std::string(variant_name(spec.variant));
   meta["seed"] = spec.seed;
+  meta["ego_driving"] = std::string(ego_driving_name(spec.ego_driving));
   meta["fps"] = options.fps;
   meta["frames"] = summary.frames;
   meta["duration_s"] = spec.duration_s;

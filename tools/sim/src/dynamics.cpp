@@ -14,6 +14,7 @@ constexpr double kInfinity = std::numeric_limits<double>::infinity();
 constexpr double kMaxAcceleration = 1.8;
 constexpr double kComfortableBraking = 3.0;
 constexpr double kHardestBraking = 7.0;
+constexpr double kMaxSteering = 0.5;  // road-wheel angle, radians
 
 bool is_vehicle(ActorKind kind) {
   return kind != ActorKind::cone && kind != ActorKind::barrel && kind != ActorKind::arrow_board &&
@@ -115,27 +116,108 @@ double curve_speed_limit(const Road& road, double s) {
   return limit;
 }
 
-void step_ego(World& world, double dt) {
+/// What the ego's driver asks for: car following toward its desired speed,
+/// lane keeping toward target_d, after the script has set both.
+EgoCommands driver_commands(World& world) {
   Ego& ego = world.ego;
   apply_ego_script(world);
   const Leader leader = leader_of(world, ego.s, ego.d, Ego::kLength, Ego::kWidth, nullptr, false, true);
   const double desired = std::min(ego.desired_speed, curve_speed_limit(world.road, ego.s));
-  double command = idm_acceleration(ego.speed, desired, leader.gap, ego.speed - leader.speed);
-  command = std::clamp(command, -kHardestBraking, kMaxAcceleration);
+  const double command = idm_acceleration(ego.speed, desired, leader.gap, ego.speed - leader.speed);
   const double curvature = world.road.curvature_at(ego.s);
   const double lookahead = std::max(8.0, 1.2 * ego.speed);
   const double wanted_heading = std::atan2(ego.target_d - ego.d, lookahead);
   // Steering limited so that the lateral acceleration stays below 3 m/s^2 (a comfortable lane change).
-  const double max_steering = std::min(0.5, std::atan(3.0 * Ego::kWheelbase / std::max(1.0, ego.speed * ego.speed)) +
-                                                std::abs(std::atan(Ego::kWheelbase * curvature)));
+  const double max_steering = std::min(kMaxSteering, std::atan(3.0 * Ego::kWheelbase / std::max(1.0, ego.speed * ego.speed)) +
+                                                         std::abs(std::atan(Ego::kWheelbase * curvature)));
   const double steering_command =
       std::clamp(std::atan(Ego::kWheelbase * curvature) + 1.5 * (wanted_heading - ego.heading_offset), -max_steering,
                  max_steering);
+  return {std::clamp(command, -kHardestBraking, kMaxAcceleration), steering_command};
+}
+
+/// Whether another vehicle is too close for the ego to go on with a stretch
+/// of constant commands: one ahead within a second, one behind closing within
+/// two seconds (it could not stop for a hard brake), or, while it steers, one
+/// beside it on the side it drifts to.
+bool too_close_for_an_episode(const World& world) {
+  const Ego& ego = world.ego;
+  const Leader leader = leader_of(world, ego.s, ego.d, Ego::kLength, Ego::kWidth, nullptr, false, true);
+  if (leader.gap < std::max(6.0, ego.speed)) return true;
+  const bool steering = ego.plan && ego.plan->steering != 0.0;
+  for (const Actor& actor : world.actors) {
+    if (actor.kind == ActorKind::building) continue;
+    const double lateral = actor.d - ego.d;
+    const bool on_drift_side = ego.plan && ego.plan->steering * lateral > 0.0;
+    if (!is_vehicle(actor.kind)) {  // a cone or a board on the side it drifts to
+      if (steering && on_drift_side && std::abs(lateral) < 3.0 && actor.s > ego.s && actor.s - ego.s < 30.0) {
+        return true;
+      }
+      continue;
+    }
+    // A vehicle passing it: the ego holds its speed and lane until it is by.
+    if (actor.overtaking && std::abs(actor.s - ego.s) < 40.0) return true;
+    const double reach = 0.5 * (actor.width + Ego::kWidth);
+    const double gap = ego.s - actor.s - 0.5 * (actor.length + Ego::kLength);
+    if (!actor.oncoming && std::abs(lateral) < reach + 0.3 && gap > -0.5 * (actor.length + Ego::kLength) &&
+        gap < 6.0 + 2.0 * std::max(0.0, actor.speed - ego.speed)) {
+      return true;
+    }
+    if (steering && on_drift_side && std::abs(lateral) < reach + world.road.lane_width() &&
+        std::abs(actor.s - ego.s) < 12.0 + 0.5 * actor.length) {
+      return true;
+    }
+    // Nor steer off with traffic coming up behind, which may be about to take the lane back.
+    if (steering && !actor.oncoming && gap > 0.0 && gap < 40.0 && std::abs(lateral) < 2.0 * world.road.lane_width()) {
+      return true;
+    }
+  }
+  return false;
+}
+
+/// Starts the next episode once its time has come, and ends the one under way
+/// at its end, or early when another vehicle comes too close (the driver
+/// takes over rather than drive into it).
+void follow_episodes(World& world) {
+  Ego& ego = world.ego;
+  const double t = world.time;
+  if (ego.plan_from_episode) {
+    if (t >= ego.episode_end || too_close_for_an_episode(world)) {
+      ego.plan.reset();
+      ego.plan_from_episode = false;
+    }
+    return;
+  }
+  if (ego.episodes.empty() || t < ego.episodes.front().start_time) return;
+  const EgoEpisode episode = ego.episodes.front();
+  ego.episodes.erase(ego.episodes.begin());
+  // Only from a settled drive: a command held mid lane change would steer on across the road.
+  const double settled_steering = std::atan(Ego::kWheelbase * world.road.curvature_at(ego.s));
+  if (t >= episode.end_time || std::abs(ego.steering_command - settled_steering) > 0.01) return;
+  ego.plan = EgoCommands{std::isnan(episode.acceleration) ? ego.acceleration_command : episode.acceleration,
+                         std::isnan(episode.steering) ? ego.steering_command : episode.steering};
+  ego.plan_from_episode = true;
+  ego.episode_end = episode.end_time;
+  if (too_close_for_an_episode(world)) {  // not now: skipped, not postponed
+    ego.plan.reset();
+    ego.plan_from_episode = false;
+  }
+}
+
+void step_ego(World& world, double dt) {
+  Ego& ego = world.ego;
+  follow_episodes(world);
+  // A plan is held to what the car can do, not to what its driver would find comfortable.
+  const EgoCommands commands =
+      ego.plan ? EgoCommands{std::clamp(ego.plan->acceleration, -kHardestBraking, kMaxAcceleration),
+                             std::clamp(ego.plan->steering, -kMaxSteering, kMaxSteering)}
+               : driver_commands(world);
+  const double curvature = world.road.curvature_at(ego.s);
   // The vehicle follows its commands with a short lag.
-  ego.acceleration += (command - ego.acceleration) * std::min(1.0, dt / 0.25);
-  ego.steering += (steering_command - ego.steering) * std::min(1.0, dt / 0.15);
-  ego.acceleration_command = command;
-  ego.steering_command = steering_command;
+  ego.acceleration += (commands.acceleration - ego.acceleration) * std::min(1.0, dt / 0.25);
+  ego.steering += (commands.steering - ego.steering) * std::min(1.0, dt / 0.15);
+  ego.acceleration_command = commands.acceleration;
+  ego.steering_command = commands.steering;
   const double speed = std::max(0.0, ego.speed + ego.acceleration * dt);
   if (speed == 0.0 && ego.acceleration < 0.0) ego.acceleration = 0.0;
   ego.yaw_rate = speed / Ego::kWheelbase * std::tan(ego.steering);

@@ -344,7 +344,56 @@ void build_school_bus(World& world, Random& random, Variant variant, double turn
   }
 }
 
+/// The varied drive's ego (EgoDriving::varied): complies at another moment
+/// or never, and follows one to three stretches of constant commands (the
+/// monitor's plans and the held action) wherever they fall, hazard or not.
+void vary_ego(World& world, Random& random, double duration) {
+  Ego& ego = world.ego;
+  // Merges or stops anywhere along the drive, or never. (Yielding to an
+  // emergency vehicle keeps its script: yielding into the lane it passes in
+  // would put the two in one place.)
+  if (std::isfinite(ego.comply_s)) {
+    ego.comply_s = random.chance(0.25) ? kInfinity : ego.s + random.uniform(0.0, ego.speed * duration);
+  }
+  const int count = random.integer(1, 3);
+  double start = random.uniform(0.0, 2.0);
+  for (int i = 0; i < count && start < duration - 0.5; ++i) {
+    EgoEpisode episode;
+    episode.start_time = start;
+    switch (random.integer(0, 3)) {
+      case 0:  // brake gently
+        episode.acceleration = -2.0;
+        episode.end_time = start + random.uniform(1.0, 3.0);
+        break;
+      case 1:  // brake hard
+        episode.acceleration = -5.0;
+        episode.end_time = start + random.uniform(0.8, 2.0);
+        break;
+      case 2:  // steer right
+        episode.steering = -0.05;
+        episode.end_time = start + random.uniform(0.4, 0.8);
+        break;
+      default:  // hold speed and steering, whatever comes
+        episode.end_time = start + random.uniform(1.0, 3.0);
+        break;
+    }
+    episode.end_time = std::min(episode.end_time, duration);
+    ego.episodes.push_back(episode);
+    start = episode.end_time + random.uniform(1.0, 3.0);
+  }
+}
+
 }  // namespace
+
+std::string_view ego_driving_name(EgoDriving driving) noexcept {
+  return driving == EgoDriving::varied ? "varied" : "scripted";
+}
+
+std::optional<EgoDriving> ego_driving_named(std::string_view name) noexcept {
+  if (name == "scripted") return EgoDriving::scripted;
+  if (name == "varied") return EgoDriving::varied;
+  return std::nullopt;
+}
 
 std::uint64_t Random::next() noexcept {
   state_ += 0x9E3779B97F4A7C15ULL;
@@ -472,6 +521,11 @@ World build_world(const ClipSpec& spec) {
   add_traffic(world, random, spec.scenario == Scenario::normal ? random.integer(3, 7) : random.integer(1, 4));
   const int lookalikes = spec.scenario == Scenario::normal ? random.integer(1, 3) : (random.chance(0.4) ? 1 : 0);
   for (int i = 0; i < lookalikes; ++i) add_lookalike(world, random, spec.scenario == Scenario::emergency_vehicle);
+  if (spec.ego_driving == EgoDriving::varied) {
+    // A stream of its own: the scene is the scripted clip's, only the ego drives otherwise.
+    Random driving(spec.seed * 0xD1B54A32D192ED03ULL + static_cast<std::uint64_t>(spec.scenario) * 31 + 5);
+    vary_ego(world, driving, spec.duration_s);
+  }
   return world;
 }
 

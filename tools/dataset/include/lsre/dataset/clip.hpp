@@ -23,6 +23,7 @@ struct ClipMeta {
   std::string category;  ///< emergency_vehicle, construction_zone, school_bus, normal
   std::string variant;   ///< indist, fewshot
   std::uint64_t seed = 0;
+  std::string ego_driving = "scripted";  ///< simulated clips: scripted, or varied (the world model's drives)
   double fps = 10.0;
   int frames = 0;
   double duration_s = 0.0;

@@ -41,6 +41,17 @@ struct MonitorTrace {
 /// Per frame, the risk state or the early warning: what Table II detects events and leads with.
 [[nodiscard]] std::vector<bool> state_or_warning(const MonitorTrace& trace);
 
+/// The simulator's truth for the plans the Monitor rolls out: the clip
+/// branched at every kBranchEvery-th frame and driven on by each plan (the
+/// held action, then the counterfactual plans) over the rollout's horizon.
+struct PlanBranches {
+  std::vector<int> frames;
+  std::vector<std::vector<bool>> broken;  ///< [branch][plan]: a rule broken within the horizon
+};
+
+/// Frames between two branches: one a second at 10 fps, the teacher's key frames.
+inline constexpr int kBranchEvery = 10;
+
 struct ClipResult {
   dataset::ClipMeta meta;
   std::vector<bool> truth;                         ///< gt_unsafe per frame
@@ -48,6 +59,7 @@ struct ClipResult {
   std::vector<std::vector<float>> variant_values;  ///< V_t per RolloutVariant
   std::vector<bool> teacher_every_frame;           ///< VLM-Only
   std::vector<bool> heuristic;                     ///< the perception rule
+  PlanBranches branches;
 };
 
 /// The heuristic baseline, a geometric rule on current perception: unsafe
@@ -74,14 +86,16 @@ struct TeacherBaseline {
 class ClipEvaluator {
  public:
   /// `plans` are the shipped Monitor's counterfactual plans. Throws
-  /// std::invalid_argument when the model cannot run (see Monitor).
+  /// std::invalid_argument when the model cannot run (see Monitor) or a plan
+  /// is not the simulator's two commands (acceleration, steering).
   ClipEvaluator(const models::Model& model, const std::vector<models::ActionPlan>& plans,
                 const std::vector<RolloutVariant>& variants, std::string dbc_path, TeacherBaseline teacher);
 
   /// Runs everything over `clip`. Throws std::runtime_error naming the clip
   /// and file when its views, sizes or rig do not match the model, an image cannot
   /// be read, its labels lack gt_unsafe, it is not a simulated clip, or a key
-  /// frame's teacher label is not the baseline teacher's answer.
+  /// frame's teacher label is not the baseline teacher's answer. The clip's
+  /// world is branched with every plan (ClipResult::branches).
   [[nodiscard]] ClipResult evaluate(const std::string& clip_folder);
 
  private:
@@ -89,6 +103,7 @@ class ClipEvaluator {
   std::string dbc_path_;
   TeacherBaseline teacher_;
   models::Monitor shipped_;
+  std::vector<models::ActionPlan> plans_;  // the counterfactual plans, which the clip's world is branched with too
   std::vector<std::unique_ptr<models::Monitor>> variant_monitors_;  // Monitor is not movable
 };
 

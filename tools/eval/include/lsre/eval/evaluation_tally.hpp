@@ -39,15 +39,43 @@ struct AblationTally {
   EventSummary events;
 };
 
-/// One counterfactual plan's change of V_t, in units of 1e-9 (exact sums).
-struct CounterfactualTally {
-  std::string plan;
+/// A counterfactual plan's change of V_t over one category's frames, in units
+/// of 1e-9 (exact sums).
+struct ValueChangeCounts {
   std::int64_t unsafe_change_nano = 0;
   std::int64_t safe_change_nano = 0;
   long unsafe_frames = 0;
   long safe_frames = 0;
   long unsafe_raised = 0;
+  ValueChangeCounts& operator+=(const ValueChangeCounts& other) noexcept;
 };
+
+/// One counterfactual plan's changes of V_t, by clip category.
+struct CounterfactualTally {
+  std::string plan;
+  std::map<std::string, ValueChangeCounts> by_category;
+};
+
+/// A plan's V against the simulator's branches over one category's branch
+/// frames: V below the warning band's centre ("warned") against a rule broken
+/// within the rollout's horizon with the ego following the plan ("broken").
+struct BranchAgreementCounts {
+  long pairs = 0;
+  long agreed = 0;
+  long broken = 0;
+  long warned = 0;
+  BranchAgreementCounts& operator+=(const BranchAgreementCounts& other) noexcept;
+};
+
+/// One plan's agreement with the simulator, by clip category: the held action
+/// first, then the counterfactual plans.
+struct BranchCheckTally {
+  std::string plan;
+  std::map<std::string, BranchAgreementCounts> by_category;
+};
+
+/// The name of the held action's row in the branch check.
+inline constexpr const char* kHeldActionPlan = "held action";
 
 struct EvaluationTally {
   long clips = 0;
@@ -64,6 +92,7 @@ struct EvaluationTally {
   std::map<std::string, FalseAlarmTally> false_alarms;
   std::vector<AblationTally> ablations;  ///< in the report's order
   std::vector<CounterfactualTally> counterfactuals;
+  std::vector<BranchCheckTally> branch_checks;  ///< the held action, then the counterfactual plans
   std::map<std::int64_t, long> step_us;  ///< Monitor::step times, microseconds -> steps
 
   /// Adds `other` (another shard's clips). Throws std::invalid_argument when

@@ -21,11 +21,22 @@ enum class Variant : std::uint8_t { indist, fewshot };
 [[nodiscard]] std::optional<Scenario> scenario_named(std::string_view name) noexcept;
 [[nodiscard]] std::optional<Variant> variant_named(std::string_view name) noexcept;
 
+/// How the ego drives: as the scenario scripts it (complying late or never,
+/// as the evaluation's clips have it), or varied for the world model's drives:
+/// complying at other moments or not at all, and stretches of constant
+/// commands (braking gently or hard, steering right, holding speed) with or
+/// without a hazard, so that it sees what each of the monitor's plans does.
+enum class EgoDriving : std::uint8_t { scripted, varied };
+
+[[nodiscard]] std::string_view ego_driving_name(EgoDriving driving) noexcept;
+[[nodiscard]] std::optional<EgoDriving> ego_driving_named(std::string_view name) noexcept;
+
 struct ClipSpec {
   Scenario scenario = Scenario::normal;
   Variant variant = Variant::indist;
   std::uint64_t seed = 1;
   double duration_s = 10.0;
+  EgoDriving ego_driving = EgoDriving::scripted;
 };
 
 /// The clip's world at time 0, its script included.

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -79,6 +80,22 @@ struct Lighting {
 /// What the ego does about a hazard, when the clip's script makes it comply (late).
 enum class ComplyAction : std::uint8_t { none, yield_right_and_slow, merge, stop };
 
+/// Commands that replace the ego's driver (a counterfactual branch's plan, plan_branch.hpp).
+struct EgoCommands {
+  double acceleration = 0.0;  ///< m/s^2
+  double steering = 0.0;      ///< road-wheel angle, radians
+};
+
+/// A stretch of a varied drive (EgoDriving::varied) where the ego follows
+/// constant commands instead of its driver; NaN holds the command it had when
+/// the stretch began.
+struct EgoEpisode {
+  double start_time = 0.0;
+  double end_time = 0.0;
+  double acceleration = std::numeric_limits<double>::quiet_NaN();
+  double steering = std::numeric_limits<double>::quiet_NaN();
+};
+
 struct Ego {
   double s = 0.0;
   double d = 0.0;
@@ -96,6 +113,14 @@ struct Ego {
   double comply_time = std::numeric_limits<double>::infinity();  ///< complies from this clip time ...
   double comply_s = std::numeric_limits<double>::infinity();     ///< ... or from this road position
   int merge_lane = 0;
+  /// When set, the ego follows these commands instead of its driver: no
+  /// lane keeping, no car following, no script.
+  std::optional<EgoCommands> plan;
+  /// Episodes still to come, by start time; the one under way set `plan` and
+  /// ends at `episode_end` (or earlier, when a vehicle ahead comes close).
+  std::vector<EgoEpisode> episodes;
+  bool plan_from_episode = false;
+  double episode_end = 0.0;
   static constexpr double kWheelbase = 2.8;
   static constexpr double kLength = 4.6;
   static constexpr double kWidth = 1.9;
