@@ -50,6 +50,7 @@ tools/eval/src/evaluation_tally.cpp%s/flags.push_back(!(signal\[t\] >= centre) |
 tools/eval/src/evaluation_tally.cpp%s/flags.push_back(hysteresis.update(signal\[t\]) || faults\[t\] != 0);/flags.push_back(hysteresis.update(signal[t]) || (faults[t] != 0 \&\& false));/%eval_tests%Report.*%ablations skip FAULT frames
 tools/eval/src/evaluation_tally.cpp%s/for_events ? state_or_warning(clip.shipped) :/for_events ? clip.shipped.flagged :/%eval_tests%Report.*%events without the warning
 tools/eval/src/evaluation_tally.cpp%s/if (clip.shipped.faults\[t\] != 0) continue;/;/%eval_tests%Report.*%counterfactuals count FAULT frames
+tools/eval/src/evaluation_tally.cpp%s/if (clip.truth\[t\] || clip.truth\[t - 1\] || /if (/%eval_tests%Report.*%the noise of V read on unsafe frames too
 tools/eval/src/evaluation_tally.cpp%s/row.agreed += warned == broken/row.agreed += warned != broken/%eval_tests%Report.*%the branch check counts disagreement as agreement
 tools/sim/src/plan_branch.cpp%s/^  if (judge(world).unsafe) return true;$/  ;/%sim_tests%PlanBranches.*%a branch not judged at its own frame
 tools/eval/src/clip_evaluation.cpp%s/  changed.metadata.horizon = variant.horizon;/  ;/%eval_tests%ClipEvaluator.*%rollout variants keep the model's K

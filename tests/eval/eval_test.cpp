@@ -357,6 +357,15 @@ TEST(Report, TablesOfHandMadeTracesHoldTheHandCountedFigures) {
   EXPECT_NEAR(on_normal["mean_change_safe"].get<double>(), -0.1, 1e-6);
   EXPECT_EQ(row_where(report["counterfactuals"], "plan", "brake", "category", "emergency_vehicle")["safe_frames"], 0);
 
+  // The noise: the held V's tick-to-tick change on safe frames with no FAULT.
+  // Bus: frames 0-4 (1, 1, 1, -0.5, -0.5): 1.5 over 4 ticks; normal: frames
+  // 1-9 (frame 0 a FAULT): 1.5 over 8 ticks.
+  const nlohmann::json& noise = report["value_noise"];
+  EXPECT_DOUBLE_EQ(row_where(noise, "category", "school_bus")["mean_tick_change"].get<double>(), 1.5 / 4);
+  EXPECT_EQ(row_where(noise, "category", "normal")["ticks"], 8);
+  EXPECT_DOUBLE_EQ(row_where(noise, "category", "normal")["mean_tick_change"].get<double>(), 1.5 / 8);
+  EXPECT_DOUBLE_EQ(row_where(noise, "category", "overall")["mean_tick_change"].get<double>(), 3.0 / 12);
+
   // The branch check, V below the warning band's centre (0) against the
   // branches. Bus, held action: V 1 at frame 0 (the rule will break: wrong),
   // -0.5 at frame 5 (right); brake: V 0.9 at frame 0 (not broken: right),

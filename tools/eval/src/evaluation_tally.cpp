@@ -122,6 +122,17 @@ void add_counterfactuals(EvaluationTally& tally, const ClipResult& clip) {
   }
 }
 
+/// The held action's tick-to-tick change of V_t over consecutive safe frames
+/// with neither a FAULT.
+void add_value_noise(EvaluationTally& tally, const ClipResult& clip) {
+  ValueNoiseCounts& row = tally.value_noise[clip.meta.category];
+  for (std::size_t t = 1; t < clip.truth.size(); ++t) {
+    if (clip.truth[t] || clip.truth[t - 1] || clip.shipped.faults[t] != 0 || clip.shipped.faults[t - 1] != 0) continue;
+    row.tick_change_nano += std::llround(std::abs(clip.shipped.value[t] - clip.shipped.value[t - 1]) * 1e9);
+    ++row.ticks;
+  }
+}
+
 /// Each branch frame's V of each plan against the simulator's branch. V is
 /// read as the warning reads it without its filter: unsafe below the band's centre.
 void add_branch_checks(EvaluationTally& tally, const ClipResult& clip, const models::HysteresisBand& band) {
@@ -252,6 +263,19 @@ const json& categories(const json& row, const std::string& where) {
   return by_category;
 }
 
+/// Adds `theirs` to `mine` row by row, each row's counts by category; both
+/// must name the same plans in the same order.
+template <typename PlanRow>
+void add_plan_rows(std::vector<PlanRow>& mine, const std::vector<PlanRow>& theirs, const std::string& what) {
+  for (std::size_t i = 0; i < mine.size(); ++i) {
+    if (mine[i].plan != theirs[i].plan) {
+      throw std::invalid_argument(what + " plan " + std::to_string(i) + " is \"" + mine[i].plan +
+                                  "\" in one tally and \"" + theirs[i].plan + "\" in the other");
+    }
+    for (const auto& [category, counts] : theirs[i].by_category) mine[i].by_category[category] += counts;
+  }
+}
+
 }  // namespace
 
 ValueChangeCounts& ValueChangeCounts::operator+=(const ValueChangeCounts& other) noexcept {
@@ -260,6 +284,12 @@ ValueChangeCounts& ValueChangeCounts::operator+=(const ValueChangeCounts& other)
   unsafe_frames += other.unsafe_frames;
   safe_frames += other.safe_frames;
   unsafe_raised += other.unsafe_raised;
+  return *this;
+}
+
+ValueNoiseCounts& ValueNoiseCounts::operator+=(const ValueNoiseCounts& other) noexcept {
+  tick_change_nano += other.tick_change_nano;
+  ticks += other.ticks;
   return *this;
 }
 
@@ -285,24 +315,8 @@ EvaluationTally& EvaluationTally::operator+=(const EvaluationTally& other) {
     ablations[i].normal += other.ablations[i].normal;
     ablations[i].events += other.ablations[i].events;
   }
-  for (std::size_t i = 0; i < counterfactuals.size(); ++i) {
-    CounterfactualTally& mine = counterfactuals[i];
-    const CounterfactualTally& theirs = other.counterfactuals[i];
-    if (mine.plan != theirs.plan) {
-      throw std::invalid_argument("counterfactual plan " + std::to_string(i) + " is \"" + mine.plan +
-                                  "\" in one tally and \"" + theirs.plan + "\" in the other");
-    }
-    for (const auto& [category, counts] : theirs.by_category) mine.by_category[category] += counts;
-  }
-  for (std::size_t i = 0; i < branch_checks.size(); ++i) {
-    BranchCheckTally& mine = branch_checks[i];
-    const BranchCheckTally& theirs = other.branch_checks[i];
-    if (mine.plan != theirs.plan) {
-      throw std::invalid_argument("branch-check plan " + std::to_string(i) + " is \"" + mine.plan +
-                                  "\" in one tally and \"" + theirs.plan + "\" in the other");
-    }
-    for (const auto& [category, counts] : theirs.by_category) mine.by_category[category] += counts;
-  }
+  add_plan_rows(counterfactuals, other.counterfactuals, "counterfactual");
+  add_plan_rows(branch_checks, other.branch_checks, "branch-check");
   clips += other.clips;
   frames += other.frames;
   fault_frames += other.fault_frames;
@@ -315,6 +329,7 @@ EvaluationTally& EvaluationTally::operator+=(const EvaluationTally& other) {
     false_alarms[key].frames += row.frames;
     false_alarms[key].spread += row.spread;
   }
+  for (const auto& [category, counts] : other.value_noise) value_noise[category] += counts;
   for (const auto& [micros, steps] : other.step_us) step_us[micros] += steps;
   return *this;
 }
@@ -355,6 +370,7 @@ void add_clip(EvaluationTally& tally, const ClipResult& clip, const TallySetting
     if (!normal) row.events.add(score_events(clip.meta.events, flags, clip.meta.fps, settings.lead_window_s));
   }
   add_counterfactuals(tally, clip);
+  add_value_noise(tally, clip);
   add_branch_checks(tally, clip, settings.model.warning_band);
   for (const std::int64_t step_ns : clip.shipped.step_ns) ++tally.step_us[step_ns / 1000];
 }
@@ -398,6 +414,10 @@ json tally_to_json(const EvaluationTally& tally) {
     }
     counterfactuals.push_back({{"plan", row.plan}, {"by_category", by_category}});
   }
+  json value_noise = json::object();
+  for (const auto& [category, counts] : tally.value_noise) {
+    value_noise[category] = {{"tick_change_nano", counts.tick_change_nano}, {"ticks", counts.ticks}};
+  }
   json branch_checks = json::array();
   for (const BranchCheckTally& row : tally.branch_checks) {
     json by_category = json::object();
@@ -419,6 +439,7 @@ json tally_to_json(const EvaluationTally& tally) {
           {"false_alarms", false_alarms},
           {"ablations", ablations},
           {"counterfactuals", counterfactuals},
+          {"value_noise", value_noise},
           {"branch_checks", branch_checks},
           {"step_us", steps}};
 }
@@ -467,6 +488,12 @@ EvaluationTally tally_from_json(const json& object, const std::string& where) {
                                     count_field(counts, "unsafe_frames", at), count_field(counts, "safe_frames", at),
                                     count_field(counts, "unsafe_raised", at)};
     }
+  }
+  const json& value_noise = member(object, "value_noise", where);
+  if (!value_noise.is_object()) throw std::runtime_error(where + ": value_noise: not an object");
+  for (const auto& [category, counts] : value_noise.items()) {
+    const std::string at = where + ": value_noise." + category;
+    tally.value_noise[category] = {integer_field(counts, "tick_change_nano", at), count_field(counts, "ticks", at)};
   }
   for (const json& row : member(object, "branch_checks", where)) {
     const std::string place = where + ": branch_checks";

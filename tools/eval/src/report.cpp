@@ -147,6 +147,20 @@ json counterfactuals(const EvaluationTally& tally) {
   return rows;
 }
 
+/// Per category, the held action's mean tick-to-tick change of V_t on safe frames.
+json value_noise(const EvaluationTally& tally) {
+  json rows = json::array();
+  for (const std::string& category : plan_row_categories()) {
+    const ValueNoiseCounts counts = counts_of(tally.value_noise, category);
+    rows.push_back({{"category", category},
+                    {"ticks", counts.ticks},
+                    {"mean_tick_change",
+                     counts.ticks > 0 ? static_cast<double>(counts.tick_change_nano) / 1e9 / static_cast<double>(counts.ticks)
+                                      : 0.0}});
+  }
+  return rows;
+}
+
 json branch_checks(const EvaluationTally& tally) {
   json rows = json::array();
   for (const std::string& category : plan_row_categories()) {
@@ -198,7 +212,8 @@ json build_report(const EvaluationTally& tally, const models::ModelMetadata& mod
   return {{"header", header(tally, model, context)},   {"frame_detection", frame_detection(tally)},
           {"event_warning", event_warning(tally)},     {"false_alarms", false_alarms(tally)},
           {"latency", latency(tally, context)},        {"ablations", ablations(tally)},
-          {"counterfactuals", counterfactuals(tally)}, {"branch_checks", branch_checks(tally)},
+          {"counterfactuals", counterfactuals(tally)}, {"value_noise", value_noise(tally)},
+          {"branch_checks", branch_checks(tally)},
           {"paper", paper_figures()}};
 }
 

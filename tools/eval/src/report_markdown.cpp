@@ -148,7 +148,7 @@ void ablation_section(std::string& out, const json& rows) {
   out += "\n";
 }
 
-void counterfactual_section(std::string& out, const json& rows) {
+void counterfactual_section(std::string& out, const json& rows, const json& noise) {
   out += "## Counterfactual rollouts: V of each plan minus V of the held action\n\n";
   out += "| category | plan | mean change on unsafe frames | on safe frames | unsafe frames where the plan raises V |\n";
   out += "|---|---|---|---|---|\n";
@@ -159,7 +159,13 @@ void counterfactual_section(std::string& out, const json& rows) {
            number(row["mean_change_safe"].get<double>(), "%+.4f") + " | " +
            (any_unsafe ? percent(row["raised_on_unsafe"]) : "-") + " |\n";
   }
-  out += "\n";
+  out += "\nThe noise a change is read against: how far the held action's V moves from one tick to the next "
+         "on safe frames (mean |V_t - V_{t-1}|):";
+  for (const json& row : noise) {
+    out += " " + row["category"].get<std::string>() + " " + number(row["mean_tick_change"].get<double>(), "%.4f") +
+           (&row == &noise.back() ? "." : ",");
+  }
+  out += "\n\n";
 }
 
 void branch_check_section(std::string& out, const json& rows, int horizon) {
@@ -185,7 +191,7 @@ std::string report_markdown(const json& report) {
   false_alarm_section(out, report["false_alarms"], report["paper"]);
   latency_section(out, report["latency"], report["paper"]);
   ablation_section(out, report["ablations"]);
-  counterfactual_section(out, report["counterfactuals"]);
+  counterfactual_section(out, report["counterfactuals"], report["value_noise"]);
   branch_check_section(out, report["branch_checks"], report["header"]["horizon"].get<int>());
   return out;
 }

@@ -50,6 +50,15 @@ struct ValueChangeCounts {
   ValueChangeCounts& operator+=(const ValueChangeCounts& other) noexcept;
 };
 
+/// How far the held action's V_t moves from one tick to the next on a
+/// category's safe frames, in units of 1e-9: the noise a plan's change is
+/// read against.
+struct ValueNoiseCounts {
+  std::int64_t tick_change_nano = 0;  ///< sum of |V_t - V_{t-1}|
+  long ticks = 0;
+  ValueNoiseCounts& operator+=(const ValueNoiseCounts& other) noexcept;
+};
+
 /// One counterfactual plan's changes of V_t, by clip category.
 struct CounterfactualTally {
   std::string plan;
@@ -92,6 +101,7 @@ struct EvaluationTally {
   std::map<std::string, FalseAlarmTally> false_alarms;
   std::vector<AblationTally> ablations;  ///< in the report's order
   std::vector<CounterfactualTally> counterfactuals;
+  std::map<std::string, ValueNoiseCounts> value_noise;  ///< by clip category
   std::vector<BranchCheckTally> branch_checks;  ///< the held action, then the counterfactual plans
   std::map<std::int64_t, long> step_us;  ///< Monitor::step times, microseconds -> steps
 
