@@ -13,12 +13,12 @@
 #include <filesystem>
 #include <fstream>
 
+#include "lsre/dataset/labels_csv.hpp"
 #include "lsre/eval/clip_evaluation.hpp"
 #include "lsre/eval/evaluation_shard.hpp"
 #include "lsre/eval/evaluation_tally.hpp"
 #include "lsre/eval/metrics.hpp"
 #include "lsre/eval/report.hpp"
-#include "lsre/dataset/labels_csv.hpp"
 #include "lsre/hal/rgb_image.hpp"
 #include "lsre/label/dataset_teacher.hpp"
 #include "lsre/models/model_file.hpp"
@@ -255,8 +255,8 @@ TEST(Report, TablesOfHandMadeTracesHoldTheHandCountedFigures) {
   model.state_window = 1;
   lsre::eval::ReportContext context;
   context.lead_window_s = 3.0;
-  const nlohmann::json report = lsre::eval::build_report(
-      hand_made_clips(), model, {{"brake", {-5.0F, std::nanf("")}}}, {{"K = 10", 10, 0.97F}}, context);
+  const nlohmann::json report = lsre::eval::build_report(hand_made_clips(), model, {{"brake", {-5.0F, std::nanf("")}}},
+                                                         {{"K = 10", 10, 0.97F}}, context);
 
   // Header: 20 frames, one of them a FAULT.
   EXPECT_EQ(report["header"]["clips"], 2);
@@ -412,7 +412,8 @@ TEST(ClipEvaluator, ItsTraceIsMonitorOnTheClipAndItsBaselinesFollowTheirRules) {
   lsre::models::MonitorConfig no_plans;
   no_plans.counterfactual_plans.clear();  // a variant rolls out the held action alone
   lsre::models::Monitor variant_monitor(variant_model, no_plans);
-  const std::vector<lsre::dataset::EgoSample> ego = lsre::dataset::read_clip_ego(result.meta, LSRE_CONFIG_DIR "/ego.dbc");
+  const std::vector<lsre::dataset::EgoSample> ego =
+      lsre::dataset::read_clip_ego(result.meta, LSRE_CONFIG_DIR "/ego.dbc");
   const std::vector<lsre::dataset::FrameLabel> labels = lsre::dataset::read_labels_csv(clip + "/labels.csv");
   int unsafe_frames = 0;
   for (int frame = 0; frame < 80; ++frame) {
@@ -472,8 +473,8 @@ TEST(ClipEvaluator, VlmOnlyIsTheTeacherThatLabelledTheDataset) {
   options.dbc_path = LSRE_CONFIG_DIR "/ego.dbc";
   const std::string clip = (root / "bus").string();
   lsre::sim::write_clip({lsre::sim::Scenario::school_bus, lsre::sim::Variant::indist, 5, 8.0}, options, clip);
-  const std::string label_command = std::string(LSRE_LSRE) + " label --dataset " + root.string() +
-                                    " --every 1 --teacher-seed 11 > /dev/null";
+  const std::string label_command =
+      std::string(LSRE_LSRE) + " label --dataset " + root.string() + " --every 1 --teacher-seed 11 > /dev/null";
   ASSERT_EQ(std::system(label_command.c_str()), 0) << label_command;
 
   const lsre::label::DatasetTeacher teacher = lsre::label::read_dataset_teacher(root.string());

@@ -230,9 +230,10 @@ void add_sim_command(CLI::App& app, int& exit_code) {
   command->add_option("--scenario", options->scenario, "emergency_vehicle, construction_zone, school_bus or normal")
       ->capture_default_str();
   command->add_option("--variant", options->variant, "indist or fewshot")->capture_default_str();
-  command->add_option("--ego", options->ego_driving,
-                      "scripted (complies late or never, as the evaluation's clips) or varied (other moments, and "
-                      "stretches of braking, steering right or holding speed: the world model's drives)")
+  command
+      ->add_option("--ego", options->ego_driving,
+                   "scripted (complies late or never, as the evaluation's clips) or varied (other moments, and "
+                   "stretches of braking, steering right or holding speed: the world model's drives)")
       ->capture_default_str();
   command->add_option("--clips", options->clips, "How many clips")->check(CLI::Range(1, 100000))->capture_default_str();
   command->add_option("--duration", options->duration_s, "Seconds per clip")

@@ -106,8 +106,8 @@ void load_views(const dataset::ClipMeta& meta, int frame, int image_size, std::v
     images[view] = hal::read_rgb_image(path);
     if (images[view].width != image_size || images[view].height != image_size) {
       throw std::runtime_error(path + ": " + std::to_string(images[view].width) + "x" +
-                               std::to_string(images[view].height) + ", the model takes " +
-                               std::to_string(image_size) + "x" + std::to_string(image_size));
+                               std::to_string(images[view].height) + ", the model takes " + std::to_string(image_size) +
+                               "x" + std::to_string(image_size));
     }
   }
 }
@@ -127,8 +127,7 @@ std::vector<bool> teacher_flags(const dataset::ClipMeta& meta, const std::vector
   std::vector<int> every_frame(truth.size());
   for (std::size_t i = 0; i < every_frame.size(); ++i) every_frame[i] = static_cast<int>(i);
   std::vector<bool> flags;
-  for (const label::TeacherJudgement& judgement :
-       label::EmulatedTeacher(errors).judge_clip(meta, truth, every_frame)) {
+  for (const label::TeacherJudgement& judgement : label::EmulatedTeacher(errors).judge_clip(meta, truth, every_frame)) {
     flags.push_back(judgement.unsafe);
   }
   return flags;
@@ -151,8 +150,7 @@ std::vector<sim::EgoPlan> simulator_plans(const std::vector<models::ActionPlan>&
 PlanBranches plan_branches(const dataset::ClipMeta& meta, const std::vector<sim::EgoPlan>& plans, int horizon) {
   PlanBranches branches;
   for (int frame = 0; frame < meta.frames; frame += kBranchEvery) branches.frames.push_back(frame);
-  branches.broken =
-      sim::branch_outcomes(label::simulated_clip_spec(meta), meta.fps, branches.frames, plans, horizon);
+  branches.broken = sim::branch_outcomes(label::simulated_clip_spec(meta), meta.fps, branches.frames, plans, horizon);
   return branches;
 }
 
@@ -173,8 +171,7 @@ double heuristic_range_m(const std::string& category) {
 }
 
 ClipEvaluator::ClipEvaluator(const models::Model& model, const std::vector<models::ActionPlan>& plans,
-                             const std::vector<RolloutVariant>& variants, std::string dbc_path,
-                             TeacherBaseline teacher)
+                             const std::vector<RolloutVariant>& variants, std::string dbc_path, TeacherBaseline teacher)
     : model_(model),
       dbc_path_(std::move(dbc_path)),
       teacher_(teacher),

@@ -107,7 +107,8 @@ EvaluationShard merge_shards(const std::vector<EvaluationShard>& shards) {
   merged.tally = EvaluationTally{};
   merged.tally.ablations = first.tally.ablations;  // the rows' names; their counts are added below
   for (AblationTally& row : merged.tally.ablations) row = {row.name, row.hysteresis, {}, {}, {}};
-  for (const CounterfactualTally& row : first.tally.counterfactuals) merged.tally.counterfactuals.push_back({row.plan, {}});
+  for (const CounterfactualTally& row : first.tally.counterfactuals)
+    merged.tally.counterfactuals.push_back({row.plan, {}});
   for (const BranchCheckTally& row : first.tally.branch_checks) merged.tally.branch_checks.push_back({row.plan, {}});
   std::map<std::string, PlotCandidate> plots;
   for (const EvaluationShard& shard : shards) {

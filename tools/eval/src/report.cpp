@@ -154,9 +154,9 @@ json value_noise(const EvaluationTally& tally) {
     const ValueNoiseCounts counts = counts_of(tally.value_noise, category);
     rows.push_back({{"category", category},
                     {"ticks", counts.ticks},
-                    {"mean_tick_change",
-                     counts.ticks > 0 ? static_cast<double>(counts.tick_change_nano) / 1e9 / static_cast<double>(counts.ticks)
-                                      : 0.0}});
+                    {"mean_tick_change", counts.ticks > 0 ? static_cast<double>(counts.tick_change_nano) / 1e9 /
+                                                                static_cast<double>(counts.ticks)
+                                                          : 0.0}});
   }
   return rows;
 }
@@ -213,8 +213,7 @@ json build_report(const EvaluationTally& tally, const models::ModelMetadata& mod
           {"event_warning", event_warning(tally)},     {"false_alarms", false_alarms(tally)},
           {"latency", latency(tally, context)},        {"ablations", ablations(tally)},
           {"counterfactuals", counterfactuals(tally)}, {"value_noise", value_noise(tally)},
-          {"branch_checks", branch_checks(tally)},
-          {"paper", paper_figures()}};
+          {"branch_checks", branch_checks(tally)},     {"paper", paper_figures()}};
 }
 
 json build_report(const std::vector<ClipResult>& clips, const models::ModelMetadata& model,

@@ -49,10 +49,12 @@ void header_section(std::string& out, const json& h) {
   out += "| LSRE early warning | " + h["warning"].get<std::string>() + " with hysteresis [" +
          number(warning[0].get<double>(), "%.4f") + ", " + number(warning[1].get<double>(), "%.4f") +
          "], rollout K = " + std::to_string(h["horizon"].get<int>()) +
-         ", gamma = " + number(h["gamma"].get<double>(), "%.2f") + "; Table II detects events with the state or the "
+         ", gamma = " + number(h["gamma"].get<double>(), "%.2f") +
+         "; Table II detects events with the state or the "
          "warning |\n";
   std::string rig;
-  for (const json& fov : h["rig_horizontal_fov_deg"]) rig += (rig.empty() ? "" : " / ") + number(fov.get<double>(), "%.0f");
+  for (const json& fov : h["rig_horizontal_fov_deg"])
+    rig += (rig.empty() ? "" : " / ") + number(fov.get<double>(), "%.0f");
   out += "| camera rig | horizontal fields of view " + rig + " degrees (front / left / right / rear) |\n";
   out += "| VLM-Only | " + h["teacher"].get<std::string>() + ", asked on every frame |\n";
   out += "| Heuristic | " + h["heuristic"].get<std::string>() + " |\n";
@@ -150,7 +152,8 @@ void ablation_section(std::string& out, const json& rows) {
 
 void counterfactual_section(std::string& out, const json& rows, const json& noise) {
   out += "## Counterfactual rollouts: V of each plan minus V of the held action\n\n";
-  out += "| category | plan | mean change on unsafe frames | on safe frames | unsafe frames where the plan raises V |\n";
+  out +=
+      "| category | plan | mean change on unsafe frames | on safe frames | unsafe frames where the plan raises V |\n";
   out += "|---|---|---|---|---|\n";
   for (const json& row : rows) {
     const bool any_unsafe = row["unsafe_frames"].get<long>() > 0;
@@ -159,11 +162,16 @@ void counterfactual_section(std::string& out, const json& rows, const json& nois
            number(row["mean_change_safe"].get<double>(), "%+.4f") + " | " +
            (any_unsafe ? percent(row["raised_on_unsafe"]) : "-") + " |\n";
   }
-  out += "\nThe noise a change is read against: how far the held action's V moves from one tick to the next "
-         "on safe frames (mean |V_t - V_{t-1}|):";
+  out +=
+      "\nThe noise a change is read against: how far the held action's V moves from one tick to the next "
+      "on safe frames (mean |V_t - V_{t-1}|):";
+  // Appended piece by piece: GCC 12 at -O3 warns (-Wrestrict, wrongly) on " " + std::string temporaries.
   for (const json& row : noise) {
-    out += " " + row["category"].get<std::string>() + " " + number(row["mean_tick_change"].get<double>(), "%.4f") +
-           (&row == &noise.back() ? "." : ",");
+    out += ' ';
+    out += row["category"].get<std::string>();
+    out += ' ';
+    out += number(row["mean_tick_change"].get<double>(), "%.4f");
+    out += &row == &noise.back() ? '.' : ',';
   }
   out += "\n\n";
 }

@@ -9,11 +9,11 @@
 #include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 
+#include "frame_clock.hpp"
 #include "lsre/hal/candump_log.hpp"
 #include "lsre/sim/dynamics.hpp"
 #include "lsre/sim/renderer.hpp"
 #include "lsre/sim/rules.hpp"
-#include "frame_clock.hpp"
 
 namespace lsre::sim {
 namespace {

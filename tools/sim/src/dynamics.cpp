@@ -128,8 +128,9 @@ EgoCommands driver_commands(World& world) {
   const double lookahead = std::max(8.0, 1.2 * ego.speed);
   const double wanted_heading = std::atan2(ego.target_d - ego.d, lookahead);
   // Steering limited so that the lateral acceleration stays below 3 m/s^2 (a comfortable lane change).
-  const double max_steering = std::min(kMaxSteering, std::atan(3.0 * Ego::kWheelbase / std::max(1.0, ego.speed * ego.speed)) +
-                                                         std::abs(std::atan(Ego::kWheelbase * curvature)));
+  const double max_steering =
+      std::min(kMaxSteering, std::atan(3.0 * Ego::kWheelbase / std::max(1.0, ego.speed * ego.speed)) +
+                                 std::abs(std::atan(Ego::kWheelbase * curvature)));
   const double steering_command =
       std::clamp(std::atan(Ego::kWheelbase * curvature) + 1.5 * (wanted_heading - ego.heading_offset), -max_steering,
                  max_steering);
@@ -208,10 +209,10 @@ void step_ego(World& world, double dt) {
   Ego& ego = world.ego;
   follow_episodes(world);
   // A plan is held to what the car can do, not to what its driver would find comfortable.
-  const EgoCommands commands =
-      ego.plan ? EgoCommands{std::clamp(ego.plan->acceleration, -kHardestBraking, kMaxAcceleration),
-                             std::clamp(ego.plan->steering, -kMaxSteering, kMaxSteering)}
-               : driver_commands(world);
+  const EgoCommands commands = ego.plan
+                                   ? EgoCommands{std::clamp(ego.plan->acceleration, -kHardestBraking, kMaxAcceleration),
+                                                 std::clamp(ego.plan->steering, -kMaxSteering, kMaxSteering)}
+                                   : driver_commands(world);
   const double curvature = world.road.curvature_at(ego.s);
   // The vehicle follows its commands with a short lag.
   ego.acceleration += (commands.acceleration - ego.acceleration) * std::min(1.0, dt / 0.25);

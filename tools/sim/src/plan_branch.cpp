@@ -22,8 +22,9 @@ bool broken_within(World world, const EgoPlan& plan, int horizon_frames, const F
   world.ego.episodes.clear();  // the branch's plan holds to its horizon
   world.ego.plan_from_episode = false;
   const Ego& ego = world.ego;
-  world.ego.plan = EgoCommands{std::isnan(plan.acceleration_command) ? ego.acceleration_command : plan.acceleration_command,
-                               std::isnan(plan.steering_command) ? ego.steering_command : plan.steering_command};
+  world.ego.plan =
+      EgoCommands{std::isnan(plan.acceleration_command) ? ego.acceleration_command : plan.acceleration_command,
+                  std::isnan(plan.steering_command) ? ego.steering_command : plan.steering_command};
   if (judge(world).unsafe) return true;
   for (int frame = 0; frame < horizon_frames; ++frame) {
     step_frame(world, clock);

@@ -102,8 +102,8 @@ struct EvaluationTally {
   std::vector<AblationTally> ablations;  ///< in the report's order
   std::vector<CounterfactualTally> counterfactuals;
   std::map<std::string, ValueNoiseCounts> value_noise;  ///< by clip category
-  std::vector<BranchCheckTally> branch_checks;  ///< the held action, then the counterfactual plans
-  std::map<std::int64_t, long> step_us;  ///< Monitor::step times, microseconds -> steps
+  std::vector<BranchCheckTally> branch_checks;          ///< the held action, then the counterfactual plans
+  std::map<std::int64_t, long> step_us;                 ///< Monitor::step times, microseconds -> steps
 
   /// Adds `other` (another shard's clips). Throws std::invalid_argument when
   /// the two were not tallied with the same ablations and plans.
